@@ -1,0 +1,23 @@
+#include "agsp_learner/env_adapter.h"
+
+namespace agsp::learner {
+
+leg_controller::ModuleView makeModuleView(const std::vector<sim::LegInfo>& legs) {
+  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  std::vector<leg_controller::LegGeometry> geometry;
+  for (const auto& leg : legs) geometry.push_back({leg.angle_deg * kDegToRad, leg.knee_sign});
+  return leg_controller::ModuleView(geometry);
+}
+
+void toRobotState(const sim::AntState& in, leg_controller::RobotState* out) {
+  out->z = in.position[2];
+  out->quaternion = in.quaternion;
+  out->linear_velocity = in.linear_velocity;
+  out->angular_velocity = in.angular_velocity;
+  out->hip_angle = in.hip_angle;  // vector assignment reuses capacity
+  out->knee_angle = in.knee_angle;
+  out->hip_velocity = in.hip_velocity;
+  out->knee_velocity = in.knee_velocity;
+}
+
+}  // namespace agsp::learner

@@ -1,0 +1,12 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>agsp_leg_controller</name>
+  <version>0.1.0</version>
+  <description>Per-leg module view (thesis Table 1 observation, action mapping) and the leg controller runtime of the AGSP suite.</description>
+  <maintainer email="agsp-dev@agsp-robotics.org">AGSP developers</maintainer>
+  <license>BSD-3-Clause</license>
+  <buildtool_depend>catkin</buildtool_depend>
+  <depend>agsp_msgs</depend>
+  <depend>roscpp</depend>
+  <test_depend>rosunit</test_depend>
+</package>

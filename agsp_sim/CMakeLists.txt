@@ -1,0 +1,39 @@
+cmake_minimum_required(VERSION 3.10)
+project(agsp_sim)
+include(cmake/agsp_mujoco.cmake)
+agsp_default_settings()
+
+find_package(catkin REQUIRED)
+agsp_find_mujoco()
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES agsp_sim_core
+  CFG_EXTRAS agsp_mujoco.cmake)
+
+# ROS-free core: model generator and AntEnv.
+add_library(agsp_sim_core src/ant_model.cpp src/ant_env.cpp)
+target_include_directories(agsp_sim_core PUBLIC include)
+target_link_libraries(agsp_sim_core PRIVATE mujoco::mujoco)
+
+add_executable(agsp_env src/agsp_env_main.cpp)
+target_link_libraries(agsp_env agsp_sim_core)
+
+install(TARGETS agsp_sim_core agsp_env
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(urdfdom REQUIRED)
+  catkin_add_gtest(test_ant_model test/test_ant_model.cpp)
+  target_include_directories(test_ant_model PRIVATE ${urdfdom_INCLUDE_DIRS})
+  target_link_libraries(test_ant_model GTest::gtest_main agsp_sim_core mujoco::mujoco ${urdfdom_LIBRARIES})
+  catkin_add_gtest(test_ant_env test/test_ant_env.cpp)
+  target_link_libraries(test_ant_env GTest::gtest_main agsp_sim_core mujoco::mujoco)
+  catkin_add_gtest(test_agsp_env_cli test/test_agsp_env_cli.cpp)
+  target_compile_definitions(test_agsp_env_cli PRIVATE AGSP_ENV_BIN="$<TARGET_FILE:agsp_env>")
+  target_link_libraries(test_agsp_env_cli GTest::gtest_main)
+  add_dependencies(test_agsp_env_cli agsp_env)
+endif()

@@ -1,0 +1,216 @@
+#include "agsp_sim/ant_env.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+namespace agsp::sim {
+namespace {
+
+// MuJoCo's default warning handler appends to MUJOCO_LOG.TXT in the working directory;
+// print to stderr instead (a few times only: warnings can repeat every step).
+void quietWarning(const char* msg) {
+  static int printed = 0;
+  if (printed < 5) {
+    std::fprintf(stderr, "[agsp_sim] MuJoCo warning: %s\n", msg);
+    if (++printed == 5) std::fprintf(stderr, "[agsp_sim] further MuJoCo warnings suppressed\n");
+  }
+}
+
+mjModel* loadFromString(const std::string& xml) {
+  // 2.2 has no mj_loadXMLString: go through a virtual file system.
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* name = "agsp_ant.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
+    throw std::runtime_error("MuJoCo VFS: cannot create the model file");
+  }
+  const int idx = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[idx], xml.data(), xml.size());
+  char error[1024] = {0};
+  mjModel* m = mj_loadXML(name, vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
+  if (!m) throw std::runtime_error(std::string("MuJoCo rejected the generated model: ") + error);
+  return m;
+}
+
+int requireId(const mjModel* m, int type, const std::string& name) {
+  const int id = mj_name2id(m, type, name.c_str());
+  if (id < 0) throw std::runtime_error("generated model lacks " + name);
+  return id;
+}
+
+bool allFinite(const double* v, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+CtrlCostMode parseCtrlCostMode(const std::string& name) {
+  if (name == "thesis") return CtrlCostMode::kThesis;
+  if (name == "sum") return CtrlCostMode::kSum;
+  if (name == "per_leg") return CtrlCostMode::kPerLeg;
+  throw std::invalid_argument("ctrl_cost_mode must be one of thesis|sum|per_leg, got '" + name + "'");
+}
+
+std::string toString(CtrlCostMode mode) {
+  switch (mode) {
+    case CtrlCostMode::kThesis: return "thesis";
+    case CtrlCostMode::kSum: return "sum";
+    case CtrlCostMode::kPerLeg: return "per_leg";
+  }
+  return "thesis";
+}
+
+AntEnv::AntEnv(const AntEnvConfig& config) : config_(config) {
+  if (config_.frame_skip < 1) throw std::invalid_argument("AntEnvConfig.frame_skip must be >= 1");
+  if (config_.max_steps < 1) throw std::invalid_argument("AntEnvConfig.max_steps must be >= 1");
+  if (!(config_.healthy_z_min < config_.healthy_z_max)) {
+    throw std::invalid_argument("AntEnvConfig.healthy_z_min must be < healthy_z_max");
+  }
+  legs_ = legLayout(config_.model);  // validates the model spec
+  if (!mju_user_warning) mju_user_warning = quietWarning;
+  model_ = loadFromString(generateMjcf(config_.model));
+  data_ = mj_makeData(model_);
+
+  const int n = numLegs();
+  torso_body_ = requireId(model_, mjOBJ_BODY, "torso");
+  for (const auto& leg : legs_) {
+    const int hip = requireId(model_, mjOBJ_JOINT, leg.hip_joint);
+    const int knee = requireId(model_, mjOBJ_JOINT, leg.knee_joint);
+    hip_qpos_.push_back(model_->jnt_qposadr[hip]);
+    knee_qpos_.push_back(model_->jnt_qposadr[knee]);
+    hip_qvel_.push_back(model_->jnt_dofadr[hip]);
+    knee_qvel_.push_back(model_->jnt_dofadr[knee]);
+    shin_body_.push_back(requireId(model_, mjOBJ_BODY, "shin_" + std::to_string(leg.index)));
+  }
+  if (model_->nu != 2 * n) throw std::runtime_error("generated model has the wrong actuator count");
+  state_.hip_angle.assign(n, 0.0);
+  state_.knee_angle.assign(n, 0.0);
+  state_.hip_velocity.assign(n, 0.0);
+  state_.knee_velocity.assign(n, 0.0);
+  state_.foot_force.assign(n, 0.0);
+  state_.contact_forces.assign(6 * model_->nbody, 0.0);
+  last_action_.assign(2 * n, 0.0);
+}
+
+AntEnv::~AntEnv() {
+  if (data_) mj_deleteData(data_);
+  if (model_) mj_deleteModel(model_);
+}
+
+double AntEnv::torsoX() const { return data_->xpos[3 * torso_body_]; }
+
+const AntState& AntEnv::reset(std::uint64_t seed) {
+  mj_resetData(model_, data_);
+  rng_.seed(seed);
+  if (config_.reset_noise) {
+    // gym Ant-v2: qpos0 + U(-s, s) on every qpos entry, then s * N(0, 1) on every qvel entry.
+    const double s = config_.reset_noise_scale;
+    std::uniform_real_distribution<double> uniform(-s, s);
+    for (int i = 0; i < model_->nq; ++i) data_->qpos[i] = model_->qpos0[i] + uniform(rng_);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    for (int i = 0; i < model_->nv; ++i) data_->qvel[i] = s * normal(rng_);
+    // MuJoCo uses the normalized quaternion anyway; normalize so the state says what it simulates.
+    mju_normalize4(data_->qpos + 3);
+  }
+  mj_forward(model_, data_);
+  mj_rnePostConstraint(model_, data_);
+  bad_warnings_ = data_->warning[mjWARN_BADQACC].number + data_->warning[mjWARN_BADQPOS].number +
+                  data_->warning[mjWARN_BADQVEL].number;
+  std::fill(last_action_.begin(), last_action_.end(), 0.0);
+  state_.step = 0;
+  done_ = false;
+  readState();
+  return state_;
+}
+
+double AntEnv::ctrlCost(const double* a) const {
+  double sq = 0.0;
+  for (int i = 0; i < actionDim(); ++i) sq += a[i] * a[i];
+  const bool per_leg = config_.ctrl_cost_mode == CtrlCostMode::kPerLeg ||
+                       (config_.ctrl_cost_mode == CtrlCostMode::kThesis && numLegs() > 4);
+  return config_.ctrl_cost_weight * sq / (per_leg ? numLegs() : 1.0);
+}
+
+StepResult AntEnv::step(const double* action, std::size_t size) {
+  if (done_) throw std::logic_error("AntEnv::step called after the episode ended; call reset()");
+  if (size != static_cast<std::size_t>(actionDim())) {
+    throw std::invalid_argument("AntEnv::step expects " + std::to_string(actionDim()) +
+                                " actions (2 per leg), got " + std::to_string(size));
+  }
+  for (std::size_t i = 0; i < size; ++i) {
+    if (!std::isfinite(action[i])) {
+      throw std::invalid_argument("AntEnv::step: action[" + std::to_string(i) +
+                                  "] is not finite; nothing was applied");
+    }
+  }
+  for (std::size_t i = 0; i < size; ++i) {
+    last_action_[i] = std::clamp(action[i], -1.0, 1.0);
+    data_->ctrl[i] = last_action_[i];
+  }
+
+  StepResult r;
+  const double x_before = torsoX();
+  for (int k = 0; k < config_.frame_skip; ++k) mj_step(model_, data_);
+  // MuJoCo >= 2.0 fills cfrc_ext only here; gym Ant-v2's contact cost needs it.
+  mj_rnePostConstraint(model_, data_);
+
+  const int bad = data_->warning[mjWARN_BADQACC].number + data_->warning[mjWARN_BADQPOS].number +
+                  data_->warning[mjWARN_BADQVEL].number;
+  // MuJoCo resets the data when it diverges, so a warning is the only trace of a non-finite state.
+  r.non_finite = bad != bad_warnings_ || !allFinite(data_->qpos, model_->nq) ||
+                 !allFinite(data_->qvel, model_->nv);
+  bad_warnings_ = bad;
+
+  r.ctrl = ctrlCost(last_action_.data());
+  r.healthy = config_.healthy_reward;
+  if (!r.non_finite) {
+    r.forward = (torsoX() - x_before) / dt();
+    double c = 0.0;
+    const double clip = config_.contact_force_clip;
+    for (int i = 0; i < 6 * model_->nbody; ++i) {
+      const double f = std::clamp(data_->cfrc_ext[i], -clip, clip);
+      c += f * f;
+    }
+    r.contact = config_.contact_cost_weight * c;
+  }
+  r.reward = r.forward + r.healthy - r.ctrl - r.contact;
+
+  state_.step += 1;
+  readState();
+  const double z = data_->qpos[2];
+  r.terminated = r.non_finite || z < config_.healthy_z_min || z > config_.healthy_z_max;
+  r.truncated = !r.terminated && state_.step >= config_.max_steps;
+  done_ = r.terminated || r.truncated;
+  return r;
+}
+
+void AntEnv::readState() {
+  state_.time = data_->time;
+  for (int k = 0; k < 3; ++k) {
+    state_.position[k] = data_->qpos[k];
+    state_.linear_velocity[k] = data_->qvel[k];
+    state_.angular_velocity[k] = data_->qvel[3 + k];
+  }
+  for (int k = 0; k < 4; ++k) state_.quaternion[k] = data_->qpos[3 + k];
+  for (int i = 0; i < numLegs(); ++i) {
+    state_.hip_angle[i] = data_->qpos[hip_qpos_[i]];
+    state_.knee_angle[i] = data_->qpos[knee_qpos_[i]];
+    state_.hip_velocity[i] = data_->qvel[hip_qvel_[i]];
+    state_.knee_velocity[i] = data_->qvel[knee_qvel_[i]];
+    // cfrc_ext rows are (torque, force); the force is the last three.
+    const double* f = data_->cfrc_ext + 6 * shin_body_[i] + 3;
+    state_.foot_force[i] = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+  }
+  std::copy(data_->cfrc_ext, data_->cfrc_ext + 6 * model_->nbody, state_.contact_forces.begin());
+}
+
+}  // namespace agsp::sim
