@@ -61,7 +61,7 @@ Rates measure(int legs, long steps, int rounds) {
 }  // namespace
 
 int runEnvBench(const Options& opt) {
-  const long steps = opt.getLong("steps", 20000);
+  const long steps = opt.getLong("steps", 10000);
   const int rounds = static_cast<int>(opt.getLong("rounds", 3));
   const Rates a4 = measure(4, steps, rounds);
   const Rates a8 = measure(8, steps, rounds);
