@@ -5,6 +5,8 @@ project(agsp_learner)
 find_package(catkin REQUIRED COMPONENTS agsp_sim agsp_leg_controller agsp_predictor)
 agsp_default_settings()  # from agsp_sim's CFG_EXTRAS
 agsp_find_mujoco()
+find_package(Torch REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -13,14 +15,20 @@ catkin_package(
 
 include_directories(include ${catkin_INCLUDE_DIRS})
 
-# ROS-free core.
-add_library(agsp_learner_core src/env_adapter.cpp)
-target_link_libraries(agsp_learner_core ${catkin_LIBRARIES})
+# ROS-free core. Only td3.cpp includes LibTorch (compiling it costs tens of seconds).
+add_library(agsp_learner_core
+  src/env_adapter.cpp src/evaluator.cpp src/replay_buffer.cpp src/td3.cpp src/train_config.cpp
+  src/trainer.cpp)
+target_link_libraries(agsp_learner_core PUBLIC ${catkin_LIBRARIES} PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
 
-add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp)
-target_link_libraries(agsp_bench agsp_learner_core mujoco::mujoco ${catkin_LIBRARIES})
+add_executable(agsp_train src/agsp_train_main.cpp)
+target_link_libraries(agsp_train agsp_learner_core)
+add_executable(agsp_eval src/agsp_eval_main.cpp)
+target_link_libraries(agsp_eval agsp_learner_core)
+add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp src/bench/bench_td3.cpp)
+target_link_libraries(agsp_bench agsp_learner_core mujoco::mujoco ${TORCH_LIBRARIES})
 
-install(TARGETS agsp_learner_core agsp_bench
+install(TARGETS agsp_learner_core agsp_train agsp_eval agsp_bench
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -28,5 +36,11 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_env_adapter test/test_env_adapter.cpp)
-  target_link_libraries(test_env_adapter GTest::gtest_main agsp_learner_core ${catkin_LIBRARIES})
+  target_link_libraries(test_env_adapter GTest::gtest_main agsp_learner_core)
+  catkin_add_gtest(test_replay_buffer test/test_replay_buffer.cpp)
+  target_link_libraries(test_replay_buffer GTest::gtest_main agsp_learner_core)
+  catkin_add_gtest(test_td3 test/test_td3.cpp)
+  target_link_libraries(test_td3 GTest::gtest_main agsp_learner_core)
+  catkin_add_gtest(test_trainer test/test_trainer.cpp)
+  target_link_libraries(test_trainer GTest::gtest_main agsp_learner_core ${TORCH_LIBRARIES})
 endif()

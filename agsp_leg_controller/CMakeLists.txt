@@ -8,16 +8,23 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 find_package(catkin REQUIRED)
+find_package(Torch REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES agsp_leg_controller_core)
+  LIBRARIES agsp_leg_controller_core agsp_policy_runtime)
 
 # ROS-free core: module view (observation layout, action mapping).
 add_library(agsp_leg_controller_core src/module_view.cpp)
 target_include_directories(agsp_leg_controller_core PUBLIC include)
 
-install(TARGETS agsp_leg_controller_core
+# ROS-free core: the exported actor's runtime (LibTorch stays inside the .cpp).
+add_library(agsp_policy_runtime src/policy_runtime.cpp)
+target_include_directories(agsp_policy_runtime PUBLIC include)
+target_link_libraries(agsp_policy_runtime PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
+
+install(TARGETS agsp_leg_controller_core agsp_policy_runtime
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

@@ -1,5 +1,7 @@
 #include "agsp_learner/env_adapter.h"
 
+#include <stdexcept>
+
 namespace agsp::learner {
 
 leg_controller::ModuleView makeModuleView(const std::vector<sim::LegInfo>& legs) {
@@ -18,6 +20,28 @@ void toRobotState(const sim::AntState& in, leg_controller::RobotState* out) {
   out->knee_angle = in.knee_angle;
   out->hip_velocity = in.hip_velocity;
   out->knee_velocity = in.knee_velocity;
+}
+
+AgentKind agentKindOf(const std::string& method) {
+  if (method == "baseline" || method == "agsp") return AgentKind::kModules;
+  if (method == "centralized") return AgentKind::kCentralized;
+  throw std::invalid_argument("method must be baseline|agsp|centralized, got '" + method + "'");
+}
+
+AgentInterface::AgentInterface(const std::vector<sim::LegInfo>& legs, AgentKind kind)
+    : kind_(kind), view_(makeModuleView(legs)) {}
+
+void AgentInterface::observe(const sim::AntState& s, const double* dv, float* obs) {
+  toRobotState(s, &state_);
+  if (kind_ == AgentKind::kModules) {
+    view_.allLegObservations(state_, dv, obs);
+  } else {
+    view_.centralizedObservation(state_, obs);
+  }
+}
+
+void AgentInterface::toEnv(const float* act, double* env_action) const {
+  view_.legActionsToEnv(act, env_action);  // centralized: the same 2N layout, leg by leg
 }
 
 }  // namespace agsp::learner

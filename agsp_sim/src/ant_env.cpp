@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstddef>
 #include <cstring>
 #include <stdexcept>
 
@@ -191,6 +192,61 @@ StepResult AntEnv::step(const double* action, std::size_t size) {
   r.truncated = !r.terminated && state_.step >= config_.max_steps;
   done_ = r.terminated || r.truncated;
   return r;
+}
+
+namespace {
+constexpr std::uint32_t kSnapshotMagic = 0x41475331;  // "AGS1"
+// mjData's fixed-size info header (sizes, warnings, time, ...) ends where its pointers begin.
+constexpr std::size_t kInfoBytes = offsetof(mjData, buffer);
+
+template <typename T>
+void put(std::vector<char>* out, const T& v) {
+  const char* p = reinterpret_cast<const char*>(&v);
+  out->insert(out->end(), p, p + sizeof(T));
+}
+}  // namespace
+
+std::vector<char> AntEnv::snapshot() const {
+  std::vector<char> out;
+  out.reserve(64 + kInfoBytes + data_->nbuffer + 8 * last_action_.size());
+  put(&out, kSnapshotMagic);
+  put(&out, static_cast<std::int32_t>(numLegs()));
+  put(&out, static_cast<std::int32_t>(data_->nbuffer));
+  put(&out, static_cast<std::int32_t>(state_.step));
+  put(&out, static_cast<std::int32_t>(done_ ? 1 : 0));
+  put(&out, static_cast<std::int32_t>(bad_warnings_));
+  const char* info = reinterpret_cast<const char*>(data_);
+  out.insert(out.end(), info, info + kInfoBytes);
+  const char* buf = static_cast<const char*>(data_->buffer);
+  out.insert(out.end(), buf, buf + data_->nbuffer);
+  for (double a : last_action_) put(&out, a);
+  return out;
+}
+
+void AntEnv::restore(const std::vector<char>& snap) {
+  const std::size_t want = 6 * 4 + kInfoBytes + data_->nbuffer + 8 * last_action_.size();
+  std::int32_t head[6];
+  if (snap.size() != want) throw std::invalid_argument("AntEnv::restore: snapshot has the wrong size");
+  std::memcpy(head, snap.data(), sizeof(head));
+  if (static_cast<std::uint32_t>(head[0]) != kSnapshotMagic || head[1] != numLegs() ||
+      head[2] != data_->nbuffer) {
+    throw std::invalid_argument("AntEnv::restore: snapshot of another model");
+  }
+  const char* p = snap.data() + sizeof(head);
+  // Keep this mjData's own buffer pointers: copy only the plain header fields and the buffer.
+  void* buffer = data_->buffer;
+  mjtNum* stack = data_->stack;
+  std::memcpy(reinterpret_cast<char*>(data_), p, kInfoBytes);
+  data_->buffer = buffer;
+  data_->stack = stack;
+  p += kInfoBytes;
+  std::memcpy(data_->buffer, p, data_->nbuffer);
+  p += data_->nbuffer;
+  std::memcpy(last_action_.data(), p, 8 * last_action_.size());
+  state_.step = head[3];
+  done_ = head[4] != 0;
+  bad_warnings_ = head[5];
+  readState();
 }
 
 void AntEnv::readState() {

@@ -209,3 +209,26 @@ TEST(AntEnv, StateExposesJointsInLegOrder) {
   }
   EXPECT_EQ(s.contact_forces.size(), static_cast<std::size_t>(6 * m->nbody));
 }
+
+TEST(AntEnv, SnapshotRestoresTheExactTrajectory) {
+  AntEnv a(config(4)), b(config(4));
+  a.reset(8);
+  std::mt19937_64 rng(4);
+  for (int k = 0; k < 30; ++k) a.step(randomActions(rng, 8));
+  const auto snap = a.snapshot();
+  b.reset(99);
+  b.restore(snap);
+  EXPECT_EQ(b.state().step, 30);
+  std::mt19937_64 ra(5), rb(5);
+  for (int k = 0; k < 50 && !a.done(); ++k) {
+    const auto x = a.step(randomActions(ra, 8));
+    const auto y = b.step(randomActions(rb, 8));
+    ASSERT_EQ(x.reward, y.reward) << k;
+    ASSERT_EQ(x.forward, y.forward) << k;
+  }
+  AntEnv eight(config(8));
+  EXPECT_THROW(eight.restore(snap), std::invalid_argument);
+  auto cut = snap;
+  cut.pop_back();
+  EXPECT_THROW(b.restore(cut), std::invalid_argument);
+}

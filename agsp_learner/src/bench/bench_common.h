@@ -20,5 +20,6 @@ class Options {
 };
 
 int runEnvBench(const Options& opt);
+int runTd3Bench(const Options& opt);
 
 }  // namespace agsp::learner::bench

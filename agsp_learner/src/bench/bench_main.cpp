@@ -1,5 +1,6 @@
 // agsp_bench: the suite's benchmarks, one JSON object per run on stdout.
 //   agsp_bench env [--steps K] [--rounds R] [--json]
+//   agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--updates U] [--json]
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -57,7 +58,9 @@ std::string Options::getString(const std::string& key, const std::string& fallba
 }  // namespace agsp::learner::bench
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: agsp_bench env [--steps K] [--rounds R] [--json]";
+  const char* usage =
+      "usage: agsp_bench env [--steps K] [--rounds R] [--json]\n"
+      "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--updates U] [--json]";
   if (argc < 2) {
     std::cerr << usage << "\n";
     return 2;
@@ -66,6 +69,7 @@ int main(int argc, char** argv) {
   try {
     agsp::learner::bench::Options opt(argc, argv, 2);
     if (cmd == "env") return agsp::learner::bench::runEnvBench(opt);
+    if (cmd == "td3") return agsp::learner::bench::runTd3Bench(opt);
     std::cerr << "agsp_bench: unknown benchmark '" << cmd << "'\n" << usage << "\n";
     return 2;
   } catch (const std::exception& e) {

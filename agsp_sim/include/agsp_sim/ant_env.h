@@ -112,6 +112,13 @@ class AntEnv {
   /// \brief Torso x of the frame origin (mjData.xpos) that the forward reward differentiates.
   double torsoX() const;
 
+  /// \brief Exact snapshot of the simulation (MuJoCo data and episode counters), so a
+  /// checkpointed training resumes mid-episode with bit-identical results.
+  std::vector<char> snapshot() const;
+  /// \brief Restores a snapshot of an env with the same config; throws std::invalid_argument
+  /// on a snapshot of another model or a truncated one.
+  void restore(const std::vector<char>& snapshot);
+
   const mjModel_* model() const { return model_; }
   mjData_* data() { return data_; }
 

@@ -1,0 +1,30 @@
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+#include "agsp_learner/env_adapter.h"
+#include "agsp_sim/ant_env.h"
+
+namespace agsp::learner {
+
+/// \brief Deterministic policy: obs (rows x obs_dim) -> actions (rows x act_dim).
+using ActFn = std::function<void(const float* obs, int rows, float* out)>;
+
+/// \brief Outcome of evaluation episodes; means are over episodes.
+struct EvalResult {
+  int episodes = 0;
+  double mean_return = 0, std_return = 0, min_return = 0, max_return = 0;
+  double failure_rate = 0;           ///< terminated early or return < success_threshold
+  double early_termination_rate = 0; ///< terminated before the step limit
+  double mean_forward_velocity = 0;  ///< mean torso dx/dt per step [m/s]
+  double mean_forward = 0, mean_healthy = 0, mean_ctrl = 0, mean_contact = 0;  ///< per-episode sums
+  double mean_length = 0;
+};
+
+/// \brief Runs `episodes` episodes from randomized starts (seeds seed, seed+1, ...) without
+/// exploration noise. The predicted-dV slots of module observations stay zero.
+EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act, int episodes,
+                    std::uint64_t seed, double success_threshold = 1500.0);
+
+}  // namespace agsp::learner

@@ -1,0 +1,51 @@
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <random>
+#include <vector>
+
+namespace agsp::learner {
+
+/// \brief Preallocated ring buffer of transitions (o, a, r, o', terminal), float32.
+///
+/// A-CTDE pools every module's transition of every step here: addRows() takes the N per-leg
+/// rows of one env step at once. Sampling is uniform over the stored rows, with replacement.
+class ReplayBuffer {
+ public:
+  /// \brief Allocates capacity rows up front; throws std::invalid_argument on non-positive sizes.
+  ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim);
+
+  /// \brief Adds `rows` transitions; obs/next_obs are rows x obs_dim, act rows x act_dim.
+  /// All rows share the step's reward and terminal flag (the shared A-CTDE reward).
+  void addRows(int rows, const float* obs, const float* act, float reward, const float* next_obs,
+               bool terminal);
+
+  /// \brief Writes `batch` uniformly drawn rows into the preallocated output arrays.
+  void sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward, float* next_obs,
+              float* not_done) const;
+
+  std::int64_t size() const { return size_; }
+  std::int64_t capacity() const { return capacity_; }
+  std::int64_t next() const { return next_; }  ///< slot the next row goes to
+  int obsDim() const { return obs_dim_; }
+  int actDim() const { return act_dim_; }
+  /// \brief Row i (0 <= i < size) for tests and inspection.
+  const float* obsRow(std::int64_t i) const { return &obs_[i * obs_dim_]; }
+  const float* actRow(std::int64_t i) const { return &act_[i * act_dim_]; }
+  float reward(std::int64_t i) const { return reward_[i]; }
+  float notDone(std::int64_t i) const { return not_done_[i]; }
+
+  /// \brief Binary dump of the stored rows (only size() rows are written).
+  void save(std::ostream& out) const;
+  /// \brief Loads a dump of a buffer with the same dimensions; throws std::runtime_error otherwise.
+  void load(std::istream& in);
+
+ private:
+  std::int64_t capacity_;
+  int obs_dim_, act_dim_;
+  std::vector<float> obs_, act_, reward_, next_obs_, not_done_;
+  std::int64_t size_ = 0, next_ = 0;
+};
+
+}  // namespace agsp::learner

@@ -1,0 +1,98 @@
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace agsp::learner {
+
+class ReplayBuffer;
+
+/// \brief One intra-op thread for LibTorch: fastest for these network sizes (docs/benchmarks.md).
+void useSingleThread();
+
+/// \brief TD3 hyper-parameters (Fujimoto et al. 2018; the thesis's learning rates and batch).
+struct Td3Config {
+  int obs_dim = 30;
+  int act_dim = 2;
+  std::vector<int> hidden{256, 256};
+  double actor_lr = 1e-3;
+  double critic_lr = 2e-3;
+  int batch = 200;
+  double gamma = 0.99;
+  double tau = 0.005;
+  double policy_noise = 0.2;  ///< target policy smoothing noise std
+  double noise_clip = 0.5;
+  int policy_delay = 2;       ///< actor and target updates every policy_delay critic updates
+  std::uint64_t seed = 0;     ///< network initialization
+};
+
+/// \brief Losses of one update.
+struct Td3Losses {
+  double critic = 0.0;
+  double actor = 0.0;           ///< last actor loss (-Q1), valid when actor_updated
+  bool actor_updated = false;
+};
+
+/// \brief TD3 with a fused twin critic, all on flat parameter buffers (LibTorch inside, not in
+/// this header). Actor: obs -> hidden (ReLU) ... -> act (tanh). Critics: (obs, act) -> 1.
+///
+/// Speed: both critics run as one batched network; each network's parameters, gradients and
+/// Adam moments live in one flat buffer, so Adam and the soft update are a handful of vector
+/// ops; the actor step computes no critic weight gradients; batches are sampled into
+/// preallocated tensors. Single-threaded use only.
+class Td3 {
+ public:
+  explicit Td3(const Td3Config& config);
+  ~Td3();
+  Td3(const Td3&) = delete;
+  Td3& operator=(const Td3&) = delete;
+
+  const Td3Config& config() const;
+  /// \brief Deterministic actions for `rows` observations (rows x obs_dim -> rows x act_dim).
+  void act(const float* obs, int rows, float* out) const;
+  /// \brief Samples a batch from the buffer and performs one TD3 update.
+  Td3Losses update(const ReplayBuffer& buffer, std::mt19937_64& rng);
+  /// \brief One TD3 update on a given batch (noise: batch x act_dim standard normals for the
+  /// target policy smoothing, or null for none).
+  Td3Losses updateOnBatch(const float* obs, const float* act, const float* reward,
+                          const float* next_obs, const float* not_done, const float* noise);
+  /// \brief The TD3 target y = r + gamma * not_done * min(Q1', Q2')(s', clip(pi'(s') + eps)).
+  std::vector<float> targetQ(const float* reward, const float* next_obs, const float* not_done,
+                             const float* noise, int rows) const;
+  /// \brief Both critics' values (rows x 2) for given observations and actions.
+  std::vector<float> criticValues(const float* obs, const float* act, int rows) const;
+
+  /// \brief Parameter sets as flat float vectors (layout documented in td3.cpp).
+  enum class Net { kActor, kCritic, kActorTarget, kCriticTarget };
+  std::vector<float> parameters(Net net) const;
+  /// \brief Overwrites one parameter set; throws std::invalid_argument on a size mismatch.
+  void setParameters(Net net, const std::vector<float>& values);
+  std::int64_t criticUpdates() const;
+  std::int64_t actorUpdates() const;
+
+  /// \brief Full learning state (networks, targets, Adam moments, counters), binary.
+  void save(std::ostream& out) const;
+  /// \brief Loads a state saved by a Td3 of the same config; throws std::runtime_error otherwise.
+  void load(std::istream& in);
+  /// \brief Writes the actor as a LibTorch archive (layers.K.weight [out, in], layers.K.bias)
+  /// that agsp_leg_controller::PolicyRuntime loads.
+  void exportActor(const std::string& path) const;
+
+  /// \brief One matrix product shape of an update, (m x k) * (k x n), and how often it runs per
+  /// update on average over the policy delay (agsp_bench counts FLOPs and times sgemm on these).
+  struct MatmulShape {
+    std::int64_t m, k, n;
+    double count;
+  };
+  static std::vector<MatmulShape> matmulShapes(const Td3Config& c);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace agsp::learner

@@ -1,0 +1,50 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace agsp::learner {
+
+/// \brief Everything a training run depends on; written resolved to <run>/config.yaml.
+struct TrainConfig {
+  // Run
+  int legs = 4;
+  std::string method = "baseline";  ///< baseline | agsp | centralized
+  long steps = 300000;              ///< env steps in total
+  std::uint64_t seed = 0;
+  // Env
+  std::string ctrl_cost_mode = "thesis";  ///< thesis | sum | per_leg
+  int max_episode_steps = 1000;
+  // TD3 (thesis / Fujimoto et al. 2018)
+  std::vector<int> hidden{256, 256};
+  double actor_lr = 1e-3;
+  double critic_lr = 2e-3;
+  int batch = 200;
+  double gamma = 0.99;
+  double tau = 0.005;
+  double policy_noise = 0.2;
+  double noise_clip = 0.5;
+  int policy_delay = 2;
+  double exploration_noise = 0.1;
+  long warmup_steps = 10000;        ///< uniform random actions, no updates
+  int updates_per_step = 1;
+  long replay_capacity = 1000000;   ///< transitions (N per env step with A-CTDE)
+  // Schedule
+  long eval_interval = 10000;       ///< env steps between deterministic evaluations
+  int eval_episodes = 5;
+  long checkpoint_interval = 50000; ///< env steps between checkpoints (and at the end)
+  double success_threshold = 1500.0;
+};
+
+/// \brief Throws std::invalid_argument naming the field and the expected form.
+void validate(const TrainConfig& c);
+
+/// \brief Overrides fields from a YAML file; unknown keys and malformed values are errors
+/// that name the key and the expected form.
+void applyYamlFile(const std::string& path, TrainConfig* c);
+
+/// \brief The resolved config as YAML (what <run>/config.yaml holds).
+std::string toYaml(const TrainConfig& c);
+
+}  // namespace agsp::learner

@@ -1,0 +1,62 @@
+#include "agsp_learner/evaluator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace agsp::learner {
+
+EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act, int episodes,
+                    std::uint64_t seed, double success_threshold) {
+  sim::AntEnv env(env_config);
+  AgentInterface agent(env.legs(), kind);
+  std::vector<float> obs(agent.rows() * agent.obsDim()), a(agent.rows() * agent.actDim());
+  std::vector<double> env_action(env.actionDim());
+  std::vector<double> returns;
+  EvalResult r;
+  long total_steps = 0;
+  double total_forward = 0;
+  int failures = 0, early = 0;
+  for (int e = 0; e < episodes; ++e) {
+    const auto& s = env.reset(seed + static_cast<std::uint64_t>(e));
+    double ret = 0;
+    bool terminated = false;
+    while (!env.done()) {
+      agent.observe(s, nullptr, obs.data());
+      act(obs.data(), agent.rows(), a.data());
+      agent.toEnv(a.data(), env_action.data());
+      const auto step = env.step(env_action);
+      ret += step.reward;
+      r.mean_forward += step.forward;
+      r.mean_healthy += step.healthy;
+      r.mean_ctrl += step.ctrl;
+      r.mean_contact += step.contact;
+      total_forward += step.forward;
+      terminated = step.terminated;
+    }
+    total_steps += env.state().step;
+    returns.push_back(ret);
+    early += terminated ? 1 : 0;
+    failures += (terminated || ret < success_threshold) ? 1 : 0;
+  }
+  r.episodes = episodes;
+  if (episodes == 0) return r;
+  double sum = 0, sq = 0;
+  for (double x : returns) sum += x;
+  r.mean_return = sum / episodes;
+  for (double x : returns) sq += (x - r.mean_return) * (x - r.mean_return);
+  r.std_return = std::sqrt(sq / episodes);
+  r.min_return = *std::min_element(returns.begin(), returns.end());
+  r.max_return = *std::max_element(returns.begin(), returns.end());
+  r.failure_rate = static_cast<double>(failures) / episodes;
+  r.early_termination_rate = static_cast<double>(early) / episodes;
+  r.mean_forward_velocity = total_steps ? total_forward / total_steps : 0.0;
+  r.mean_forward /= episodes;
+  r.mean_healthy /= episodes;
+  r.mean_ctrl /= episodes;
+  r.mean_contact /= episodes;
+  r.mean_length = static_cast<double>(total_steps) / episodes;
+  return r;
+}
+
+}  // namespace agsp::learner

@@ -1,0 +1,95 @@
+#include "agsp_learner/replay_buffer.h"
+
+#include <algorithm>
+#include <cstring>
+#include <istream>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+
+namespace agsp::learner {
+
+ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim)
+    : capacity_(capacity), obs_dim_(obs_dim), act_dim_(act_dim) {
+  if (capacity <= 0 || obs_dim <= 0 || act_dim <= 0) {
+    throw std::invalid_argument("ReplayBuffer: capacity, obs_dim and act_dim must be positive");
+  }
+  obs_.assign(capacity * obs_dim, 0.0f);
+  next_obs_.assign(capacity * obs_dim, 0.0f);
+  act_.assign(capacity * act_dim, 0.0f);
+  reward_.assign(capacity, 0.0f);
+  not_done_.assign(capacity, 0.0f);
+}
+
+void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float reward,
+                           const float* next_obs, bool terminal) {
+  for (int r = 0; r < rows; ++r) {
+    const std::int64_t i = next_;
+    std::memcpy(&obs_[i * obs_dim_], obs + static_cast<std::size_t>(r) * obs_dim_, obs_dim_ * sizeof(float));
+    std::memcpy(&next_obs_[i * obs_dim_], next_obs + static_cast<std::size_t>(r) * obs_dim_,
+                obs_dim_ * sizeof(float));
+    std::memcpy(&act_[i * act_dim_], act + static_cast<std::size_t>(r) * act_dim_, act_dim_ * sizeof(float));
+    reward_[i] = reward;
+    not_done_[i] = terminal ? 0.0f : 1.0f;
+    next_ = (next_ + 1) % capacity_;
+    size_ = std::min(size_ + 1, capacity_);
+  }
+}
+
+void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward,
+                          float* next_obs, float* not_done) const {
+  if (size_ == 0) throw std::logic_error("ReplayBuffer::sample on an empty buffer");
+  std::uniform_int_distribution<std::int64_t> pick(0, size_ - 1);
+  for (int b = 0; b < batch; ++b) {
+    const std::int64_t i = pick(rng);
+    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_], obs_dim_ * sizeof(float));
+    std::memcpy(next_obs + static_cast<std::size_t>(b) * obs_dim_, &next_obs_[i * obs_dim_],
+                obs_dim_ * sizeof(float));
+    std::memcpy(act + static_cast<std::size_t>(b) * act_dim_, &act_[i * act_dim_], act_dim_ * sizeof(float));
+    reward[b] = reward_[i];
+    not_done[b] = not_done_[i];
+  }
+}
+
+namespace {
+constexpr std::uint32_t kMagic = 0x41475252;  // "AGRR"
+
+void writeFloats(std::ostream& out, const std::vector<float>& v, std::int64_t count) {
+  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(count * sizeof(float)));
+}
+
+void readFloats(std::istream& in, std::vector<float>& v, std::int64_t count) {
+  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(count * sizeof(float)));
+}
+}  // namespace
+
+void ReplayBuffer::save(std::ostream& out) const {
+  const std::int64_t head[5] = {kMagic, capacity_, obs_dim_, act_dim_, size_};
+  out.write(reinterpret_cast<const char*>(head), sizeof(head));
+  out.write(reinterpret_cast<const char*>(&next_), sizeof(next_));
+  writeFloats(out, obs_, size_ * obs_dim_);
+  writeFloats(out, next_obs_, size_ * obs_dim_);
+  writeFloats(out, act_, size_ * act_dim_);
+  writeFloats(out, reward_, size_);
+  writeFloats(out, not_done_, size_);
+}
+
+void ReplayBuffer::load(std::istream& in) {
+  std::int64_t head[5];
+  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  if (!in || head[0] != kMagic) throw std::runtime_error("replay buffer data is corrupt (bad header)");
+  if (head[1] != capacity_ || head[2] != obs_dim_ || head[3] != act_dim_ || head[4] < 0 || head[4] > capacity_) {
+    throw std::runtime_error("replay buffer data has other dimensions (capacity " + std::to_string(head[1]) +
+                             ", obs " + std::to_string(head[2]) + ", act " + std::to_string(head[3]) + ")");
+  }
+  size_ = head[4];
+  in.read(reinterpret_cast<char*>(&next_), sizeof(next_));
+  readFloats(in, obs_, size_ * obs_dim_);
+  readFloats(in, next_obs_, size_ * obs_dim_);
+  readFloats(in, act_, size_ * act_dim_);
+  readFloats(in, reward_, size_);
+  readFloats(in, not_done_, size_);
+  if (!in) throw std::runtime_error("replay buffer data is truncated");
+}
+
+}  // namespace agsp::learner

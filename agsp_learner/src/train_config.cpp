@@ -1,0 +1,127 @@
+#include "agsp_learner/train_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <functional>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace agsp::learner {
+namespace {
+
+template <typename T>
+void need(bool ok, const char* field, const T& value, const char* expected) {
+  if (!ok) {
+    std::ostringstream s;
+    s << "config field '" << field << "' must be " << expected << ", got " << value;
+    throw std::invalid_argument(s.str());
+  }
+}
+
+// One table of fields serves reading and writing, so both always agree.
+struct FieldTable {
+  std::map<std::string, std::function<void(const YAML::Node&)>> read;
+  std::vector<std::pair<std::string, std::function<void(YAML::Emitter&)>>> write;
+
+  template <typename T>
+  void add(const std::string& key, T* field, const char* expected) {
+    read[key] = [key, field, expected](const YAML::Node& n) {
+      try {
+        *field = n.as<T>();
+      } catch (const YAML::Exception&) {
+        throw std::invalid_argument("config field '" + key + "' is malformed: expected " + expected);
+      }
+    };
+    write.emplace_back(key, [key, field](YAML::Emitter& e) { e << YAML::Key << key << YAML::Value << *field; });
+  }
+};
+
+FieldTable table(TrainConfig* c) {
+  FieldTable t;
+  t.add("legs", &c->legs, "an even integer >= 4");
+  t.add("method", &c->method, "baseline|agsp|centralized");
+  t.add("steps", &c->steps, "a positive integer");
+  t.add("seed", &c->seed, "a non-negative integer");
+  t.add("ctrl_cost_mode", &c->ctrl_cost_mode, "thesis|sum|per_leg");
+  t.add("max_episode_steps", &c->max_episode_steps, "a positive integer");
+  t.add("hidden", &c->hidden, "a list of positive layer sizes, e.g. [256, 256]");
+  t.add("actor_lr", &c->actor_lr, "a positive number");
+  t.add("critic_lr", &c->critic_lr, "a positive number");
+  t.add("batch", &c->batch, "a positive integer");
+  t.add("gamma", &c->gamma, "a number in (0, 1]");
+  t.add("tau", &c->tau, "a number in (0, 1]");
+  t.add("policy_noise", &c->policy_noise, "a non-negative number");
+  t.add("noise_clip", &c->noise_clip, "a non-negative number");
+  t.add("policy_delay", &c->policy_delay, "a positive integer");
+  t.add("exploration_noise", &c->exploration_noise, "a non-negative number");
+  t.add("warmup_steps", &c->warmup_steps, "a non-negative integer");
+  t.add("updates_per_step", &c->updates_per_step, "a non-negative integer");
+  t.add("replay_capacity", &c->replay_capacity, "a positive integer");
+  t.add("eval_interval", &c->eval_interval, "a positive integer");
+  t.add("eval_episodes", &c->eval_episodes, "a non-negative integer");
+  t.add("checkpoint_interval", &c->checkpoint_interval, "a positive integer");
+  t.add("success_threshold", &c->success_threshold, "a number");
+  return t;
+}
+
+}  // namespace
+
+void validate(const TrainConfig& c) {
+  need(c.legs >= 4 && c.legs % 2 == 0, "legs", c.legs, "an even integer >= 4");
+  need(c.method == "baseline" || c.method == "agsp" || c.method == "centralized", "method", c.method,
+       "baseline|agsp|centralized");
+  need(c.steps > 0, "steps", c.steps, "a positive integer");
+  need(c.ctrl_cost_mode == "thesis" || c.ctrl_cost_mode == "sum" || c.ctrl_cost_mode == "per_leg",
+       "ctrl_cost_mode", c.ctrl_cost_mode, "thesis|sum|per_leg");
+  need(c.max_episode_steps > 0, "max_episode_steps", c.max_episode_steps, "a positive integer");
+  need(!c.hidden.empty(), "hidden", "[]", "a non-empty list of layer sizes");
+  for (int h : c.hidden) need(h > 0, "hidden", h, "a list of positive layer sizes");
+  need(c.actor_lr > 0, "actor_lr", c.actor_lr, "a positive number");
+  need(c.critic_lr > 0, "critic_lr", c.critic_lr, "a positive number");
+  need(c.batch > 0, "batch", c.batch, "a positive integer");
+  need(c.gamma > 0 && c.gamma <= 1, "gamma", c.gamma, "a number in (0, 1]");
+  need(c.tau > 0 && c.tau <= 1, "tau", c.tau, "a number in (0, 1]");
+  need(c.policy_noise >= 0, "policy_noise", c.policy_noise, "a non-negative number");
+  need(c.noise_clip >= 0, "noise_clip", c.noise_clip, "a non-negative number");
+  need(c.policy_delay > 0, "policy_delay", c.policy_delay, "a positive integer");
+  need(c.exploration_noise >= 0, "exploration_noise", c.exploration_noise, "a non-negative number");
+  need(c.warmup_steps >= 0, "warmup_steps", c.warmup_steps, "a non-negative integer");
+  need(c.updates_per_step >= 0, "updates_per_step", c.updates_per_step, "a non-negative integer");
+  need(c.replay_capacity > 0, "replay_capacity", c.replay_capacity, "a positive integer");
+  need(c.eval_interval > 0, "eval_interval", c.eval_interval, "a positive integer");
+  need(c.eval_episodes >= 0, "eval_episodes", c.eval_episodes, "a non-negative integer");
+  need(c.checkpoint_interval > 0, "checkpoint_interval", c.checkpoint_interval, "a positive integer");
+}
+
+void applyYamlFile(const std::string& path, TrainConfig* c) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw std::invalid_argument("config file '" + path + "' does not exist or is unreadable");
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument("config file '" + path + "' is not valid YAML: " + e.what());
+  }
+  if (root.IsNull()) return;
+  if (!root.IsMap()) throw std::invalid_argument("config file '" + path + "' must be a YAML mapping of key: value");
+  auto t = table(c);
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    auto it = t.read.find(key);
+    if (it == t.read.end()) throw std::invalid_argument("config file '" + path + "': unknown key '" + key + "'");
+    it->second(kv.second);
+  }
+}
+
+std::string toYaml(const TrainConfig& c) {
+  TrainConfig copy = c;
+  auto t = table(&copy);
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  for (auto& [key, w] : t.write) w(e);
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace agsp::learner

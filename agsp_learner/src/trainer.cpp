@@ -1,0 +1,384 @@
+#include "agsp_learner/trainer.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <ostream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "agsp_learner/env_adapter.h"
+#include "agsp_learner/evaluator.h"
+#include "agsp_learner/replay_buffer.h"
+#include "agsp_learner/td3.h"
+
+namespace agsp::learner {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
+constexpr std::uint32_t kCheckpointVersion = 1;
+const char* kMetricsHeader = "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_s\n";
+const char* kEvalHeader =
+    "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
+    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,wall_s\n";
+
+sim::AntEnvConfig envConfig(const TrainConfig& c) {
+  sim::AntEnvConfig e;
+  e.model.legs = c.legs;
+  e.max_steps = c.max_episode_steps;
+  e.ctrl_cost_mode = sim::parseCtrlCostMode(c.ctrl_cost_mode);
+  return e;
+}
+
+std::uint64_t episodeSeed(std::uint64_t seed, long episode) { return seed * 1000003ULL + static_cast<std::uint64_t>(episode); }
+std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000ULL; }
+
+template <typename T>
+void putPod(std::ostream& o, const T& v) {
+  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <typename T>
+void getPod(std::istream& i, T& v) {
+  i.read(reinterpret_cast<char*>(&v), sizeof(T));
+}
+void putString(std::ostream& o, const std::string& s) {
+  putPod(o, static_cast<std::uint64_t>(s.size()));
+  o.write(s.data(), static_cast<std::streamsize>(s.size()));
+}
+std::string getString(std::istream& i) {
+  std::uint64_t n = 0;
+  getPod(i, n);
+  if (!i || n > (1ULL << 34)) throw std::runtime_error("checkpoint is corrupt (bad string length)");
+  std::string s(n, '\0');
+  i.read(s.data(), static_cast<std::streamsize>(n));
+  return s;
+}
+
+void fsyncFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+// Writes a small text file atomically.
+void writeAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+  }
+  fs::rename(tmp, path);
+}
+
+std::string jsonList(const std::vector<double>& v) {
+  std::ostringstream s;
+  s << std::setprecision(10) << "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
+  s << "]";
+  return s.str();
+}
+
+}  // namespace
+
+struct Trainer::State {
+  sim::AntEnvConfig env_config;
+  sim::AntEnv env;
+  AgentInterface agent;
+  Td3 td3;
+  ReplayBuffer replay;
+  std::mt19937_64 rng;
+  std::vector<float> obs, next_obs, act;
+  std::vector<double> env_action;
+  // Progress
+  long env_steps = 0, episode = 0;
+  bool running = false;
+  double ep_return = 0, ep_forward = 0, ep_healthy = 0, ep_ctrl = 0, ep_contact = 0;
+  long ep_updates = 0;
+  double ep_wall_start = 0;
+  double wall_before = 0;  // wall time of earlier sittings
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  long steps_at_start = 0;
+
+  State(const TrainConfig& c, const sim::AntEnvConfig& ec, AgentKind kind)
+      : env_config(ec),
+        env(ec),
+        agent(env.legs(), kind),
+        td3(td3Config(c, agent)),
+        replay(c.replay_capacity, agent.obsDim(), agent.actDim()),
+        rng(c.seed),
+        obs(agent.rows() * agent.obsDim()),
+        next_obs(obs.size()),
+        act(agent.rows() * agent.actDim()),
+        env_action(env.actionDim()) {}
+
+  static Td3Config td3Config(const TrainConfig& c, const AgentInterface& a) {
+    Td3Config t;
+    t.obs_dim = a.obsDim();
+    t.act_dim = a.actDim();
+    t.hidden = c.hidden;
+    t.actor_lr = c.actor_lr;
+    t.critic_lr = c.critic_lr;
+    t.batch = c.batch;
+    t.gamma = c.gamma;
+    t.tau = c.tau;
+    t.policy_noise = c.policy_noise;
+    t.noise_clip = c.noise_clip;
+    t.policy_delay = c.policy_delay;
+    t.seed = c.seed;
+    return t;
+  }
+
+  double wall() const {
+    return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+};
+
+TrainConfig loadRunConfig(const std::string& run_dir) {
+  TrainConfig c;
+  applyYamlFile(run_dir + "/config.yaml", &c);
+  return c;
+}
+
+Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool resume, std::ostream* log)
+    : config_(config), dir_(run_dir), log_(log) {
+  validate(config_);
+  if (config_.method == "agsp") {
+    throw std::invalid_argument(
+        "method 'agsp' needs the AGSP predictor, which this build does not have yet; use baseline or centralized");
+  }
+  const std::string ckpt = dir_ + "/checkpoint.bin";
+  if (!resume && (fs::exists(ckpt) || fs::exists(dir_ + "/metrics.csv"))) {
+    throw std::runtime_error("run directory '" + dir_ + "' already holds a run; pass --resume or choose another --out");
+  }
+  fs::create_directories(dir_);
+  s_ = std::make_unique<State>(config_, envConfig(config_), agentKindOf(config_.method));
+  if (resume && fs::exists(ckpt)) {
+    loadCheckpoint(ckpt);
+  } else {
+    if (resume && log_) *log_ << "[agsp_train] no checkpoint in " << dir_ << ": starting a new run\n";
+    std::ofstream(dir_ + "/metrics.csv", std::ios::trunc) << kMetricsHeader;
+    std::ofstream(dir_ + "/eval.csv", std::ios::trunc) << kEvalHeader;
+  }
+  writeAtomically(dir_ + "/config.yaml", toYaml(config_));
+}
+
+Trainer::~Trainer() = default;
+
+long Trainer::envSteps() const { return s_->env_steps; }
+const Td3& Trainer::td3() const { return s_->td3; }
+
+void Trainer::run() {
+  State& s = *s_;
+  const TrainConfig& c = config_;
+  s.t0 = std::chrono::steady_clock::now();
+  s.steps_at_start = s.env_steps;
+  const long stop_at = stop_after_ >= 0 ? s.env_steps + stop_after_ : c.steps;
+  std::ofstream metrics(dir_ + "/metrics.csv", std::ios::app);
+  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  const int rows = s.agent.rows();
+
+  while (s.env_steps < c.steps && s.env_steps < stop_at) {
+    if (!s.running) {
+      s.env.reset(episodeSeed(c.seed, s.episode));
+      s.agent.observe(s.env.state(), nullptr, s.obs.data());
+      s.running = true;
+      s.ep_return = s.ep_forward = s.ep_healthy = s.ep_ctrl = s.ep_contact = 0;
+      s.ep_updates = 0;
+      s.ep_wall_start = s.wall();
+    }
+    if (s.env_steps < c.warmup_steps) {
+      for (auto& a : s.act) a = uniform(s.rng);
+    } else {
+      s.td3.act(s.obs.data(), rows, s.act.data());
+      for (auto& a : s.act) a = std::clamp(a + static_cast<float>(c.exploration_noise) * normal(s.rng), -1.0f, 1.0f);
+    }
+    s.agent.toEnv(s.act.data(), s.env_action.data());
+    const sim::StepResult r = s.env.step(s.env_action);
+    s.agent.observe(s.env.state(), nullptr, s.next_obs.data());
+    // Truncation bootstraps, termination does not.
+    s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward), s.next_obs.data(), r.terminated);
+    s.obs.swap(s.next_obs);
+    ++s.env_steps;
+    if (s.env_steps > c.warmup_steps) {
+      for (int u = 0; u < c.updates_per_step; ++u) s.td3.update(s.replay, s.rng);
+      s.ep_updates += c.updates_per_step;
+    }
+    s.ep_return += r.reward;
+    s.ep_forward += r.forward;
+    s.ep_healthy += r.healthy;
+    s.ep_ctrl += r.ctrl;
+    s.ep_contact += r.contact;
+
+    if (s.env.done()) {
+      const double wall = s.wall();
+      const double ep_wall = wall - s.ep_wall_start;
+      char row[512];
+      std::snprintf(row, sizeof(row), "%ld,%ld,%.6f,%d,%.6f,%.6f,%.6f,%.6f,%d,%.3f,%.1f\n", s.episode, s.env_steps,
+                    s.ep_return, s.env.state().step, s.ep_forward, s.ep_healthy, s.ep_ctrl, s.ep_contact,
+                    r.terminated ? 1 : 0, wall, ep_wall > 0 ? s.ep_updates / ep_wall : 0.0);
+      metrics << row;
+      metrics.flush();
+      if (log_) {
+        const double rate = (s.env_steps - s.steps_at_start) / std::max(1e-9, wall - s.wall_before);
+        const double eta = (c.steps - s.env_steps) / std::max(1e-9, rate);
+        char line[256];
+        std::snprintf(line, sizeof(line),
+                      "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d%s  %6.0f steps/s  ETA %5.1f min\n",
+                      s.episode, s.env_steps, c.steps, s.ep_return, s.env.state().step, r.terminated ? " (fell)" : "",
+                      rate, eta / 60.0);
+        *log_ << line << std::flush;
+      }
+      ++s.episode;
+      s.running = false;
+    }
+    if (s.env_steps % c.eval_interval == 0 || s.env_steps == c.steps) evaluateAndExport();
+    if (s.env_steps % c.checkpoint_interval == 0 || s.env_steps == c.steps || s.env_steps == stop_at) checkpoint();
+  }
+}
+
+void Trainer::evaluateAndExport() {
+  State& s = *s_;
+  const AgentKind kind = s.agent.kind();
+  const Td3& td3 = s.td3;
+  const EvalResult e = evaluate(
+      s.env_config, kind, [&td3](const float* o, int rows, float* out) { td3.act(o, rows, out); },
+      config_.eval_episodes, evalSeed(config_.seed), config_.success_threshold);
+  char row[512];
+  std::snprintf(row, sizeof(row), "%ld,%d,%.6f,%.6f,%.6f,%.6f,%.2f,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f\n",
+                s.env_steps, e.episodes, e.mean_return, e.std_return, e.min_return, e.max_return, e.mean_length,
+                e.failure_rate, e.early_termination_rate, e.mean_forward_velocity, e.mean_forward, e.mean_healthy,
+                e.mean_ctrl, e.mean_contact, s.wall());
+  std::ofstream(dir_ + "/eval.csv", std::ios::app) << row;
+  if (log_) {
+    *log_ << "[agsp_train] eval at " << s.env_steps << " steps: mean return " << std::fixed << std::setprecision(1)
+          << e.mean_return << " +- " << e.std_return << ", failure rate " << e.failure_rate << ", forward velocity "
+          << std::setprecision(3) << e.mean_forward_velocity << " m/s\n"
+          << std::defaultfloat << std::flush;
+  }
+  exportPolicy();
+}
+
+void Trainer::exportPolicy() {
+  State& s = *s_;
+  s.td3.exportActor(dir_ + "/policy.pt");
+  std::vector<double> angles, signs;
+  for (const auto& leg : s.env.legs()) {
+    angles.push_back(leg.angle_deg);
+    signs.push_back(leg.knee_sign);
+  }
+  std::vector<double> hidden(config_.hidden.begin(), config_.hidden.end());
+  std::ostringstream j;
+  j << "{\n  \"format\": \"agsp_policy\",\n  \"version\": 1,\n  \"method\": \"" << config_.method
+    << "\",\n  \"legs\": " << config_.legs << ",\n  \"obs_dim\": " << s.agent.obsDim()
+    << ",\n  \"act_dim\": " << s.agent.actDim() << ",\n  \"hidden\": " << jsonList(hidden)
+    << ",\n  \"activation\": \"relu\",\n  \"output\": \"tanh\",\n  \"weights\": \"policy.pt\""
+    << ",\n  \"obs_layout\": {\"body\": 11, \"per_leg\": 4, \"legs_observed\": " << config_.legs
+    << ", \"prediction\": " << (s.agent.kind() == AgentKind::kModules ? 3 : 0)
+    << ", \"body_fields\": \"z, mount-frame quaternion wxyz, world linear velocity, mount-frame angular velocity\""
+    << ", \"leg_fields\": \"hip angle, knee angle * knee_sign, hip velocity, knee velocity * knee_sign\""
+    << ", \"leg_order\": \"" << (s.agent.kind() == AgentKind::kModules ? "own leg first, then clockwise" : "legs 0..N-1")
+    << "\"},\n  \"leg_angles_deg\": " << jsonList(angles) << ",\n  \"knee_sign\": " << jsonList(signs)
+    << ",\n  \"ctrl_cost_mode\": \"" << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
+    << ",\n  \"seed\": " << config_.seed << "\n}\n";
+  writeAtomically(dir_ + "/policy.json", j.str());
+}
+
+void Trainer::checkpoint() {
+  State& s = *s_;
+  const std::string path = dir_ + "/checkpoint.bin", tmp = path + ".tmp";
+  {
+    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
+    putPod(o, kCheckpointMagic);
+    putPod(o, kCheckpointVersion);
+    TrainConfig no_steps = config_;
+    no_steps.steps = 0;
+    putString(o, toYaml(no_steps));
+    putPod(o, s.env_steps);
+    putPod(o, s.episode);
+    putPod(o, static_cast<std::uint8_t>(s.running));
+    for (double v : {s.ep_return, s.ep_forward, s.ep_healthy, s.ep_ctrl, s.ep_contact, s.ep_wall_start - s.wall()}) {
+      putPod(o, v);
+    }
+    putPod(o, s.ep_updates);
+    putPod(o, s.wall());
+    std::ostringstream rng;
+    rng << s.rng;
+    putString(o, rng.str());
+    const auto snap = s.env.snapshot();
+    putString(o, std::string(snap.begin(), snap.end()));
+    putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/metrics.csv")));
+    putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
+    s.td3.save(o);
+    s.replay.save(o);
+    putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
+    if (!o) throw std::runtime_error("cannot write checkpoint " + tmp);
+  }
+  fsyncFile(tmp);
+  fs::rename(tmp, path);  // atomic: the old checkpoint stays valid until this point
+}
+
+void Trainer::loadCheckpoint(const std::string& path) {
+  State& s = *s_;
+  std::ifstream in(path, std::ios::binary);
+  std::uint32_t magic = 0, version = 0;
+  getPod(in, magic);
+  getPod(in, version);
+  if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is not an agsp_train checkpoint");
+  if (version != kCheckpointVersion) throw std::runtime_error(path + ": unsupported checkpoint version");
+  TrainConfig no_steps = config_;
+  no_steps.steps = 0;
+  const std::string saved = getString(in);
+  if (saved != toYaml(no_steps)) {
+    throw std::runtime_error(path + " was written with another config (only 'steps' may change on --resume):\n" + saved);
+  }
+  getPod(in, s.env_steps);
+  getPod(in, s.episode);
+  std::uint8_t running = 0;
+  getPod(in, running);
+  s.running = running != 0;
+  double ep_wall_offset = 0;
+  for (double* v : {&s.ep_return, &s.ep_forward, &s.ep_healthy, &s.ep_ctrl, &s.ep_contact, &ep_wall_offset}) getPod(in, *v);
+  getPod(in, s.ep_updates);
+  getPod(in, s.wall_before);
+  s.ep_wall_start = s.wall_before + ep_wall_offset;
+  std::istringstream rng(getString(in));
+  rng >> s.rng;
+  const std::string snap = getString(in);
+  std::uint64_t metrics_size = 0, eval_size = 0;
+  getPod(in, metrics_size);
+  getPod(in, eval_size);
+  if (!in) throw std::runtime_error(path + " is truncated");
+  s.td3.load(in);
+  s.replay.load(in);
+  getPod(in, magic);
+  if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is truncated (no trailer)");
+  if (s.running) {
+    s.env.restore(std::vector<char>(snap.begin(), snap.end()));
+    s.agent.observe(s.env.state(), nullptr, s.obs.data());
+  }
+  // Rows written after the checkpoint are replayed by the resumed run: drop them.
+  for (const auto& [file, size] : {std::pair{std::string("/metrics.csv"), metrics_size}, {std::string("/eval.csv"), eval_size}}) {
+    if (!fs::exists(dir_ + file) || fs::file_size(dir_ + file) < size) {
+      throw std::runtime_error(dir_ + file + " is shorter than at the checkpoint; cannot resume consistently");
+    }
+    fs::resize_file(dir_ + file, size);
+  }
+  s.t0 = std::chrono::steady_clock::now();
+  if (log_) *log_ << "[agsp_train] resumed " << dir_ << " at " << s.env_steps << " env steps (episode " << s.episode << ")\n";
+}
+
+}  // namespace agsp::learner

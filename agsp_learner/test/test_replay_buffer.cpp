@@ -1,0 +1,89 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "agsp_learner/replay_buffer.h"
+
+using agsp::learner::ReplayBuffer;
+
+namespace {
+void addValue(ReplayBuffer& b, float v, bool terminal = false) {
+  std::vector<float> o(b.obsDim(), v), a(b.actDim(), -v), n(b.obsDim(), v + 0.5f);
+  b.addRows(1, o.data(), a.data(), v, n.data(), terminal);
+}
+}  // namespace
+
+TEST(ReplayBuffer, WrapsAroundOverwritingTheOldest) {
+  ReplayBuffer b(5, 3, 2);
+  for (int i = 0; i < 7; ++i) addValue(b, static_cast<float>(i), i == 6);
+  EXPECT_EQ(b.size(), 5);
+  EXPECT_EQ(b.next(), 2);
+  EXPECT_EQ(b.obsRow(0)[0], 5.0f);  // slots 0, 1 overwritten by rows 5, 6
+  EXPECT_EQ(b.obsRow(1)[2], 6.0f);
+  EXPECT_EQ(b.obsRow(2)[0], 2.0f);
+  EXPECT_EQ(b.actRow(1)[1], -6.0f);
+  EXPECT_EQ(b.notDone(1), 0.0f);  // terminal
+  EXPECT_EQ(b.notDone(0), 1.0f);
+  EXPECT_THROW(ReplayBuffer(0, 3, 2), std::invalid_argument);
+}
+
+TEST(ReplayBuffer, PoolsAllLegsOfAStepWithTheSharedReward) {
+  const int legs = 8, obs = 46;
+  ReplayBuffer b(100, obs, 2);
+  std::vector<float> o(legs * obs), a(legs * 2), n(legs * obs);
+  for (int l = 0; l < legs; ++l) {
+    o[l * obs] = static_cast<float>(l);
+    n[l * obs] = static_cast<float>(10 + l);
+    a[2 * l + 1] = static_cast<float>(-l);
+  }
+  b.addRows(legs, o.data(), a.data(), 2.5f, n.data(), true);
+  ASSERT_EQ(b.size(), legs);
+  for (int l = 0; l < legs; ++l) {
+    EXPECT_EQ(b.obsRow(l)[0], l);
+    EXPECT_EQ(b.actRow(l)[1], -l);
+    EXPECT_EQ(b.reward(l), 2.5f);
+    EXPECT_EQ(b.notDone(l), 0.0f);
+  }
+}
+
+TEST(ReplayBuffer, SamplesUniformly) {
+  const int n = 20, draws = 200000;
+  ReplayBuffer b(n, 1, 1);
+  for (int i = 0; i < n; ++i) addValue(b, static_cast<float>(i));
+  std::mt19937_64 rng(1);
+  std::vector<float> o(100), a(100), r(100), no(100), d(100);
+  std::vector<int> count(n, 0);
+  for (int k = 0; k < draws / 100; ++k) {
+    b.sample(100, rng, o.data(), a.data(), r.data(), no.data(), d.data());
+    for (int i = 0; i < 100; ++i) {
+      ASSERT_EQ(no[i], o[i] + 0.5f);  // rows stay intact
+      ++count[static_cast<int>(o[i])];
+    }
+  }
+  // Chi-square with 19 degrees of freedom: 43.8 is the 0.999 quantile.
+  const double expected = static_cast<double>(draws) / n;
+  double chi2 = 0;
+  for (int c : count) chi2 += (c - expected) * (c - expected) / expected;
+  EXPECT_LT(chi2, 43.8);
+}
+
+TEST(ReplayBuffer, SaveLoadRoundTrip) {
+  ReplayBuffer a(10, 2, 1), b(10, 2, 1), other(10, 3, 1);
+  for (int i = 0; i < 13; ++i) addValue(a, static_cast<float>(i), i % 4 == 0);
+  std::stringstream s;
+  a.save(s);
+  b.load(s);
+  EXPECT_EQ(b.size(), a.size());
+  EXPECT_EQ(b.next(), a.next());
+  for (int i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(b.obsRow(i)[1], a.obsRow(i)[1]);
+    EXPECT_EQ(b.notDone(i), a.notDone(i));
+  }
+  std::stringstream t;
+  a.save(t);
+  EXPECT_THROW(other.load(t), std::runtime_error);
+  std::stringstream cut(s.str().substr(0, 60));
+  EXPECT_THROW(b.load(cut), std::runtime_error);
+}

@@ -1,0 +1,219 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "agsp_learner/evaluator.h"
+#include "agsp_learner/td3.h"
+#include "agsp_learner/trainer.h"
+#include "agsp_leg_controller/policy_runtime.h"
+
+namespace fs = std::filesystem;
+using agsp::learner::Td3;
+using agsp::learner::TrainConfig;
+using agsp::learner::Trainer;
+
+namespace {
+
+std::string freshDir(const std::string& name) {
+  const std::string d = testing::TempDir() + "agsp_trainer_" + name;
+  fs::remove_all(d);
+  return d;
+}
+
+TrainConfig small() {
+  TrainConfig c;
+  c.legs = 4;
+  c.steps = 1200;
+  c.warmup_steps = 200;
+  c.hidden = {32, 32};
+  c.batch = 32;
+  c.max_episode_steps = 150;
+  c.eval_interval = 400;
+  c.eval_episodes = 1;
+  c.checkpoint_interval = 300;
+  c.replay_capacity = 5000;
+  c.seed = 3;
+  return c;
+}
+
+std::vector<std::string> lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+// Drops the wall-clock columns (wall_s, updates_per_s / wall_s), which legitimately differ.
+std::string withoutTimes(std::string line, int drop_from_end) {
+  for (int i = 0; i < drop_from_end; ++i) line = line.substr(0, line.find_last_of(','));
+  return line;
+}
+
+}  // namespace
+
+TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
+  for (const char* method : {"baseline", "centralized"}) {
+    TrainConfig c = small();
+    c.method = method;
+    const std::string a = freshDir(std::string("full_") + method), b = freshDir(std::string("resumed_") + method);
+    Trainer full(c, a, false, nullptr);
+    full.run();
+    {
+      Trainer first(c, b, false, nullptr);
+      first.stopAfter(500);  // stops mid-episode (episodes last <= 150 steps) after a checkpoint
+      first.run();
+      EXPECT_EQ(first.envSteps(), 500);
+    }
+    // A killed process may have written rows after its last checkpoint: resume drops them.
+    std::ofstream(b + "/metrics.csv", std::ios::app) << "999,999,junk\n";
+    Trainer resumed(c, b, true, nullptr);
+    EXPECT_EQ(resumed.envSteps(), 500);
+    resumed.run();
+    EXPECT_EQ(resumed.envSteps(), 1200);
+    for (auto net : {Td3::Net::kActor, Td3::Net::kCritic, Td3::Net::kActorTarget, Td3::Net::kCriticTarget}) {
+      EXPECT_EQ(full.td3().parameters(net), resumed.td3().parameters(net)) << method;
+    }
+    const auto ma = lines(a + "/metrics.csv"), mb = lines(b + "/metrics.csv");
+    ASSERT_EQ(ma.size(), mb.size()) << method;
+    ASSERT_GT(ma.size(), 5u);
+    for (std::size_t i = 1; i < ma.size(); ++i) EXPECT_EQ(withoutTimes(ma[i], 2), withoutTimes(mb[i], 2)) << i;
+    const auto ea = lines(a + "/eval.csv"), eb = lines(b + "/eval.csv");
+    ASSERT_EQ(ea.size(), 4u);  // header + evaluations at 400, 800, 1200
+    ASSERT_EQ(ea.size(), eb.size());
+    for (std::size_t i = 1; i < ea.size(); ++i) EXPECT_EQ(withoutTimes(ea[i], 1), withoutTimes(eb[i], 1));
+  }
+}
+
+TEST(Trainer, RefusesAnExistingRunAndAMismatchedResume) {
+  TrainConfig c = small();
+  c.steps = 300;
+  const std::string d = freshDir("refuse");
+  Trainer(c, d, false, nullptr).run();
+  EXPECT_THROW(Trainer(c, d, false, nullptr), std::runtime_error);
+  TrainConfig other = c;
+  other.batch = 16;
+  EXPECT_THROW(Trainer(other, d, true, nullptr), std::runtime_error);
+  c.steps = 400;  // only steps may change
+  EXPECT_NO_THROW(Trainer(c, d, true, nullptr));
+  // A corrupt checkpoint is reported, not silently ignored.
+  std::ofstream(d + "/checkpoint.bin", std::ios::trunc) << "garbage";
+  EXPECT_THROW(Trainer(c, d, true, nullptr), std::runtime_error);
+  TrainConfig agsp = small();
+  agsp.method = "agsp";
+  EXPECT_THROW(Trainer(agsp, freshDir("agsp"), false, nullptr), std::invalid_argument);
+}
+
+TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {
+  const std::string f = testing::TempDir() + "agsp_cfg.yaml";
+  std::ofstream(f) << "batch: 64\nhidden: [128, 64]\nactor_lr: 3.0e-4\n";
+  TrainConfig c;
+  agsp::learner::applyYamlFile(f, &c);
+  EXPECT_EQ(c.batch, 64);
+  EXPECT_EQ(c.hidden, (std::vector<int>{128, 64}));
+  EXPECT_DOUBLE_EQ(c.actor_lr, 3e-4);
+  std::ofstream(f) << "bacth: 64\n";
+  try {
+    agsp::learner::applyYamlFile(f, &c);
+    FAIL() << "unknown key accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bacth"), std::string::npos);
+  }
+  std::ofstream(f) << "batch: many\n";
+  EXPECT_THROW(agsp::learner::applyYamlFile(f, &c), std::invalid_argument);
+  c = TrainConfig();
+  c.legs = 5;
+  EXPECT_THROW(agsp::learner::validate(c), std::invalid_argument);
+  // The resolved YAML reads back to the same config.
+  TrainConfig d = small();
+  std::ofstream(f) << agsp::learner::toYaml(d);
+  TrainConfig e;
+  agsp::learner::applyYamlFile(f, &e);
+  EXPECT_EQ(agsp::learner::toYaml(e), agsp::learner::toYaml(d));
+}
+
+// Smoke test: a short seeded ant4 training must clearly beat the random policy, and the exported
+// policy must run in the controller's runtime with the learner's own actions.
+TEST(Trainer, Ant4SmokeTrainingBeatsRandomPolicy) {
+  TrainConfig c;
+  c.legs = 4;
+  c.steps = 8000;
+  c.warmup_steps = 1000;
+  c.hidden = {64, 64};
+  c.batch = 100;
+  c.max_episode_steps = 200;
+  c.eval_interval = 8000;
+  c.eval_episodes = 3;
+  c.checkpoint_interval = 8000;
+  c.replay_capacity = 40000;
+  c.seed = 0;
+  const std::string d = freshDir("smoke");
+  Trainer t(c, d, false, nullptr);
+  t.run();
+
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = c.max_episode_steps;
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<float> u(-1, 1);
+  const auto random = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules,
+      [&](const float*, int rows, float* out) {
+        for (int i = 0; i < 2 * rows; ++i) out[i] = u(rng);
+      },
+      5, 123);
+  agsp::leg_controller::PolicyRuntime policy(d);
+  EXPECT_EQ(policy.info().legs, 4);
+  EXPECT_EQ(policy.info().obs_dim, 30);
+  EXPECT_EQ(policy.info().method, "baseline");
+  const auto trained = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules, [&](const float* o, int rows, float* out) { policy.act(o, rows, out); },
+      5, 123);
+  EXPECT_GT(trained.mean_return, random.mean_return + 100.0)
+      << "trained " << trained.mean_return << " vs random " << random.mean_return;
+
+  std::vector<float> obs(4 * 30);
+  for (std::size_t i = 0; i < obs.size(); ++i) obs[i] = std::sin(0.37f * i);
+  std::vector<float> a(8), b(8);
+  t.td3().act(obs.data(), 4, a.data());
+  policy.act(obs.data(), 4, b.data());
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(a[i], b[i], 1e-6);
+  obs[3] = std::nanf("");
+  EXPECT_THROW(policy.act(obs.data(), 4, b.data()), std::invalid_argument);
+
+  EXPECT_TRUE(fs::exists(d + "/config.yaml"));
+  EXPECT_GT(lines(d + "/metrics.csv").size(), 10u);
+  EXPECT_EQ(lines(d + "/eval.csv").size(), 2u);
+}
+
+TEST(PolicyRuntime, RejectsMissingAndMismatchedFiles) {
+  EXPECT_THROW(agsp::leg_controller::PolicyRuntime("/nonexistent/run"), std::runtime_error);
+  const std::string d = freshDir("badpolicy");
+  fs::create_directories(d);
+  std::ofstream(d + "/policy.json") << "{\"format\": \"agsp_policy\", \"version\": 1, \"method\": \"baseline\"}";
+  try {
+    agsp::leg_controller::PolicyRuntime p(d);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("legs"), std::string::npos) << e.what();
+  }
+  // A sidecar whose dimensions disagree with the weights is refused.
+  TrainConfig c = small();
+  c.steps = 400;
+  const std::string run = freshDir("mismatch");
+  Trainer(c, run, false, nullptr).run();
+  std::string json;
+  {
+    std::stringstream s;
+    s << std::ifstream(run + "/policy.json").rdbuf();
+    json = s.str();
+  }
+  const auto pos = json.find("\"obs_dim\": 30");
+  ASSERT_NE(pos, std::string::npos);
+  json.replace(pos, 13, "\"obs_dim\": 46");
+  std::ofstream(run + "/policy.json", std::ios::trunc) << json;
+  EXPECT_THROW(agsp::leg_controller::PolicyRuntime p(run), std::runtime_error);
+}

@@ -1,0 +1,51 @@
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace agsp::leg_controller {
+
+/// \brief The JSON sidecar of an exported policy (policy.json next to policy.pt).
+struct PolicyInfo {
+  int format_version = 1;
+  std::string method;            ///< baseline | agsp | centralized
+  int legs = 0;
+  int obs_dim = 0;
+  int act_dim = 0;
+  std::vector<int> hidden;
+  std::vector<double> leg_angles_deg;  ///< mount angles in leg order
+  std::vector<double> knee_sign;
+  long env_steps = 0;            ///< training steps when exported
+  std::string weights_path;      ///< absolute path of the weights file
+  bool centralized() const { return method == "centralized"; }
+};
+
+/// \brief Reads and validates a policy sidecar; `path` is a run directory or the .json file.
+/// Throws std::runtime_error naming the file and the missing or malformed field.
+PolicyInfo readPolicyInfo(const std::string& path);
+
+/// \brief Runs an exported actor: obs (rows x obs_dim) -> actions in [-1, 1] (rows x act_dim).
+///
+/// Loads LibTorch weights written by agsp_learner (layers.K.weight [out, in], layers.K.bias),
+/// checks them against the sidecar, runs under c10::InferenceMode with one thread's worth of
+/// work and clamps the output. Non-finite input is rejected, never run.
+class PolicyRuntime {
+ public:
+  /// \brief Throws std::runtime_error on a missing file or mismatched dimensions.
+  explicit PolicyRuntime(const std::string& path);
+  ~PolicyRuntime();
+  PolicyRuntime(const PolicyRuntime&) = delete;
+  PolicyRuntime& operator=(const PolicyRuntime&) = delete;
+
+  const PolicyInfo& info() const { return info_; }
+  /// \brief Throws std::invalid_argument when an input value is not finite.
+  void act(const float* obs, int rows, float* out) const;
+
+ private:
+  struct Impl;
+  PolicyInfo info_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace agsp::leg_controller
