@@ -20,19 +20,16 @@ constexpr std::uint32_t kStateMagic = 0x41475444;           // "AGTD"
 
 // A network whose parameters, gradients, Adam moments and target copy are each one flat
 // buffer; the per-layer tensors alias those buffers (from_blob), so optimizer and soft update
-// are a few vector ops however many layers there are.
+// are a few vector ops however many layers there are. Layer k holds W [G, d_k, d_k+1] and
+// b [G, 1, d_k+1] for G parallel copies (G = 1 actor, G = 2 twin critics).
 struct FlatNet {
   Tensor flat, grad, m, v, tmp, target;
-  std::vector<Tensor> p, t;  // parameters (leaves with .grad aliasing `grad`), target aliases
+  std::vector<Tensor> w, b, gw, gb, tw, tb;  // online, gradient and target views per layer
   std::int64_t adam_step = 0;
 
-  void build(const std::vector<std::vector<std::int64_t>>& shapes) {
+  void build(int groups, const std::vector<std::int64_t>& d) {
     std::int64_t total = 0;
-    for (const auto& s : shapes) {
-      std::int64_t n = 1;
-      for (auto d : s) n *= d;
-      total += n;
-    }
+    for (std::size_t k = 0; k + 1 < d.size(); ++k) total += groups * (d[k] * d[k + 1] + d[k + 1]);
     const auto opt = torch::TensorOptions().dtype(torch::kFloat32);
     flat = torch::zeros({total}, opt);
     grad = torch::zeros({total}, opt);
@@ -41,14 +38,19 @@ struct FlatNet {
     tmp = torch::zeros({total}, opt);
     target = torch::zeros({total}, opt);
     std::int64_t off = 0;
-    for (const auto& s : shapes) {
-      std::int64_t n = 1;
-      for (auto d : s) n *= d;
-      Tensor param = torch::from_blob(flat.data_ptr<float>() + off, s, opt).requires_grad_(true);
-      param.mutable_grad() = torch::from_blob(grad.data_ptr<float>() + off, s, opt);
-      p.push_back(param);
-      t.push_back(torch::from_blob(target.data_ptr<float>() + off, s, opt));
-      off += n;
+    auto view = [&](Tensor& base, std::int64_t o, std::vector<std::int64_t> shape) {
+      return torch::from_blob(base.data_ptr<float>() + o, shape, opt);
+    };
+    for (std::size_t k = 0; k + 1 < d.size(); ++k) {
+      const std::vector<std::int64_t> ws{groups, d[k], d[k + 1]}, bs{groups, 1, d[k + 1]};
+      w.push_back(view(flat, off, ws));
+      gw.push_back(view(grad, off, ws));
+      tw.push_back(view(target, off, ws));
+      off += groups * d[k] * d[k + 1];
+      b.push_back(view(flat, off, bs));
+      gb.push_back(view(grad, off, bs));
+      tb.push_back(view(target, off, bs));
+      off += groups * d[k + 1];
     }
   }
 
@@ -62,11 +64,75 @@ struct FlatNet {
     tmp.div_(std::sqrt(bc2)).add_(kEps);
     flat.addcdiv_(m, tmp, -lr / bc1);
   }
+};
 
-  void setRequiresGrad(bool on) {
-    for (auto& x : p) x.requires_grad_(on);
+// Activations and gradients of one use of an MLP (G groups, batch B), preallocated: the
+// update runs without autograd, allocation or graph bookkeeping.
+struct MlpPass {
+  std::vector<Tensor> act, dz;  // per layer [G, B, d_k+1]: output, gradient before activation
+  Tensor din;                   // [G, B, d_0]: gradient with respect to the input
+  Tensor input;                 // [G, B, d_0] view of the (shared) input
+
+  MlpPass(int groups, int batch, const std::vector<std::int64_t>& d) {
+    for (std::size_t k = 0; k + 1 < d.size(); ++k) {
+      act.push_back(torch::zeros({groups, batch, d[k + 1]}));
+      dz.push_back(torch::zeros({groups, batch, d[k + 1]}));
+    }
+    din = torch::zeros({groups, batch, d[0]});
   }
 };
+
+enum class OutAct { kLinear, kTanh };
+
+// ReLU hidden layers; returns the last layer's output [G, B, d_L].
+const Tensor& mlpForward(const std::vector<Tensor>& w, const std::vector<Tensor>& b, const Tensor& x, OutAct out,
+                         MlpPass& pass) {
+  pass.input = x.unsqueeze(0).expand({w[0].size(0), x.size(0), x.size(1)});
+  const std::size_t layers = w.size();
+  for (std::size_t k = 0; k < layers; ++k) {
+    torch::baddbmm_out(pass.act[k], b[k], k ? pass.act[k - 1] : pass.input, w[k]);
+    if (k + 1 < layers) {
+      pass.act[k].relu_();
+    } else if (out == OutAct::kTanh) {
+      pass.act[k].tanh_();
+    }
+  }
+  return pass.act.back();
+}
+
+// Back-propagates dout through the pass; weight gradients (if gw) overwrite gw/gb, the input
+// gradient (if wanted) lands in pass.din.
+void mlpBackward(const std::vector<Tensor>& w, const Tensor& dout, OutAct out, MlpPass& pass,
+                 std::vector<Tensor>* gw, std::vector<Tensor>* gb, bool input_grad) {
+  const std::size_t layers = w.size();
+  Tensor& dz = pass.dz[layers - 1];
+  if (out == OutAct::kTanh) {  // d tanh = 1 - tanh^2
+    torch::mul_out(dz, pass.act[layers - 1], pass.act[layers - 1]);
+    dz.neg_().add_(1.0).mul_(dout);
+  } else {
+    dz.copy_(dout);
+  }
+  for (std::size_t k = layers; k-- > 0;) {
+    const Tensor& in = k ? pass.act[k - 1] : pass.input;
+    if (gw) {
+      torch::bmm_out((*gw)[k], in.transpose(1, 2), pass.dz[k]);
+      torch::sum_out((*gb)[k], pass.dz[k], {1}, true);
+    }
+    if (k > 0) {
+      torch::bmm_out(pass.dz[k - 1], pass.dz[k], w[k].transpose(1, 2));
+      at::threshold_backward_out(pass.dz[k - 1], pass.dz[k - 1], pass.act[k - 1], 0.0);  // ReLU
+    } else if (input_grad) {
+      torch::bmm_out(pass.din, pass.dz[0], w[0].transpose(1, 2));
+    }
+  }
+}
+
+// Views of group 0 only (critic 1).
+std::vector<Tensor> firstGroup(const std::vector<Tensor>& v) {
+  std::vector<Tensor> out;
+  for (const auto& t : v) out.push_back(t.narrow(0, 0, 1));
+  return out;
+}
 
 // Layer dims of a network: in, hidden..., out.
 std::vector<std::int64_t> dims(int in, const std::vector<int>& hidden, int out) {
@@ -82,135 +148,123 @@ struct Td3::Impl {
   Td3Config cfg;
   std::vector<std::int64_t> adims, cdims;
   FlatNet actor, critic;
+  std::vector<Tensor> q1_w, q1_b;  // critic 1 views for the actor step
   std::int64_t critic_updates = 0, actor_updates = 0;
-  // Preallocated batch tensors (sampling writes straight into them).
-  Tensor obs, act, reward, next_obs, not_done, noise, sa, next_sa;
+  // Preallocated batch tensors (sampling writes straight into them) and passes.
+  Tensor obs, act, reward, next_obs, not_done, noise, sa, next_sa, sa_pi, y, dq, dq1;
+  MlpPass target_actor_pass, target_critic_pass, critic_pass, actor_pass, q1_pass;
 
-  explicit Impl(const Td3Config& c) : cfg(c) {
+  explicit Impl(const Td3Config& c)
+      : cfg(validated(c)),
+        adims(dims(c.obs_dim, c.hidden, c.act_dim)),
+        cdims(dims(c.obs_dim + c.act_dim, c.hidden, 1)),
+        target_actor_pass(1, c.batch, adims),
+        target_critic_pass(2, c.batch, cdims),
+        critic_pass(2, c.batch, cdims),
+        actor_pass(1, c.batch, adims),
+        q1_pass(1, c.batch, cdims) {
+    actor.build(1, adims);
+    critic.build(2, cdims);
+    q1_w = firstGroup(critic.w);
+    q1_b = firstGroup(critic.b);
+    // nn.Linear's default initialization: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for W and b.
+    torch::manual_seed(c.seed);
+    torch::NoGradGuard ng;
+    for (FlatNet* n : {&actor, &critic}) {
+      for (std::size_t k = 0; k < n->w.size(); ++k) {
+        const double bound = 1.0 / std::sqrt(static_cast<double>(n->w[k].size(1)));
+        n->w[k].uniform_(-bound, bound);
+        n->b[k].uniform_(-bound, bound);
+      }
+      n->target.copy_(n->flat);
+    }
+    const int b = c.batch;
+    obs = torch::zeros({b, c.obs_dim});
+    next_obs = torch::zeros({b, c.obs_dim});
+    act = torch::zeros({b, c.act_dim});
+    reward = torch::zeros({b, 1});
+    not_done = torch::zeros({b, 1});
+    noise = torch::zeros({b, c.act_dim});
+    sa = torch::zeros({b, c.obs_dim + c.act_dim});
+    next_sa = torch::zeros({b, c.obs_dim + c.act_dim});
+    sa_pi = torch::zeros({b, c.obs_dim + c.act_dim});
+    y = torch::zeros({b, 1});
+    dq = torch::zeros({2, b, 1});
+    dq1 = torch::full({1, b, 1}, -1.0 / b);  // d(-mean Q1)/dQ1
+  }
+
+  static const Td3Config& validated(const Td3Config& c) {
     if (c.obs_dim <= 0 || c.act_dim <= 0 || c.batch <= 0 || c.hidden.empty() || c.policy_delay < 1) {
       throw std::invalid_argument("Td3Config: obs_dim, act_dim, batch, hidden and policy_delay must be positive");
     }
     for (int h : c.hidden) {
       if (h <= 0) throw std::invalid_argument("Td3Config.hidden: layer sizes must be positive");
     }
-    adims = dims(c.obs_dim, c.hidden, c.act_dim);
-    cdims = dims(c.obs_dim + c.act_dim, c.hidden, 1);
-    std::vector<std::vector<std::int64_t>> ashapes, cshapes;
-    for (std::size_t k = 0; k + 1 < adims.size(); ++k) {
-      ashapes.push_back({adims[k], adims[k + 1]});
-      ashapes.push_back({adims[k + 1]});
-    }
-    for (std::size_t k = 0; k + 1 < cdims.size(); ++k) {
-      cshapes.push_back({2, cdims[k], cdims[k + 1]});
-      cshapes.push_back({2, 1, cdims[k + 1]});
-    }
-    actor.build(ashapes);
-    critic.build(cshapes);
-    // nn.Linear's default initialization: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for W and b.
-    torch::manual_seed(c.seed);
-    torch::NoGradGuard ng;
-    for (std::size_t k = 0; k + 1 < adims.size(); ++k) {
-      const double bound = 1.0 / std::sqrt(static_cast<double>(adims[k]));
-      actor.p[2 * k].uniform_(-bound, bound);
-      actor.p[2 * k + 1].uniform_(-bound, bound);
-    }
-    for (std::size_t k = 0; k + 1 < cdims.size(); ++k) {
-      const double bound = 1.0 / std::sqrt(static_cast<double>(cdims[k]));
-      critic.p[2 * k].uniform_(-bound, bound);
-      critic.p[2 * k + 1].uniform_(-bound, bound);
-    }
-    actor.target.copy_(actor.flat);
-    critic.target.copy_(critic.flat);
-    const auto f = torch::TensorOptions().dtype(torch::kFloat32);
-    const int b = c.batch;
-    obs = torch::zeros({b, c.obs_dim}, f);
-    next_obs = torch::zeros({b, c.obs_dim}, f);
-    act = torch::zeros({b, c.act_dim}, f);
-    reward = torch::zeros({b, 1}, f);
-    not_done = torch::zeros({b, 1}, f);
-    noise = torch::zeros({b, c.act_dim}, f);
-    sa = torch::zeros({b, c.obs_dim + c.act_dim}, f);
-    next_sa = torch::zeros({b, c.obs_dim + c.act_dim}, f);
+    return c;
   }
 
-  static Tensor actorForward(const std::vector<Tensor>& p, Tensor h) {
-    const std::size_t layers = p.size() / 2;
-    for (std::size_t k = 0; k < layers; ++k) {
-      h = torch::addmm(p[2 * k + 1], h, p[2 * k]);
-      h = (k + 1 < layers) ? torch::relu(h) : torch::tanh(h);
+  // Inference paths (any row count; allocate, not used per update).
+  static Tensor actorForward(const std::vector<Tensor>& w, const std::vector<Tensor>& b, Tensor h) {
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      h = torch::addmm(b[k][0], h, w[k][0]);
+      h = (k + 1 < w.size()) ? torch::relu(h) : torch::tanh(h);
     }
     return h;
   }
-
-  // Both critics at once: [B, in] -> [2, B, 1].
-  static Tensor twinForward(const std::vector<Tensor>& p, const Tensor& x) {
-    const std::size_t layers = p.size() / 2;
+  static Tensor twinForward(const std::vector<Tensor>& w, const std::vector<Tensor>& b, const Tensor& x) {
     Tensor h = x.unsqueeze(0).expand({2, x.size(0), x.size(1)});
-    for (std::size_t k = 0; k < layers; ++k) {
-      h = torch::baddbmm(p[2 * k + 1], h, p[2 * k]);
-      if (k + 1 < layers) h = torch::relu(h);
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      h = torch::baddbmm(b[k], h, w[k]);
+      if (k + 1 < w.size()) h = torch::relu(h);
     }
     return h;
   }
 
-  // Critic 1 only: [B, in] -> [B, 1].
-  static Tensor q1Forward(const std::vector<Tensor>& p, Tensor h) {
-    const std::size_t layers = p.size() / 2;
-    for (std::size_t k = 0; k < layers; ++k) {
-      h = torch::addmm(p[2 * k + 1].select(0, 0), h, p[2 * k].select(0, 0));
-      if (k + 1 < layers) h = torch::relu(h);
-    }
-    return h;
-  }
-
-  // Target y; expects next_obs, reward, not_done, noise filled for `rows`.
   Tensor target(const Tensor& r, const Tensor& next, const Tensor& nd, const Tensor* eps) {
     torch::NoGradGuard ng;
-    Tensor na = actorForward(actor.t, next);
+    Tensor na = actorForward(actor.tw, actor.tb, next);
     if (eps) na = (na + (*eps * cfg.policy_noise).clamp_(-cfg.noise_clip, cfg.noise_clip)).clamp_(-1.0, 1.0);
-    Tensor x = torch::cat({next, na}, 1);
-    Tensor q = twinForward(critic.t, x);
+    Tensor q = twinForward(critic.tw, critic.tb, torch::cat({next, na}, 1));
     return r + cfg.gamma * nd * torch::min(q[0], q[1]);
   }
 
   Td3Losses step(bool with_noise) {
+    torch::NoGradGuard ng;
     Td3Losses out;
-    Tensor y;
-    {
-      torch::NoGradGuard ng;
-      Tensor na = actorForward(actor.t, next_obs);
-      if (with_noise) {
-        na.add_(noise.mul(cfg.policy_noise).clamp_(-cfg.noise_clip, cfg.noise_clip)).clamp_(-1.0, 1.0);
-      }
-      torch::cat_out(next_sa, {next_obs, na}, 1);
-      Tensor q = twinForward(critic.t, next_sa);
-      y = torch::min(q[0], q[1]).mul_(not_done).mul_(cfg.gamma).add_(reward);
-      torch::cat_out(sa, {obs, act}, 1);
+    // Target: y = r + gamma * not_done * min(Q1', Q2')(s', clip(pi'(s') + clip(noise))).
+    Tensor na = mlpForward(actor.tw, actor.tb, next_obs, OutAct::kTanh, target_actor_pass)[0];
+    if (with_noise) {
+      noise.mul_(cfg.policy_noise).clamp_(-cfg.noise_clip, cfg.noise_clip);
+      na.add_(noise).clamp_(-1.0, 1.0);
     }
-    // Sum of both critics' mean squared errors, as in Fujimoto et al.
-    Tensor q = twinForward(critic.p, sa);
-    Tensor closs = (q - y.unsqueeze(0)).pow(2).mean().mul(2.0);
-    critic.grad.zero_();
-    closs.backward();
-    {
-      torch::NoGradGuard ng;
-      critic.adam(cfg.critic_lr);
-    }
-    out.critic = closs.item<double>();
+    torch::cat_out(next_sa, {next_obs, na}, 1);
+    const Tensor& qt = mlpForward(critic.tw, critic.tb, next_sa, OutAct::kLinear, target_critic_pass);
+    torch::min_out(y, qt[0], qt[1]);
+    y.mul_(not_done).mul_(cfg.gamma).add_(reward);
+
+    // Critics: loss = sum over both of mean (Q - y)^2, as in Fujimoto et al.
+    torch::cat_out(sa, {obs, act}, 1);
+    const Tensor& q = mlpForward(critic.w, critic.b, sa, OutAct::kLinear, critic_pass);
+    torch::sub_out(dq, q, y);
+    out.critic = dq.pow(2).sum().item<double>() / cfg.batch;
+    dq.mul_(2.0 / cfg.batch);
+    mlpBackward(critic.w, dq, OutAct::kLinear, critic_pass, &critic.gw, &critic.gb, false);
+    critic.adam(cfg.critic_lr);
     ++critic_updates;
 
     if (critic_updates % cfg.policy_delay == 0) {
-      critic.setRequiresGrad(false);  // no critic weight gradients in the actor step
-      Tensor a = actorForward(actor.p, obs);
-      Tensor aloss = -q1Forward(critic.p, torch::cat({obs, a}, 1)).mean();
-      actor.grad.zero_();
-      aloss.backward();
-      critic.setRequiresGrad(true);
-      torch::NoGradGuard ng;
+      // Actor: maximize Q1(s, pi(s)); only the action part of Q1's input gradient is needed and
+      // no critic weight gradient is computed.
+      const Tensor& a = mlpForward(actor.w, actor.b, obs, OutAct::kTanh, actor_pass);
+      torch::cat_out(sa_pi, {obs, a[0]}, 1);
+      const Tensor& q1 = mlpForward(q1_w, q1_b, sa_pi, OutAct::kLinear, q1_pass);
+      out.actor = -q1.mean().item<double>();
+      mlpBackward(q1_w, dq1, OutAct::kLinear, q1_pass, nullptr, nullptr, true);
+      mlpBackward(actor.w, q1_pass.din.narrow(2, cfg.obs_dim, cfg.act_dim), OutAct::kTanh, actor_pass, &actor.gw,
+                  &actor.gb, false);
       actor.adam(cfg.actor_lr);
       actor.target.lerp_(actor.flat, cfg.tau);
       critic.target.lerp_(critic.flat, cfg.tau);
-      out.actor = aloss.item<double>();
       out.actor_updated = true;
       ++actor_updates;
     }
@@ -229,7 +283,7 @@ const Td3Config& Td3::config() const { return impl_->cfg; }
 void Td3::act(const float* obs, int rows, float* out) const {
   c10::InferenceMode guard;
   Tensor x = torch::from_blob(const_cast<float*>(obs), {rows, impl_->cfg.obs_dim});
-  Tensor a = Impl::actorForward(impl_->actor.p, x).contiguous();
+  Tensor a = Impl::actorForward(impl_->actor.w, impl_->actor.b, x).contiguous();
   std::memcpy(out, a.data_ptr<float>(), sizeof(float) * rows * impl_->cfg.act_dim);
 }
 
@@ -277,7 +331,7 @@ std::vector<float> Td3::criticValues(const float* obs, const float* act, int row
   Tensor x = torch::cat({torch::from_blob(const_cast<float*>(obs), {rows, m.cfg.obs_dim}),
                          torch::from_blob(const_cast<float*>(act), {rows, m.cfg.act_dim})},
                         1);
-  Tensor q = Impl::twinForward(m.critic.p, x).squeeze(2).t().contiguous();  // [rows, 2]
+  Tensor q = Impl::twinForward(m.critic.w, m.critic.b, x).squeeze(2).t().contiguous();  // [rows, 2]
   return std::vector<float>(q.data_ptr<float>(), q.data_ptr<float>() + 2 * rows);
 }
 
@@ -354,10 +408,10 @@ void Td3::load(std::istream& in) {
 
 void Td3::exportActor(const std::string& path) const {
   torch::serialize::OutputArchive archive;
-  const auto& p = impl_->actor.p;
-  for (std::size_t k = 0; k < p.size() / 2; ++k) {
-    archive.write("layers." + std::to_string(k) + ".weight", p[2 * k].detach().t().contiguous().clone());
-    archive.write("layers." + std::to_string(k) + ".bias", p[2 * k + 1].detach().clone());
+  const auto& a = impl_->actor;
+  for (std::size_t k = 0; k < a.w.size(); ++k) {
+    archive.write("layers." + std::to_string(k) + ".weight", a.w[k][0].t().contiguous().clone());
+    archive.write("layers." + std::to_string(k) + ".bias", a.b[k].reshape({-1}).clone());
   }
   // Write then rename: a controller hot-swapping weights never reads a half-written file.
   const std::string tmp = path + ".tmp";
