@@ -8,16 +8,22 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 find_package(catkin REQUIRED)
+find_package(Torch REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES agsp_predictor_core)
+  LIBRARIES agsp_predictor_core agsp_predictor_model)
 
 # ROS-free core: prediction targets and predictors.
-add_library(agsp_predictor_core src/naive_predictors.cpp)
+add_library(agsp_predictor_core src/naive_predictors.cpp src/sequence.cpp src/metrics.cpp src/rls_predictor.cpp)
 target_include_directories(agsp_predictor_core PUBLIC include)
 
-install(TARGETS agsp_predictor_core
+# ROS-free core: the AGSP transformer (LibTorch stays inside agsp_model.cpp).
+add_library(agsp_predictor_model src/agsp_model.cpp)
+target_include_directories(agsp_predictor_model PUBLIC include)
+target_link_libraries(agsp_predictor_model PUBLIC agsp_predictor_core PRIVATE ${TORCH_LIBRARIES})
+
+install(TARGETS agsp_predictor_core agsp_predictor_model
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
@@ -25,4 +31,8 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_naive_predictors test/test_naive_predictors.cpp)
   target_link_libraries(test_naive_predictors GTest::gtest_main agsp_predictor_core)
+  catkin_add_gtest(test_predictor_core test/test_predictor_core.cpp)
+  target_link_libraries(test_predictor_core GTest::gtest_main agsp_predictor_core)
+  catkin_add_gtest(test_agsp_model test/test_agsp_model.cpp)
+  target_link_libraries(test_agsp_model GTest::gtest_main agsp_predictor_model)
 endif()

@@ -1,0 +1,163 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <vector>
+
+#include "agsp_predictor/agsp_model.h"
+#include "agsp_predictor/metrics.h"
+#include "agsp_predictor/sequence.h"
+
+using namespace agsp::predictor;  // NOLINT: test file
+
+namespace {
+
+AgspConfig small(int token_dim) {
+  AgspConfig c;
+  c.token_dim = token_dim;
+  c.d_model = 32;
+  c.layers = 2;
+  c.heads = 8;
+  c.batch = 64;
+  return c;
+}
+
+// A driven nonlinear oscillator: token_t = (x_t, v_t, u_{t-1}); u_t = sin(w t + phi) is
+// predictable from the window; the target is v_{t+1} - v_t.
+struct Oscillator {
+  std::vector<float> windows, targets;
+  Oscillator(int sequences, int seq_len, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1), phase(0, 6.283);
+    for (int s = 0; s < sequences; ++s) {
+      double x = u(rng), v = u(rng), phi = phase(rng), prev_u = 0;
+      const double w = 0.7, dt = 0.2;
+      TokenHistory h(seq_len, 3);
+      for (int t = 0; t < 12; ++t) {
+        const float token[3] = {static_cast<float>(x), static_cast<float>(v), static_cast<float>(prev_u)};
+        h.push(token);
+        const double ut = std::sin(w * t + phi);
+        const double acc = -2.0 * std::tanh(2.0 * x) - 0.3 * v + ut;
+        const double v_next = v + dt * acc;
+        if (t >= seq_len) {
+          windows.insert(windows.end(), h.window().begin(), h.window().end());
+          targets.push_back(static_cast<float>(v_next - v));
+          targets.push_back(0.5f * static_cast<float>(v_next - v));
+          targets.push_back(static_cast<float>(x * 0.1));
+        }
+        x += dt * v;
+        v = v_next;
+        prev_u = ut;
+      }
+    }
+  }
+  int rows() const { return static_cast<int>(targets.size() / 3); }
+};
+
+}  // namespace
+
+TEST(AgspModel, ShapesAndBound) {
+  AgspConfig c = small(7);
+  AgspModel m(c);
+  std::vector<float> w(4 * 5 * 7);
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] = 1e3f * std::sin(static_cast<float>(i));
+  RunningStats tokens(7), targets(3);
+  const float big[3] = {100, -100, 50}, other[3] = {-100, 100, -50};
+  targets.add(big);
+  targets.add(other);  // huge target scale: raw outputs must still be clamped
+  std::vector<float> t(7, 0.0f);
+  tokens.add(t.data());
+  m.setNormalization(tokens, targets);
+  std::vector<float> out(4 * 3);
+  m.predict(w.data(), 4, out.data());
+  for (float v : out) {
+    EXPECT_TRUE(std::isfinite(v));
+    EXPECT_LE(std::fabs(v), 3.0f);
+  }
+  EXPECT_THROW(AgspModel(AgspConfig{}), std::invalid_argument);  // token_dim 0
+  AgspConfig bad = small(7);
+  bad.objective = "magic";
+  EXPECT_THROW(AgspModel{bad}, std::invalid_argument);
+}
+
+TEST(AgspModel, TheThesisArchitectureRuns) {
+  AgspConfig c;  // 8 layers, 8 heads, expansion 4, seq 5
+  c.token_dim = 11 + 6 * 8;
+  AgspModel m(c);
+  std::vector<float> w(2 * 5 * c.token_dim, 0.1f), out(6), t(6, 0.01f);
+  m.predict(w.data(), 2, out.data());
+  EXPECT_NO_THROW(m.update(w.data(), t.data(), 2));
+  EXPECT_EQ(m.updates(), 1);
+}
+
+TEST(AgspModel, BeatsNaivePredictorsOnSyntheticDynamics) {
+  const Oscillator train(400, 5, 1), test(100, 5, 2);
+  AgspConfig c = small(3);
+  c.seed = 3;
+  AgspModel m(c);
+  RunningStats tokens(3), targets(3);
+  for (int i = 0; i < train.rows(); ++i) {
+    for (int k = 0; k < 5; ++k) tokens.add(&train.windows[(i * 5 + k) * 3]);
+    targets.add(&train.targets[i * 3]);
+  }
+  m.setNormalization(tokens, targets);
+  std::mt19937 rng(4);
+  std::uniform_int_distribution<int> pick(0, train.rows() - 1);
+  std::vector<float> w(64 * 15), t(64 * 3);
+  for (int u = 0; u < 600; ++u) {
+    for (int b = 0; b < 64; ++b) {
+      const int i = pick(rng);
+      std::copy_n(&train.windows[i * 15], 15, &w[b * 15]);
+      std::copy_n(&train.targets[i * 3], 3, &t[b * 3]);
+    }
+    m.update(w.data(), t.data(), 64);
+  }
+  PredictionMetrics agsp, zero, last;
+  std::vector<float> p(test.rows() * 3);
+  m.predict(test.windows.data(), test.rows(), p.data());
+  for (int i = 0; i < test.rows(); ++i) {
+    const float z[3] = {0, 0, 0};
+    // "last": the change between the window's last two velocities
+    const float* win = &test.windows[i * 15];
+    const float dv = win[12 + 1] - win[9 + 1];
+    const float l[3] = {dv, 0.5f * dv, 0.1f * win[12]};
+    agsp.add(&p[i * 3], &test.targets[i * 3]);
+    zero.add(z, &test.targets[i * 3]);
+    last.add(l, &test.targets[i * 3]);
+  }
+  EXPECT_GT(agsp.r2()[0], 0.9) << "R2 agsp " << agsp.r2()[0] << " last " << last.r2()[0];
+  EXPECT_GT(agsp.r2()[0], last.r2()[0]);
+  EXPECT_GT(agsp.r2()[0], zero.r2()[0]);
+  EXPECT_LT(agsp.normalizedError(), last.normalizedError());
+}
+
+TEST(AgspModel, SaveLoadAndExportRoundTrip) {
+  AgspConfig c = small(4);
+  c.objective = "rl";
+  AgspModel a(c);
+  std::vector<float> w(8 * 5 * 4), t(8 * 3);
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::cos(0.3f * i);
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = 0.1f * std::sin(0.7f * i);
+  for (int u = 0; u < 3; ++u) a.update(w.data(), t.data(), 8);
+  std::stringstream s;
+  a.save(s);
+  c.seed = 42;
+  AgspModel b(c);
+  b.load(s);
+  std::vector<float> pa(24), pb(24);
+  a.predict(w.data(), 8, pa.data());
+  b.predict(w.data(), 8, pb.data());
+  EXPECT_EQ(pa, pb);
+  const auto la = a.update(w.data(), t.data(), 8), lb = b.update(w.data(), t.data(), 8);
+  EXPECT_EQ(la.loss, lb.loss);  // optimizer moments and noise generator restored too
+  const std::string path = testing::TempDir() + "agsp_export.pt";
+  a.exportTo(path);
+  AgspModel e(c);
+  e.importFrom(path);
+  a.predict(w.data(), 8, pa.data());
+  e.predict(w.data(), 8, pb.data());
+  EXPECT_EQ(pa, pb);
+  AgspModel wrong(small(5));
+  EXPECT_THROW(wrong.importFrom(path), std::runtime_error);
+}
