@@ -17,7 +17,8 @@ include_directories(include ${catkin_INCLUDE_DIRS})
 
 # ROS-free core. Only td3.cpp includes LibTorch (compiling it costs tens of seconds).
 add_library(agsp_learner_core
-  src/env_adapter.cpp src/evaluator.cpp src/replay_buffer.cpp src/td3.cpp src/train_config.cpp
+  src/env_adapter.cpp src/evaluator.cpp src/global_predictor.cpp src/predictor_feed.cpp src/replay_buffer.cpp
+  src/td3.cpp src/train_config.cpp
   src/trainer.cpp)
 target_link_libraries(agsp_learner_core PUBLIC ${catkin_LIBRARIES} PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
 
@@ -25,7 +26,8 @@ add_executable(agsp_train src/agsp_train_main.cpp)
 target_link_libraries(agsp_train agsp_learner_core)
 add_executable(agsp_eval src/agsp_eval_main.cpp)
 target_link_libraries(agsp_eval agsp_learner_core)
-add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp src/bench/bench_td3.cpp)
+add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp src/bench/bench_td3.cpp
+  src/bench/bench_predictor.cpp)
 target_link_libraries(agsp_bench agsp_learner_core mujoco::mujoco ${TORCH_LIBRARIES})
 
 install(TARGETS agsp_learner_core agsp_train agsp_eval agsp_bench

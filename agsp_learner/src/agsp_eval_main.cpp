@@ -2,8 +2,13 @@
 //   agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--json]
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <string>
 
 #include "agsp_learner/evaluator.h"
+#include "agsp_learner/global_predictor.h"
+#include "agsp_learner/predictor_feed.h"
+#include "agsp_learner/trainer.h"
 #include "agsp_learner/td3.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "cli_args.h"
@@ -34,18 +39,43 @@ int main(int argc, char** argv) {
                 << " needs obs " << agent.obsDim() << ", act " << agent.actDim() << "\n";
       return 1;
     }
+    // Method agsp: the run's predictor fills the modules' dV slots, as in training.
+    std::unique_ptr<agsp::learner::GlobalPredictor> predictor;
+    int seq_len = 5;
+    if (info.method == "agsp") {
+      const auto run_config = agsp::learner::loadRunConfig(args.str("run"));
+      seq_len = run_config.agsp_seq_len;
+      const agsp::learner::PredictorFeed feed(agent.view(), seq_len);
+      predictor = agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
+    }
     const auto r = agsp::learner::evaluate(
         env, kind, [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); }, episodes,
-        static_cast<std::uint64_t>(seed));
+        static_cast<std::uint64_t>(seed), 1500.0, predictor.get(), seq_len);
+    std::string pred = "";
+    if (r.has_prediction) {
+      const auto& p = r.prediction;
+      const auto r2 = p.r2(), mae = p.mae();
+      char buf[1024];
+      std::snprintf(buf, sizeof(buf),
+                    ", \"prediction\": {\"predictor\": \"%s\", \"steps\": %ld, \"normalized_error\": %.4f, "
+                    "\"within_30\": %.4f, \"r2\": [%.4f, %.4f, %.4f], \"mae\": [%.5f, %.5f, %.5f], "
+                    "\"zero\": {\"normalized_error\": %.4f, \"within_30\": %.4f, \"r2_mean\": %.4f}, "
+                    "\"last\": {\"normalized_error\": %.4f, \"within_30\": %.4f, \"r2_mean\": %.4f}}",
+                    predictor->kind().c_str(), static_cast<long>(p.steps()), p.normalizedError(), p.within30(), r2[0],
+                    r2[1], r2[2], mae[0], mae[1], mae[2], r.zero_prediction.normalizedError(),
+                    r.zero_prediction.within30(), r.zero_prediction.meanR2(), r.last_prediction.normalizedError(),
+                    r.last_prediction.within30(), r.last_prediction.meanR2());
+      pred = buf;
+    }
     std::printf(
         "{\"run\": \"%s\", \"method\": \"%s\", \"legs\": %d, \"policy_env_steps\": %ld, \"episodes\": %d, "
         "\"seed\": %ld, \"mean_return\": %.3f, \"std_return\": %.3f, \"min_return\": %.3f, \"max_return\": %.3f, "
         "\"failure_rate\": %.4f, \"early_termination_rate\": %.4f, \"mean_forward_velocity\": %.4f, "
         "\"mean_forward\": %.3f, \"mean_healthy\": %.3f, \"mean_ctrl\": %.3f, \"mean_contact\": %.3f, "
-        "\"mean_length\": %.2f, \"success_threshold\": 1500}\n",
+        "\"mean_length\": %.2f, \"success_threshold\": 1500%s}\n",
         args.str("run").c_str(), info.method.c_str(), legs, info.env_steps, r.episodes, seed, r.mean_return,
         r.std_return, r.min_return, r.max_return, r.failure_rate, r.early_termination_rate, r.mean_forward_velocity,
-        r.mean_forward, r.mean_healthy, r.mean_ctrl, r.mean_contact, r.mean_length);
+        r.mean_forward, r.mean_healthy, r.mean_ctrl, r.mean_contact, r.mean_length, pred.c_str());
     return 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "agsp_eval: error: " << e.what() << "\n" << usage << "\n";

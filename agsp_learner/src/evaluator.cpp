@@ -2,18 +2,28 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
+
+#include "agsp_learner/global_predictor.h"
+#include "agsp_learner/predictor_feed.h"
 
 namespace agsp::learner {
 
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act, int episodes,
-                    std::uint64_t seed, double success_threshold) {
+                    std::uint64_t seed, double success_threshold, const GlobalPredictor* predictor, int seq_len) {
   sim::AntEnv env(env_config);
   AgentInterface agent(env.legs(), kind);
   std::vector<float> obs(agent.rows() * agent.obsDim()), a(agent.rows() * agent.actDim());
   std::vector<double> env_action(env.actionDim());
   std::vector<double> returns;
   EvalResult r;
+  std::unique_ptr<PredictorFeed> feed;
+  if (predictor) feed = std::make_unique<PredictorFeed>(agent.view(), seq_len);
+  r.has_prediction = predictor != nullptr;
+  float dv[3] = {0, 0, 0}, last_dv[3] = {0, 0, 0};
+  const float zero[3] = {0, 0, 0};
+  double dvd[3] = {0, 0, 0};
   long total_steps = 0;
   double total_forward = 0;
   int failures = 0, early = 0;
@@ -21,11 +31,26 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
     const auto& s = env.reset(seed + static_cast<std::uint64_t>(e));
     double ret = 0;
     bool terminated = false;
+    if (feed) {
+      feed->start(s);
+      std::fill_n(last_dv, 3, 0.0f);
+    }
     while (!env.done()) {
-      agent.observe(s, nullptr, obs.data());
+      if (feed) {
+        predictor->predict(feed->window().data(), dv);
+        for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
+      }
+      agent.observe(s, feed ? dvd : nullptr, obs.data());
       act(obs.data(), agent.rows(), a.data());
       agent.toEnv(a.data(), env_action.data());
       const auto step = env.step(env_action);
+      if (feed) {
+        feed->advance(a.data(), s);
+        r.prediction.add(dv, feed->lastTarget());
+        r.zero_prediction.add(zero, feed->lastTarget());
+        r.last_prediction.add(last_dv, feed->lastTarget());
+        std::copy_n(feed->lastTarget(), 3, last_dv);
+      }
       ret += step.reward;
       r.mean_forward += step.forward;
       r.mean_healthy += step.healthy;

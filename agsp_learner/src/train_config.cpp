@@ -62,6 +62,19 @@ FieldTable table(TrainConfig* c) {
   t.add("eval_episodes", &c->eval_episodes, "a non-negative integer");
   t.add("checkpoint_interval", &c->checkpoint_interval, "a positive integer");
   t.add("success_threshold", &c->success_threshold, "a number");
+  t.add("predictor", &c->predictor, "agsp|kalman");
+  t.add("agsp_objective", &c->agsp_objective, "supervised|rl");
+  t.add("agsp_seq_len", &c->agsp_seq_len, "a positive integer");
+  t.add("agsp_d_model", &c->agsp_d_model, "a positive multiple of agsp_heads");
+  t.add("agsp_layers", &c->agsp_layers, "a positive integer");
+  t.add("agsp_heads", &c->agsp_heads, "a positive integer");
+  t.add("agsp_expansion", &c->agsp_expansion, "a positive integer");
+  t.add("agsp_lr", &c->agsp_lr, "a positive number");
+  t.add("agsp_batch", &c->agsp_batch, "a positive integer");
+  t.add("predictor_interval", &c->predictor_interval, "a positive integer");
+  t.add("predictor_updates", &c->predictor_updates, "a non-negative integer");
+  t.add("predictor_buffer", &c->predictor_buffer, "a positive integer");
+  t.add("kalman_forgetting", &c->kalman_forgetting, "a number in (0, 1]");
   return t;
 }
 
@@ -92,6 +105,22 @@ void validate(const TrainConfig& c) {
   need(c.eval_interval > 0, "eval_interval", c.eval_interval, "a positive integer");
   need(c.eval_episodes >= 0, "eval_episodes", c.eval_episodes, "a non-negative integer");
   need(c.checkpoint_interval > 0, "checkpoint_interval", c.checkpoint_interval, "a positive integer");
+  need(c.predictor == "agsp" || c.predictor == "kalman", "predictor", c.predictor, "agsp|kalman");
+  need(c.agsp_objective == "supervised" || c.agsp_objective == "rl", "agsp_objective", c.agsp_objective,
+       "supervised|rl");
+  need(c.agsp_seq_len > 0, "agsp_seq_len", c.agsp_seq_len, "a positive integer");
+  need(c.agsp_heads > 0, "agsp_heads", c.agsp_heads, "a positive integer");
+  need(c.agsp_d_model > 0 && c.agsp_d_model % c.agsp_heads == 0, "agsp_d_model", c.agsp_d_model,
+       "a positive multiple of agsp_heads");
+  need(c.agsp_layers > 0, "agsp_layers", c.agsp_layers, "a positive integer");
+  need(c.agsp_expansion > 0, "agsp_expansion", c.agsp_expansion, "a positive integer");
+  need(c.agsp_lr > 0, "agsp_lr", c.agsp_lr, "a positive number");
+  need(c.agsp_batch > 0, "agsp_batch", c.agsp_batch, "a positive integer");
+  need(c.predictor_interval > 0, "predictor_interval", c.predictor_interval, "a positive integer");
+  need(c.predictor_updates >= 0, "predictor_updates", c.predictor_updates, "a non-negative integer");
+  need(c.predictor_buffer > 0, "predictor_buffer", c.predictor_buffer, "a positive integer");
+  need(c.kalman_forgetting > 0 && c.kalman_forgetting <= 1, "kalman_forgetting", c.kalman_forgetting,
+       "a number in (0, 1]");
 }
 
 void applyYamlFile(const std::string& path, TrainConfig* c) {

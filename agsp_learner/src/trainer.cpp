@@ -17,6 +17,8 @@
 
 #include "agsp_learner/env_adapter.h"
 #include "agsp_learner/evaluator.h"
+#include "agsp_learner/global_predictor.h"
+#include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/td3.h"
 
@@ -26,8 +28,11 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
-constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint32_t kCheckpointVersion = 2;  // 2: optional predictor section (1 still loads)
 const char* kMetricsHeader = "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_s\n";
+const char* kPredictionHeader =
+    "env_steps,steps,normalized_error,within_30,r2_x,r2_y,r2_z,mae_x,mae_y,mae_z,zero_normalized_error,"
+    "zero_within_30,zero_r2_mean,last_normalized_error,last_within_30,last_r2_mean,predictor_updates\n";
 const char* kEvalHeader =
     "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
     "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,wall_s\n";
@@ -102,6 +107,11 @@ struct Trainer::State {
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
   std::vector<double> env_action;
+  // Method agsp: the predictor, its causal token window and the current prediction.
+  std::unique_ptr<PredictorFeed> feed;
+  std::unique_ptr<GlobalPredictor> predictor;
+  float dv[3] = {0, 0, 0};
+  double dvd[3] = {0, 0, 0};
   // Progress
   long env_steps = 0, episode = 0;
   bool running = false;
@@ -122,7 +132,20 @@ struct Trainer::State {
         obs(agent.rows() * agent.obsDim()),
         next_obs(obs.size()),
         act(agent.rows() * agent.actDim()),
-        env_action(env.actionDim()) {}
+        env_action(env.actionDim()) {
+    if (c.method == "agsp") {
+      feed = std::make_unique<PredictorFeed>(agent.view(), c.agsp_seq_len);
+      predictor = std::make_unique<GlobalPredictor>(c, feed->tokenDim());
+    }
+  }
+
+  // The prediction for the current step (zeros until the predictor has been trained).
+  const double* refreshPrediction() {
+    if (!feed) return nullptr;
+    predictor->predict(feed->window().data(), dv);
+    for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
+    return dvd;
+  }
 
   static Td3Config td3Config(const TrainConfig& c, const AgentInterface& a) {
     Td3Config t;
@@ -155,10 +178,6 @@ TrainConfig loadRunConfig(const std::string& run_dir) {
 Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool resume, std::ostream* log)
     : config_(config), dir_(run_dir), log_(log) {
   validate(config_);
-  if (config_.method == "agsp") {
-    throw std::invalid_argument(
-        "method 'agsp' needs the AGSP predictor, which this build does not have yet; use baseline or centralized");
-  }
   const std::string ckpt = dir_ + "/checkpoint.bin";
   if (!resume && (fs::exists(ckpt) || fs::exists(dir_ + "/metrics.csv"))) {
     throw std::runtime_error("run directory '" + dir_ + "' already holds a run; pass --resume or choose another --out");
@@ -171,6 +190,7 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
     if (resume && log_) *log_ << "[agsp_train] no checkpoint in " << dir_ << ": starting a new run\n";
     std::ofstream(dir_ + "/metrics.csv", std::ios::trunc) << kMetricsHeader;
     std::ofstream(dir_ + "/eval.csv", std::ios::trunc) << kEvalHeader;
+    if (s_->feed) std::ofstream(dir_ + "/prediction.csv", std::ios::trunc) << kPredictionHeader;
   }
   writeAtomically(dir_ + "/config.yaml", toYaml(config_));
 }
@@ -179,6 +199,7 @@ Trainer::~Trainer() = default;
 
 long Trainer::envSteps() const { return s_->env_steps; }
 const Td3& Trainer::td3() const { return s_->td3; }
+const GlobalPredictor* Trainer::predictor() const { return s_->predictor.get(); }
 
 void Trainer::run() {
   State& s = *s_;
@@ -194,7 +215,11 @@ void Trainer::run() {
   while (s.env_steps < c.steps && s.env_steps < stop_at) {
     if (!s.running) {
       s.env.reset(episodeSeed(c.seed, s.episode));
-      s.agent.observe(s.env.state(), nullptr, s.obs.data());
+      if (s.feed) {
+        s.feed->start(s.env.state());
+        s.predictor->observeToken(s.feed->currentToken());
+      }
+      s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
       s.running = true;
       s.ep_return = s.ep_forward = s.ep_healthy = s.ep_ctrl = s.ep_contact = 0;
       s.ep_updates = 0;
@@ -208,7 +233,12 @@ void Trainer::run() {
     }
     s.agent.toEnv(s.act.data(), s.env_action.data());
     const sim::StepResult r = s.env.step(s.env_action);
-    s.agent.observe(s.env.state(), nullptr, s.next_obs.data());
+    if (s.feed) {
+      s.feed->advance(s.act.data(), s.env.state());
+      s.predictor->addPair(s.feed->lastWindow().data(), s.feed->lastTarget());
+      s.predictor->observeToken(s.feed->currentToken());
+    }
+    s.agent.observe(s.env.state(), s.refreshPrediction(), s.next_obs.data());
     // Truncation bootstraps, termination does not.
     s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward), s.next_obs.data(), r.terminated);
     s.obs.swap(s.next_obs);
@@ -216,6 +246,10 @@ void Trainer::run() {
     if (s.env_steps > c.warmup_steps) {
       for (int u = 0; u < c.updates_per_step; ++u) s.td3.update(s.replay, s.rng);
       s.ep_updates += c.updates_per_step;
+      if (s.predictor && s.predictor->learningStep() && log_) {
+        *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") trained at " << s.env_steps
+              << " steps: " << s.predictor->updates() << " updates so far, last loss " << s.predictor->lastLoss() << "\n";
+      }
     }
     s.ep_return += r.reward;
     s.ep_forward += r.forward;
@@ -256,13 +290,24 @@ void Trainer::evaluateAndExport() {
   const Td3& td3 = s.td3;
   const EvalResult e = evaluate(
       s.env_config, kind, [&td3](const float* o, int rows, float* out) { td3.act(o, rows, out); },
-      config_.eval_episodes, evalSeed(config_.seed), config_.success_threshold);
+      config_.eval_episodes, evalSeed(config_.seed), config_.success_threshold, s.predictor.get(),
+      config_.agsp_seq_len);
   char row[512];
   std::snprintf(row, sizeof(row), "%ld,%d,%.6f,%.6f,%.6f,%.6f,%.2f,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f\n",
                 s.env_steps, e.episodes, e.mean_return, e.std_return, e.min_return, e.max_return, e.mean_length,
                 e.failure_rate, e.early_termination_rate, e.mean_forward_velocity, e.mean_forward, e.mean_healthy,
                 e.mean_ctrl, e.mean_contact, s.wall());
   std::ofstream(dir_ + "/eval.csv", std::ios::app) << row;
+  if (e.has_prediction) {
+    const auto& p = e.prediction;
+    const auto r2 = p.r2(), mae = p.mae();
+    std::snprintf(row, sizeof(row), "%ld,%ld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%ld\n",
+                  s.env_steps, static_cast<long>(p.steps()), p.normalizedError(), p.within30(), r2[0], r2[1], r2[2],
+                  mae[0], mae[1], mae[2], e.zero_prediction.normalizedError(), e.zero_prediction.within30(),
+                  e.zero_prediction.meanR2(), e.last_prediction.normalizedError(), e.last_prediction.within30(),
+                  e.last_prediction.meanR2(), static_cast<long>(s.predictor->updates()));
+    std::ofstream(dir_ + "/prediction.csv", std::ios::app) << row;
+  }
   if (log_) {
     *log_ << "[agsp_train] eval at " << s.env_steps << " steps: mean return " << std::fixed << std::setprecision(1)
           << e.mean_return << " +- " << e.std_return << ", failure rate " << e.failure_rate << ", forward velocity "
@@ -293,7 +338,9 @@ void Trainer::exportPolicy() {
     << ", \"leg_order\": \"" << (s.agent.kind() == AgentKind::kModules ? "own leg first, then clockwise" : "legs 0..N-1")
     << "\"},\n  \"leg_angles_deg\": " << jsonList(angles) << ",\n  \"knee_sign\": " << jsonList(signs)
     << ",\n  \"ctrl_cost_mode\": \"" << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
-    << ",\n  \"seed\": " << config_.seed << "\n}\n";
+    << ",\n  \"seed\": " << config_.seed;
+  if (s.predictor) j << ",\n  \"predictor\": " << s.predictor->exportTo(dir_);
+  j << "\n}\n";
   writeAtomically(dir_ + "/policy.json", j.str());
 }
 
@@ -324,6 +371,12 @@ void Trainer::checkpoint() {
     putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
     s.td3.save(o);
     s.replay.save(o);
+    putPod(o, static_cast<std::uint8_t>(s.predictor ? 1 : 0));
+    if (s.predictor) {
+      s.predictor->save(o);
+      s.feed->save(o);
+      putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/prediction.csv")));
+    }
     putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
     if (!o) throw std::runtime_error("cannot write checkpoint " + tmp);
   }
@@ -338,7 +391,7 @@ void Trainer::loadCheckpoint(const std::string& path) {
   getPod(in, magic);
   getPod(in, version);
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is not an agsp_train checkpoint");
-  if (version != kCheckpointVersion) throw std::runtime_error(path + ": unsupported checkpoint version");
+  if (version != 1 && version != kCheckpointVersion) throw std::runtime_error(path + ": unsupported checkpoint version");
   TrainConfig no_steps = config_;
   no_steps.steps = 0;
   const std::string saved = getString(in);
@@ -364,14 +417,25 @@ void Trainer::loadCheckpoint(const std::string& path) {
   if (!in) throw std::runtime_error(path + " is truncated");
   s.td3.load(in);
   s.replay.load(in);
+  std::uint8_t has_predictor = 0;
+  std::uint64_t prediction_size = 0;
+  if (version >= 2) getPod(in, has_predictor);
+  if ((has_predictor != 0) != (s.predictor != nullptr)) throw std::runtime_error(path + ": predictor state mismatch");
+  if (s.predictor) {
+    s.predictor->load(in);
+    s.feed->load(in);
+    getPod(in, prediction_size);
+  }
   getPod(in, magic);
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is truncated (no trailer)");
   if (s.running) {
     s.env.restore(std::vector<char>(snap.begin(), snap.end()));
-    s.agent.observe(s.env.state(), nullptr, s.obs.data());
+    s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
   }
   // Rows written after the checkpoint are replayed by the resumed run: drop them.
-  for (const auto& [file, size] : {std::pair{std::string("/metrics.csv"), metrics_size}, {std::string("/eval.csv"), eval_size}}) {
+  std::vector<std::pair<std::string, std::uint64_t>> files{{"/metrics.csv", metrics_size}, {"/eval.csv", eval_size}};
+  if (s.predictor) files.emplace_back("/prediction.csv", prediction_size);
+  for (const auto& [file, size] : files) {
     if (!fs::exists(dir_ + file) || fs::file_size(dir_ + file) < size) {
       throw std::runtime_error(dir_ + file + " is shorter than at the checkpoint; cannot resume consistently");
     }

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "agsp_learner/evaluator.h"
+#include "agsp_learner/global_predictor.h"
+#include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/policy_runtime.h"
@@ -38,6 +40,13 @@ TrainConfig small() {
   c.checkpoint_interval = 300;
   c.replay_capacity = 5000;
   c.seed = 3;
+  // A small predictor so that agsp runs stay fast in tests.
+  c.agsp_layers = 1;
+  c.agsp_d_model = 8;
+  c.agsp_heads = 2;
+  c.agsp_batch = 16;
+  c.predictor_interval = 200;
+  c.predictor_updates = 5;
   return c;
 }
 
@@ -57,9 +66,10 @@ std::string withoutTimes(std::string line, int drop_from_end) {
 }  // namespace
 
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
-  for (const char* method : {"baseline", "centralized"}) {
+  for (const char* method : {"baseline", "centralized", "agsp", "kalman"}) {
     TrainConfig c = small();
-    c.method = method;
+    c.method = std::string(method) == "kalman" ? "agsp" : method;
+    if (std::string(method) == "kalman") c.predictor = "kalman";
     const std::string a = freshDir(std::string("full_") + method), b = freshDir(std::string("resumed_") + method);
     Trainer full(c, a, false, nullptr);
     full.run();
@@ -82,6 +92,11 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     ASSERT_EQ(ma.size(), mb.size()) << method;
     ASSERT_GT(ma.size(), 5u);
     for (std::size_t i = 1; i < ma.size(); ++i) EXPECT_EQ(withoutTimes(ma[i], 2), withoutTimes(mb[i], 2)) << i;
+    if (c.method == "agsp") {
+      const auto pa = lines(a + "/prediction.csv"), pb = lines(b + "/prediction.csv");
+      ASSERT_EQ(pa.size(), 4u) << method;
+      EXPECT_EQ(pa, pb) << method;
+    }
     const auto ea = lines(a + "/eval.csv"), eb = lines(b + "/eval.csv");
     ASSERT_EQ(ea.size(), 4u);  // header + evaluations at 400, 800, 1200
     ASSERT_EQ(ea.size(), eb.size());
@@ -103,9 +118,59 @@ TEST(Trainer, RefusesAnExistingRunAndAMismatchedResume) {
   // A corrupt checkpoint is reported, not silently ignored.
   std::ofstream(d + "/checkpoint.bin", std::ios::trunc) << "garbage";
   EXPECT_THROW(Trainer(c, d, true, nullptr), std::runtime_error);
-  TrainConfig agsp = small();
-  agsp.method = "agsp";
-  EXPECT_THROW(Trainer(agsp, freshDir("agsp"), false, nullptr), std::invalid_argument);
+  TrainConfig bad = small();
+  bad.predictor = "oracle";
+  EXPECT_THROW(Trainer(bad, freshDir("oracle"), false, nullptr), std::invalid_argument);
+}
+
+// The thesis's schedule: exactly predictor_updates updates after every predictor_interval
+// policy learning steps (learning starts after the warm-up), none in between.
+TEST(Trainer, PredictorTrainsOnSchedule) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 900;  // 700 learning steps after the 200-step warm-up
+  c.predictor_interval = 200;
+  c.predictor_updates = 7;
+  Trainer t(c, freshDir("schedule"), false, nullptr);
+  t.stopAfter(399);  // 199 learning steps: not trained yet
+  t.run();
+  ASSERT_NE(t.predictor(), nullptr);
+  EXPECT_FALSE(t.predictor()->ready());
+  EXPECT_EQ(t.predictor()->updates(), 0);
+  t.stopAfter(1);  // the 200th learning step
+  t.run();
+  EXPECT_TRUE(t.predictor()->ready());
+  EXPECT_EQ(t.predictor()->updates(), 7);
+  t.stopAfter(1000);
+  t.run();  // learning steps 201..700: trainings at 400 and 600
+  EXPECT_EQ(t.predictor()->updates(), 21);
+}
+
+// A prediction is made from the window ending at step t and scored against v_{t+1} - v_t:
+// the window never contains the step it predicts.
+TEST(PredictorFeed, IsCausal) {
+  agsp::sim::AntEnvConfig cfg;
+  agsp::sim::AntEnv env(cfg);
+  const auto view = agsp::learner::makeModuleView(env.legs());
+  agsp::learner::PredictorFeed feed(view, 5);
+  EXPECT_EQ(feed.tokenDim(), 27 + 8);
+  env.reset(1);
+  feed.start(env.state());
+  const std::array<double, 3> v0 = env.state().linear_velocity;
+  const int td = feed.tokenDim(), last = 4 * td;
+  EXPECT_FLOAT_EQ(feed.window()[last + 5], static_cast<float>(v0[0]));  // token: body vx at index 5
+  for (int i = 0; i < 4 * td; ++i) EXPECT_EQ(feed.window()[i], 0.0f);   // zero-padded history
+  const float act[8] = {0.5f, -0.5f, 0.1f, 0.2f, 0.3f, 0.4f, -0.1f, -0.2f};
+  std::vector<double> env_action(8);
+  view.legActionsToEnv(act, env_action.data());
+  env.step(env_action);
+  const std::array<double, 3> v1 = env.state().linear_velocity;
+  feed.advance(act, env.state());
+  EXPECT_FLOAT_EQ(feed.lastTarget()[0], static_cast<float>(v1[0] - v0[0]));
+  EXPECT_FLOAT_EQ(feed.lastWindow()[last + 5], static_cast<float>(v0[0]));  // input ends at step t
+  EXPECT_FLOAT_EQ(feed.window()[last + 5], static_cast<float>(v1[0]));      // next window ends at t+1
+  EXPECT_FLOAT_EQ(feed.window()[last + 27], 0.5f);  // ... with the actions of step t
+  EXPECT_FLOAT_EQ(feed.window()[3 * td + 27], 0.0f);  // the first token had no previous action
 }
 
 TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {

@@ -26,6 +26,14 @@ void TokenHistory::push(const float* token) {
   filled_ = std::min(filled_ + 1, seq_len_);
 }
 
+void TokenHistory::restore(const std::vector<float>& window, int filled) {
+  if (window.size() != window_.size() || filled < 0 || filled > seq_len_) {
+    throw std::invalid_argument("TokenHistory::restore: window of another size");
+  }
+  window_ = window;
+  filled_ = filled;
+}
+
 SequenceBuffer::SequenceBuffer(std::int64_t capacity, int seq_len, int token_dim)
     : capacity_(capacity), window_size_(seq_len * token_dim) {
   if (capacity < 1 || seq_len < 1 || token_dim < 1) throw std::invalid_argument("SequenceBuffer: sizes must be >= 1");

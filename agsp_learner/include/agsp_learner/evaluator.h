@@ -4,6 +4,7 @@
 #include <functional>
 
 #include "agsp_learner/env_adapter.h"
+#include "agsp_predictor/metrics.h"
 #include "agsp_sim/ant_env.h"
 
 namespace agsp::learner {
@@ -20,11 +21,18 @@ struct EvalResult {
   double mean_forward_velocity = 0;  ///< mean torso dx/dt per step [m/s]
   double mean_forward = 0, mean_healthy = 0, mean_ctrl = 0, mean_contact = 0;  ///< per-episode sums
   double mean_length = 0;
+  /// With a predictor: its accuracy, and that of the naive "dV = 0" and "dV = last dV".
+  bool has_prediction = false;
+  predictor::PredictionMetrics prediction, zero_prediction, last_prediction;
 };
 
+class GlobalPredictor;
+
 /// \brief Runs `episodes` episodes from randomized starts (seeds seed, seed+1, ...) without
-/// exploration noise. The predicted-dV slots of module observations stay zero.
+/// exploration noise. Without a predictor the predicted-dV slots of module observations stay
+/// zero; with one (method agsp) they carry its prediction and its accuracy is measured.
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act, int episodes,
-                    std::uint64_t seed, double success_threshold = 1500.0);
+                    std::uint64_t seed, double success_threshold = 1500.0, const GlobalPredictor* predictor = nullptr,
+                    int seq_len = 5);
 
 }  // namespace agsp::learner

@@ -35,6 +35,20 @@ struct TrainConfig {
   int eval_episodes = 5;
   long checkpoint_interval = 50000; ///< env steps between checkpoints (and at the end)
   double success_threshold = 1500.0;
+  // Global state predictor (method agsp)
+  std::string predictor = "agsp";        ///< agsp (transformer) | kalman (RLS linear baseline)
+  std::string agsp_objective = "supervised";  ///< supervised | rl (the thesis's)
+  int agsp_seq_len = 5;
+  int agsp_d_model = 32;
+  int agsp_layers = 8;
+  int agsp_heads = 8;
+  int agsp_expansion = 4;
+  double agsp_lr = 1e-3;
+  int agsp_batch = 64;
+  long predictor_interval = 5000;        ///< policy learning steps between predictor trainings
+  int predictor_updates = 500;           ///< predictor updates per training
+  long predictor_buffer = 200000;        ///< (window, dV) pairs kept for predictor training
+  double kalman_forgetting = 1.0;        ///< RLS forgetting factor (1: exact least squares)
 };
 
 /// \brief Throws std::invalid_argument naming the field and the expected form.

@@ -9,6 +9,7 @@
 namespace agsp::learner {
 
 class Td3;
+class GlobalPredictor;
 
 /// \brief In-process TD3 training (A-CTDE modules or centralized) of the N-leg ant, no ROS.
 ///
@@ -33,6 +34,8 @@ class Trainer {
 
   long envSteps() const;
   const Td3& td3() const;
+  /// \brief The dV predictor of an agsp run, null otherwise.
+  const GlobalPredictor* predictor() const;
   const TrainConfig& config() const { return config_; }
 
  private:

@@ -21,5 +21,6 @@ class Options {
 
 int runEnvBench(const Options& opt);
 int runTd3Bench(const Options& opt);
+int runPredictorBench(const Options& opt);
 
 }  // namespace agsp::learner::bench

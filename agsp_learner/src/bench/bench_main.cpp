@@ -1,6 +1,7 @@
 // agsp_bench: the suite's benchmarks, one JSON object per run on stdout.
 //   agsp_bench env [--steps K] [--rounds R] [--json]
 //   agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--updates U] [--json]
+//   agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--json]
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -60,7 +61,8 @@ std::string Options::getString(const std::string& key, const std::string& fallba
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_bench env [--steps K] [--rounds R] [--json]\n"
-      "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--updates U] [--json]";
+      "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--updates U] [--json]\n"
+      "       agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--json]";
   if (argc < 2) {
     std::cerr << usage << "\n";
     return 2;
@@ -70,6 +72,7 @@ int main(int argc, char** argv) {
     agsp::learner::bench::Options opt(argc, argv, 2);
     if (cmd == "env") return agsp::learner::bench::runEnvBench(opt);
     if (cmd == "td3") return agsp::learner::bench::runTd3Bench(opt);
+    if (cmd == "predictor") return agsp::learner::bench::runPredictorBench(opt);
     std::cerr << "agsp_bench: unknown benchmark '" << cmd << "'\n" << usage << "\n";
     return 2;
   } catch (const std::exception& e) {

@@ -23,6 +23,8 @@ class TokenHistory {
   int seqLen() const { return seq_len_; }
   int tokenDim() const { return token_dim_; }
   int filled() const { return filled_; }
+  /// \brief Restores a saved window (checkpoints).
+  void restore(const std::vector<float>& window, int filled);
 
  private:
   int seq_len_, token_dim_, filled_ = 0;

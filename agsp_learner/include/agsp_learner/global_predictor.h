@@ -1,0 +1,56 @@
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <string>
+
+#include "agsp_learner/train_config.h"
+
+namespace agsp::learner {
+
+/// \brief The run's dV predictor (method agsp): the AGSP transformer or the RLS/Kalman
+/// baseline, fed with (window, true dV) pairs and trained on the thesis's schedule.
+///
+/// Until its first training (after predictor_interval policy learning steps) it is not ready
+/// and predicts zeros, so modules see zeros early in training. The transformer then gets
+/// predictor_updates updates every predictor_interval learning steps, with input and target
+/// statistics refreshed before each training; the RLS baseline learns from every pair online.
+class GlobalPredictor {
+ public:
+  GlobalPredictor(const TrainConfig& config, int token_dim);
+  ~GlobalPredictor();
+
+  bool ready() const { return ready_; }
+  const std::string& kind() const { return kind_; }
+  /// \brief dV for the window ending at the current step; zeros while not ready.
+  void predict(const float* window, float* dv) const;
+  /// \brief Each new token once (running input statistics).
+  void observeToken(const float* token);
+  /// \brief A finished training pair.
+  void addPair(const float* window, const float* target);
+  /// \brief Counts one policy learning step; trains when the schedule says so. Returns true then.
+  bool learningStep();
+  std::int64_t updates() const;
+  double lastLoss() const { return last_loss_; }
+
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
+  /// \brief Writes the predictor next to the policy (predictor.pt or kalman.bin) and returns
+  /// the JSON object the policy sidecar stores under "predictor".
+  std::string exportTo(const std::string& dir) const;
+  /// \brief Loads an exported predictor described by a run's policy.json (for evaluation).
+  static std::unique_ptr<GlobalPredictor> fromRun(const std::string& run_dir, const TrainConfig& run_config,
+                                                  int token_dim);
+
+ private:
+  struct Impl;
+  TrainConfig config_;
+  std::string kind_;
+  bool ready_ = false;
+  std::int64_t learning_steps_ = 0;
+  double last_loss_ = 0.0;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace agsp::learner

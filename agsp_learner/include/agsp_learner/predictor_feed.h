@@ -1,0 +1,53 @@
+#pragma once
+
+#include <array>
+#include <iosfwd>
+#include <vector>
+
+#include "agsp_leg_controller/module_view.h"
+#include "agsp_predictor/sequence.h"
+#include "agsp_sim/ant_env.h"
+
+namespace agsp::learner {
+
+/// \brief Builds the predictor's tokens from the env and keeps the causal window.
+///
+/// Token of step t: the whole-body observation of step t (11 + 4N, torso frame, as the
+/// centralized agent sees it) followed by the collective module actions of step t-1 (2N,
+/// normalized knee sign; zeros at the start of an episode). The window ending at step t is the
+/// input of the prediction of dV_t = v_{t+1} - v_t (torso linear velocity, world frame), which
+/// goes into every module's observation of step t: the prediction never sees the step it predicts.
+class PredictorFeed {
+ public:
+  PredictorFeed(const leg_controller::ModuleView& view, int seq_len);
+  int tokenDim() const { return token_dim_; }
+  int windowSize() const { return history_.seqLen() * token_dim_; }
+  /// \brief Starts an episode at state s.
+  void start(const sim::AntState& s);
+  /// \brief After a step: leg_actions (N x 2, normalized) were applied and the env is at `next`.
+  /// Keeps the finished (window, dV) pair and appends the token of `next`.
+  void advance(const float* leg_actions, const sim::AntState& next);
+  /// \brief The window ending at the current step (input of the current prediction).
+  const std::vector<float>& window() const { return history_.window(); }
+  /// \brief The window and true dV of the last advance (a training pair).
+  const std::vector<float>& lastWindow() const { return last_window_; }
+  const float* lastTarget() const { return last_target_.data(); }
+  /// \brief The newest token (for running statistics).
+  const float* currentToken() const { return token_.data(); }
+  /// \brief Exact state for checkpoints (window, last pair, last velocity).
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
+
+ private:
+  void buildToken(const sim::AntState& s, const float* prev_actions);
+
+  const leg_controller::ModuleView& view_;
+  int token_dim_;
+  predictor::TokenHistory history_;
+  leg_controller::RobotState robot_;
+  std::vector<float> token_, last_window_;
+  std::array<float, 3> last_target_{};
+  std::array<double, 3> velocity_{};
+};
+
+}  // namespace agsp::learner

@@ -1,0 +1,82 @@
+// agsp_bench predictor: AGSP inference latency (batch 1, as a module calls it), predictor
+// training updates/s, and the wall-time ratio of --method agsp to --method baseline.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <vector>
+
+#include "agsp_learner/td3.h"
+#include "agsp_learner/trainer.h"
+#include "agsp_predictor/agsp_model.h"
+#include "bench_common.h"
+
+namespace agsp::learner::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double trainWall(const TrainConfig& c, const std::string& dir) {
+  std::filesystem::remove_all(dir);
+  const auto t0 = Clock::now();
+  Trainer t(c, dir, false, nullptr);
+  t.run();
+  const double s = seconds(t0);
+  std::filesystem::remove_all(dir);
+  return s;
+}
+
+}  // namespace
+
+int runPredictorBench(const Options& opt) {
+  useSingleThread();
+  const int legs = static_cast<int>(opt.getLong("legs", 4));
+  TrainConfig base;
+  base.legs = legs;
+  base.steps = opt.getLong("steps", 15000);
+  base.warmup_steps = std::min(base.steps / 3, 5000L);
+  base.eval_interval = base.steps;
+  base.eval_episodes = 1;
+  base.checkpoint_interval = base.steps * 10;
+  base.replay_capacity = 200000;
+  base.agsp_d_model = static_cast<int>(opt.getLong("d_model", base.agsp_d_model));
+
+  predictor::AgspConfig a;
+  a.token_dim = 11 + 6 * legs;
+  a.d_model = base.agsp_d_model;
+  a.batch = base.agsp_batch;
+  predictor::AgspModel model(a);
+  std::vector<float> w(static_cast<std::size_t>(a.batch) * a.seq_len * a.token_dim, 0.1f), t(3 * a.batch, 0.01f), out(3);
+  for (int i = 0; i < 50; ++i) model.predict(w.data(), 1, out.data());
+  std::vector<double> lat;
+  for (int i = 0; i < 2000; ++i) {
+    const auto t0 = Clock::now();
+    model.predict(w.data(), 1, out.data());
+    lat.push_back(seconds(t0) * 1e3);
+  }
+  std::sort(lat.begin(), lat.end());
+  const int n_up = static_cast<int>(opt.getLong("updates", 100));
+  for (int i = 0; i < 5; ++i) model.update(w.data(), t.data(), a.batch);
+  auto t0 = Clock::now();
+  for (int i = 0; i < n_up; ++i) model.update(w.data(), t.data(), a.batch);
+  const double ups = n_up / seconds(t0);
+
+  const std::string tmp = std::filesystem::temp_directory_path().string() + "/agsp_bench_predictor";
+  TrainConfig agsp = base;
+  agsp.method = "agsp";
+  const double wall_base = trainWall(base, tmp + "_baseline");
+  const double wall_agsp = trainWall(agsp, tmp + "_agsp");
+  const long learning = base.steps - base.warmup_steps;
+  std::printf(
+      "{\"bench\": \"predictor\", \"legs\": %d, \"token_dim\": %d, \"d_model\": %d, \"layers\": %d, \"heads\": %d, "
+      "\"latency_ms_p50\": %.4f, \"latency_ms_p99\": %.4f, \"batch\": %d, \"updates_per_s\": %.2f, "
+      "\"train_steps\": %ld, \"learning_steps\": %ld, \"predictor_trainings\": %ld, \"wall_s_baseline\": %.2f, "
+      "\"wall_s_agsp\": %.2f, \"agsp_overhead\": %.4f}\n",
+      legs, a.token_dim, a.d_model, a.layers, a.heads, lat[lat.size() / 2], lat[lat.size() * 99 / 100], a.batch, ups,
+      base.steps, learning, learning / base.predictor_interval, wall_base, wall_agsp, wall_agsp / wall_base - 1.0);
+  return 0;
+}
+
+}  // namespace agsp::learner::bench

@@ -1,0 +1,187 @@
+#include "agsp_learner/global_predictor.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cstdio>
+#include <fstream>
+#include <istream>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "agsp_predictor/agsp_model.h"
+#include "agsp_predictor/rls_predictor.h"
+#include "agsp_predictor/sequence.h"
+
+namespace agsp::learner {
+
+struct GlobalPredictor::Impl {
+  int token_dim, window;
+  std::unique_ptr<predictor::AgspModel> model;
+  std::unique_ptr<predictor::RlsPredictor> rls;
+  predictor::SequenceBuffer pairs;
+  predictor::RunningStats tokens, targets;
+  std::uint64_t sample_state;
+  std::vector<float> batch_windows, batch_targets;
+
+  Impl(const TrainConfig& c, int td)
+      : token_dim(td),
+        window(td * c.agsp_seq_len),
+        pairs(c.predictor == "agsp" ? c.predictor_buffer : 1, c.agsp_seq_len, td),
+        tokens(td),
+        targets(3),
+        sample_state(c.seed * 7919ULL + 1),
+        batch_windows(static_cast<std::size_t>(c.agsp_batch) * window),
+        batch_targets(static_cast<std::size_t>(c.agsp_batch) * 3) {
+    if (c.predictor == "agsp") {
+      predictor::AgspConfig a;
+      a.token_dim = td;
+      a.seq_len = c.agsp_seq_len;
+      a.d_model = c.agsp_d_model;
+      a.layers = c.agsp_layers;
+      a.heads = c.agsp_heads;
+      a.expansion = c.agsp_expansion;
+      a.lr = c.agsp_lr;
+      a.batch = c.agsp_batch;
+      a.objective = c.agsp_objective;
+      a.seed = c.seed;
+      model = std::make_unique<predictor::AgspModel>(a);
+    } else {
+      rls = std::make_unique<predictor::RlsPredictor>(window, c.kalman_forgetting);
+    }
+  }
+};
+
+GlobalPredictor::GlobalPredictor(const TrainConfig& config, int token_dim)
+    : config_(config), kind_(config.predictor), impl_(std::make_unique<Impl>(config, token_dim)) {}
+
+GlobalPredictor::~GlobalPredictor() = default;
+
+void GlobalPredictor::predict(const float* window, float* dv) const {
+  if (!ready_) {
+    dv[0] = dv[1] = dv[2] = 0.0f;
+  } else if (impl_->model) {
+    impl_->model->predict(window, 1, dv);
+  } else {
+    impl_->rls->predict(window, dv);
+  }
+}
+
+void GlobalPredictor::observeToken(const float* token) { impl_->tokens.add(token); }
+
+void GlobalPredictor::addPair(const float* window, const float* target) {
+  impl_->targets.add(target);
+  if (impl_->model) {
+    std::vector<float> w(window, window + impl_->window);
+    impl_->pairs.add(w, target);
+  } else {
+    impl_->rls->update(window, target);
+  }
+}
+
+bool GlobalPredictor::learningStep() {
+  ++learning_steps_;
+  if (learning_steps_ % config_.predictor_interval != 0) return false;
+  auto& m = *impl_;
+  if (m.model && m.pairs.size() > 0) {
+    m.model->setNormalization(m.tokens, m.targets);
+    for (int u = 0; u < config_.predictor_updates; ++u) {
+      m.pairs.sample(config_.agsp_batch, &m.sample_state, m.batch_windows.data(), m.batch_targets.data());
+      last_loss_ = m.model->update(m.batch_windows.data(), m.batch_targets.data(), config_.agsp_batch).loss;
+    }
+  }
+  ready_ = true;
+  return true;
+}
+
+std::int64_t GlobalPredictor::updates() const { return impl_->model ? impl_->model->updates() : 0; }
+
+void GlobalPredictor::save(std::ostream& out) const {
+  const std::uint8_t ready = ready_ ? 1 : 0;
+  out.write(reinterpret_cast<const char*>(&ready), 1);
+  out.write(reinterpret_cast<const char*>(&learning_steps_), sizeof(learning_steps_));
+  out.write(reinterpret_cast<const char*>(&last_loss_), sizeof(last_loss_));
+  out.write(reinterpret_cast<const char*>(&impl_->sample_state), sizeof(impl_->sample_state));
+  impl_->tokens.save(out);
+  impl_->targets.save(out);
+  if (impl_->model) {
+    impl_->pairs.save(out);
+    impl_->model->save(out);
+  } else {
+    impl_->rls->save(out);
+  }
+}
+
+void GlobalPredictor::load(std::istream& in) {
+  std::uint8_t ready = 0;
+  in.read(reinterpret_cast<char*>(&ready), 1);
+  in.read(reinterpret_cast<char*>(&learning_steps_), sizeof(learning_steps_));
+  in.read(reinterpret_cast<char*>(&last_loss_), sizeof(last_loss_));
+  in.read(reinterpret_cast<char*>(&impl_->sample_state), sizeof(impl_->sample_state));
+  if (!in) throw std::runtime_error("predictor state is truncated");
+  ready_ = ready != 0;
+  impl_->tokens.load(in);
+  impl_->targets.load(in);
+  if (impl_->model) {
+    impl_->pairs.load(in);
+    impl_->model->load(in);
+  } else {
+    impl_->rls->load(in);
+  }
+}
+
+std::string GlobalPredictor::exportTo(const std::string& dir) const {
+  std::ostringstream j;
+  const std::string file = impl_->model ? "predictor.pt" : "kalman.bin";
+  if (impl_->model) {
+    impl_->model->exportTo(dir + "/" + file);
+  } else {
+    const std::string tmp = dir + "/" + file + ".tmp";
+    {
+      std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
+      impl_->rls->save(o);
+      if (!o) throw std::runtime_error("cannot write " + tmp);
+    }
+    if (std::rename(tmp.c_str(), (dir + "/" + file).c_str()) != 0) throw std::runtime_error("cannot write " + file);
+  }
+  j << "{\"kind\": \"" << kind_ << "\", \"file\": \"" << file << "\", \"ready\": " << (ready_ ? "true" : "false")
+    << ", \"token_dim\": " << impl_->token_dim << ", \"seq_len\": " << config_.agsp_seq_len
+    << ", \"d_model\": " << config_.agsp_d_model << ", \"layers\": " << config_.agsp_layers
+    << ", \"heads\": " << config_.agsp_heads << ", \"expansion\": " << config_.agsp_expansion
+    << ", \"objective\": \"" << config_.agsp_objective << "\", \"updates\": " << updates()
+    << ", \"token\": \"whole-body observation (11 + 4N, torso frame) + previous module actions (2N)\""
+    << ", \"output\": \"dV of the torso linear velocity over the next step, world frame, m/s, in [-3, 3]\"}";
+  return j.str();
+}
+
+std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run_dir, const TrainConfig& run_config,
+                                                          int token_dim) {
+  const std::string json = run_dir + "/policy.json";
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(json);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(json + ": unreadable (" + e.what() + ")");
+  }
+  const YAML::Node p = root["predictor"];
+  if (!p || !p["kind"] || !p["file"] || !p["token_dim"]) {
+    throw std::runtime_error(json + ": method agsp but no 'predictor' object with kind, file, token_dim");
+  }
+  if (p["token_dim"].as<int>() != token_dim || p["kind"].as<std::string>() != run_config.predictor) {
+    throw std::runtime_error(json + ": the predictor does not match the run's config or leg count");
+  }
+  auto g = std::make_unique<GlobalPredictor>(run_config, token_dim);
+  const std::string file = run_dir + "/" + p["file"].as<std::string>();
+  if (g->impl_->model) {
+    g->impl_->model->importFrom(file);
+  } else {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw std::runtime_error("predictor file '" + file + "' is missing");
+    g->impl_->rls->load(in);
+  }
+  g->ready_ = p["ready"] && p["ready"].as<bool>();
+  return g;
+}
+
+}  // namespace agsp::learner
