@@ -26,11 +26,13 @@ add_executable(agsp_train src/agsp_train_main.cpp)
 target_link_libraries(agsp_train agsp_learner_core)
 add_executable(agsp_eval src/agsp_eval_main.cpp)
 target_link_libraries(agsp_eval agsp_learner_core)
+add_executable(agsp_predictor_study src/agsp_predictor_study_main.cpp)
+target_link_libraries(agsp_predictor_study agsp_learner_core)
 add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp src/bench/bench_td3.cpp
   src/bench/bench_predictor.cpp)
 target_link_libraries(agsp_bench agsp_learner_core mujoco::mujoco ${TORCH_LIBRARIES})
 
-install(TARGETS agsp_learner_core agsp_train agsp_eval agsp_bench
+install(TARGETS agsp_learner_core agsp_train agsp_eval agsp_bench agsp_predictor_study
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

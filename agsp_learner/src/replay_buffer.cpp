@@ -51,6 +51,30 @@ void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* ac
   }
 }
 
+void ReplayBuffer::sampleJoint(int batch, int legs, std::mt19937_64& rng, float* obs, float* joint_act, float* reward,
+                               float* next_obs_all, float* not_done) const {
+  if (size_ < legs || size_ % legs != 0 || capacity_ % legs != 0) {
+    throw std::logic_error("ReplayBuffer::sampleJoint needs whole steps of " + std::to_string(legs) + " rows");
+  }
+  std::uniform_int_distribution<std::int64_t> pick_step(0, size_ / legs - 1);
+  std::uniform_int_distribution<int> pick_leg(0, legs - 1);
+  for (int b = 0; b < batch; ++b) {
+    const std::int64_t base = pick_step(rng) * legs;
+    const int leg = pick_leg(rng);
+    const std::int64_t i = base + leg;
+    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_], obs_dim_ * sizeof(float));
+    for (int k = 0; k < legs; ++k) {
+      const std::int64_t j = base + (leg + k) % legs;
+      std::memcpy(joint_act + (static_cast<std::size_t>(b) * legs + k) * act_dim_, &act_[j * act_dim_],
+                  act_dim_ * sizeof(float));
+      std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * legs + k) * obs_dim_, &next_obs_[j * obs_dim_],
+                  obs_dim_ * sizeof(float));
+    }
+    reward[b] = reward_[i];
+    not_done[b] = not_done_[i];
+  }
+}
+
 namespace {
 constexpr std::uint32_t kMagic = 0x41475252;  // "AGRR"
 

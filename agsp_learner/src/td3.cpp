@@ -154,11 +154,13 @@ struct Td3::Impl {
   Tensor obs, act, reward, next_obs, not_done, noise, sa, next_sa, sa_pi, y, dq, dq1;
   MlpPass target_actor_pass, target_critic_pass, critic_pass, actor_pass, q1_pass;
 
+  int joint;  // legs whose actions the critic sees (1: its own only)
+
   explicit Impl(const Td3Config& c)
       : cfg(validated(c)),
         adims(dims(c.obs_dim, c.hidden, c.act_dim)),
-        cdims(dims(c.obs_dim + c.act_dim, c.hidden, 1)),
-        target_actor_pass(1, c.batch, adims),
+        cdims(dims(c.obs_dim + c.act_dim * c.joint_legs, c.hidden, 1)),
+        target_actor_pass(1, c.batch * c.joint_legs, adims),
         target_critic_pass(2, c.batch, cdims),
         critic_pass(2, c.batch, cdims),
         actor_pass(1, c.batch, adims),
@@ -179,22 +181,25 @@ struct Td3::Impl {
       n->target.copy_(n->flat);
     }
     const int b = c.batch;
+    joint = c.joint_legs;
+    const int qin = c.obs_dim + c.act_dim * joint;
     obs = torch::zeros({b, c.obs_dim});
-    next_obs = torch::zeros({b, c.obs_dim});
-    act = torch::zeros({b, c.act_dim});
+    next_obs = torch::zeros({b * joint, c.obs_dim});  // joint > 1: every leg's next obs, own first
+    act = torch::zeros({b, c.act_dim * joint});
     reward = torch::zeros({b, 1});
     not_done = torch::zeros({b, 1});
-    noise = torch::zeros({b, c.act_dim});
-    sa = torch::zeros({b, c.obs_dim + c.act_dim});
-    next_sa = torch::zeros({b, c.obs_dim + c.act_dim});
-    sa_pi = torch::zeros({b, c.obs_dim + c.act_dim});
+    noise = torch::zeros({b * joint, c.act_dim});
+    sa = torch::zeros({b, qin});
+    next_sa = torch::zeros({b, qin});
+    sa_pi = torch::zeros({b, qin});
     y = torch::zeros({b, 1});
     dq = torch::zeros({2, b, 1});
     dq1 = torch::full({1, b, 1}, -1.0 / b);  // d(-mean Q1)/dQ1
   }
 
   static const Td3Config& validated(const Td3Config& c) {
-    if (c.obs_dim <= 0 || c.act_dim <= 0 || c.batch <= 0 || c.hidden.empty() || c.policy_delay < 1) {
+    if (c.obs_dim <= 0 || c.act_dim <= 0 || c.batch <= 0 || c.hidden.empty() || c.policy_delay < 1 ||
+        c.joint_legs < 1) {
       throw std::invalid_argument("Td3Config: obs_dim, act_dim, batch, hidden and policy_delay must be positive");
     }
     for (int h : c.hidden) {
@@ -237,7 +242,12 @@ struct Td3::Impl {
       noise.mul_(cfg.policy_noise).clamp_(-cfg.noise_clip, cfg.noise_clip);
       na.add_(noise).clamp_(-1.0, 1.0);
     }
-    torch::cat_out(next_sa, {next_obs, na}, 1);
+    const int b = cfg.batch;
+    if (joint == 1) {
+      torch::cat_out(next_sa, {next_obs, na}, 1);
+    } else {  // own next obs, then every leg's target action (own first)
+      torch::cat_out(next_sa, {next_obs.view({b, joint, cfg.obs_dim}).select(1, 0), na.view({b, joint * cfg.act_dim})}, 1);
+    }
     const Tensor& qt = mlpForward(critic.tw, critic.tb, next_sa, OutAct::kLinear, target_critic_pass);
     torch::min_out(y, qt[0], qt[1]);
     y.mul_(not_done).mul_(cfg.gamma).add_(reward);
@@ -256,7 +266,11 @@ struct Td3::Impl {
       // Actor: maximize Q1(s, pi(s)); only the action part of Q1's input gradient is needed and
       // no critic weight gradient is computed.
       const Tensor& a = mlpForward(actor.w, actor.b, obs, OutAct::kTanh, actor_pass);
-      torch::cat_out(sa_pi, {obs, a[0]}, 1);
+      if (joint == 1) {
+        torch::cat_out(sa_pi, {obs, a[0]}, 1);
+      } else {  // own action from the actor, the other legs' from the replay
+        torch::cat_out(sa_pi, {obs, a[0], act.narrow(1, cfg.act_dim, (joint - 1) * cfg.act_dim)}, 1);
+      }
       const Tensor& q1 = mlpForward(q1_w, q1_b, sa_pi, OutAct::kLinear, q1_pass);
       out.actor = -q1.mean().item<double>();
       mlpBackward(q1_w, dq1, OutAct::kLinear, q1_pass, nullptr, nullptr, true);
@@ -292,17 +306,23 @@ Td3Losses Td3::update(const ReplayBuffer& buffer, std::mt19937_64& rng) {
   if (buffer.obsDim() != m.cfg.obs_dim || buffer.actDim() != m.cfg.act_dim) {
     throw std::invalid_argument("Td3::update: replay buffer dimensions differ from the networks'");
   }
-  buffer.sample(m.cfg.batch, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(), m.reward.data_ptr<float>(),
-                m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
+  if (m.joint == 1) {
+    buffer.sample(m.cfg.batch, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(), m.reward.data_ptr<float>(),
+                  m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
+  } else {
+    buffer.sampleJoint(m.cfg.batch, m.joint, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(),
+                       m.reward.data_ptr<float>(), m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
+  }
   std::normal_distribution<float> normal(0.0f, 1.0f);
   float* n = m.noise.data_ptr<float>();
-  for (int i = 0; i < m.cfg.batch * m.cfg.act_dim; ++i) n[i] = normal(rng);
+  for (int i = 0; i < m.cfg.batch * m.joint * m.cfg.act_dim; ++i) n[i] = normal(rng);
   return m.step(true);
 }
 
 Td3Losses Td3::updateOnBatch(const float* obs, const float* act, const float* reward, const float* next_obs,
                              const float* not_done, const float* noise) {
   auto& m = *impl_;
+  if (m.joint != 1) throw std::logic_error("Td3::updateOnBatch supports the local critic only");
   const std::size_t b = m.cfg.batch;
   std::memcpy(m.obs.data_ptr<float>(), obs, sizeof(float) * b * m.cfg.obs_dim);
   std::memcpy(m.next_obs.data_ptr<float>(), next_obs, sizeof(float) * b * m.cfg.obs_dim);
@@ -316,6 +336,7 @@ Td3Losses Td3::updateOnBatch(const float* obs, const float* act, const float* re
 std::vector<float> Td3::targetQ(const float* reward, const float* next_obs, const float* not_done,
                                 const float* noise, int rows) const {
   auto& m = *impl_;
+  if (m.joint != 1) throw std::logic_error("Td3::targetQ supports the local critic only");
   Tensor r = torch::from_blob(const_cast<float*>(reward), {rows, 1});
   Tensor nx = torch::from_blob(const_cast<float*>(next_obs), {rows, m.cfg.obs_dim});
   Tensor nd = torch::from_blob(const_cast<float*>(not_done), {rows, 1});
@@ -329,7 +350,7 @@ std::vector<float> Td3::criticValues(const float* obs, const float* act, int row
   auto& m = *impl_;
   torch::NoGradGuard ng;
   Tensor x = torch::cat({torch::from_blob(const_cast<float*>(obs), {rows, m.cfg.obs_dim}),
-                         torch::from_blob(const_cast<float*>(act), {rows, m.cfg.act_dim})},
+                         torch::from_blob(const_cast<float*>(act), {rows, m.cfg.act_dim * m.joint})},
                         1);
   Tensor q = Impl::twinForward(m.critic.w, m.critic.b, x).squeeze(2).t().contiguous();  // [rows, 2]
   return std::vector<float>(q.data_ptr<float>(), q.data_ptr<float>() + 2 * rows);
@@ -421,12 +442,12 @@ void Td3::exportActor(const std::string& path) const {
 
 std::vector<Td3::MatmulShape> Td3::matmulShapes(const Td3Config& c) {
   const auto a = dims(c.obs_dim, c.hidden, c.act_dim);
-  const auto q = dims(c.obs_dim + c.act_dim, c.hidden, 1);
+  const auto q = dims(c.obs_dim + c.act_dim * c.joint_legs, c.hidden, 1);
   const std::int64_t b = c.batch;
   std::vector<MatmulShape> out;
   // forward (B x in)(in x out); weight grad (in x B)(B x out); input grad (B x out)(out x in)
-  auto fwd = [&](const std::vector<std::int64_t>& d, double n) {
-    for (std::size_t k = 0; k + 1 < d.size(); ++k) out.push_back({b, d[k], d[k + 1], n});
+  auto fwd = [&](const std::vector<std::int64_t>& d, double n, std::int64_t rows = 0) {
+    for (std::size_t k = 0; k + 1 < d.size(); ++k) out.push_back({rows ? rows : b, d[k], d[k + 1], n});
   };
   auto wgrad = [&](const std::vector<std::int64_t>& d, double n) {
     for (std::size_t k = 0; k + 1 < d.size(); ++k) out.push_back({d[k], b, d[k + 1], n});
@@ -434,8 +455,9 @@ std::vector<Td3::MatmulShape> Td3::matmulShapes(const Td3Config& c) {
   auto igrad = [&](const std::vector<std::int64_t>& d, double n, bool first) {
     for (std::size_t k = first ? 0 : 1; k + 1 < d.size(); ++k) out.push_back({b, d[k + 1], d[k], n});
   };
-  // Every update: target actor, both target critics, both critics, critic backward.
-  fwd(a, 1);
+  // Every update: target actor (on every leg's next obs with a joint critic), both target
+  // critics, both critics, critic backward.
+  fwd(a, 1, b * c.joint_legs);
   fwd(q, 4);
   wgrad(q, 2);
   igrad(q, 2, false);

@@ -58,6 +58,7 @@ FieldTable table(TrainConfig* c) {
   t.add("warmup_steps", &c->warmup_steps, "a non-negative integer");
   t.add("updates_per_step", &c->updates_per_step, "a non-negative integer");
   t.add("replay_capacity", &c->replay_capacity, "a positive integer");
+  t.add("critic", &c->critic, "local|joint");
   t.add("eval_interval", &c->eval_interval, "a positive integer");
   t.add("eval_episodes", &c->eval_episodes, "a non-negative integer");
   t.add("checkpoint_interval", &c->checkpoint_interval, "a positive integer");
@@ -102,6 +103,7 @@ void validate(const TrainConfig& c) {
   need(c.warmup_steps >= 0, "warmup_steps", c.warmup_steps, "a non-negative integer");
   need(c.updates_per_step >= 0, "updates_per_step", c.updates_per_step, "a non-negative integer");
   need(c.replay_capacity > 0, "replay_capacity", c.replay_capacity, "a positive integer");
+  need(c.critic == "local" || c.critic == "joint", "critic", c.critic, "local|joint");
   need(c.eval_interval > 0, "eval_interval", c.eval_interval, "a positive integer");
   need(c.eval_episodes >= 0, "eval_episodes", c.eval_episodes, "a non-negative integer");
   need(c.checkpoint_interval > 0, "checkpoint_interval", c.checkpoint_interval, "a positive integer");
@@ -123,6 +125,20 @@ void validate(const TrainConfig& c) {
        "a number in (0, 1]");
 }
 
+namespace {
+void applyNode(const YAML::Node& root, const std::string& path, TrainConfig* c);
+}  // namespace
+
+void applyYamlString(const std::string& text, const std::string& what, TrainConfig* c) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument("config '" + what + "' is not valid YAML: " + e.what());
+  }
+  applyNode(root, what, c);
+}
+
 void applyYamlFile(const std::string& path, TrainConfig* c) {
   YAML::Node root;
   try {
@@ -132,6 +148,11 @@ void applyYamlFile(const std::string& path, TrainConfig* c) {
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument("config file '" + path + "' is not valid YAML: " + e.what());
   }
+  applyNode(root, path, c);
+}
+
+namespace {
+void applyNode(const YAML::Node& root, const std::string& path, TrainConfig* c) {
   if (root.IsNull()) return;
   if (!root.IsMap()) throw std::invalid_argument("config file '" + path + "' must be a YAML mapping of key: value");
   auto t = table(c);
@@ -142,6 +163,7 @@ void applyYamlFile(const std::string& path, TrainConfig* c) {
     it->second(kv.second);
   }
 }
+}  // namespace
 
 std::string toYaml(const TrainConfig& c) {
   TrainConfig copy = c;

@@ -127,7 +127,7 @@ struct Trainer::State {
         env(ec),
         agent(env.legs(), kind),
         td3(td3Config(c, agent)),
-        replay(c.replay_capacity, agent.obsDim(), agent.actDim()),
+        replay(c.replay_capacity / agent.rows() * agent.rows(), agent.obsDim(), agent.actDim()),  // whole steps
         rng(c.seed),
         obs(agent.rows() * agent.obsDim()),
         next_obs(obs.size()),
@@ -161,6 +161,7 @@ struct Trainer::State {
     t.noise_clip = c.noise_clip;
     t.policy_delay = c.policy_delay;
     t.seed = c.seed;
+    t.joint_legs = (c.critic == "joint" && a.kind() == AgentKind::kModules) ? a.rows() : 1;
     return t;
   }
 
@@ -394,7 +395,11 @@ void Trainer::loadCheckpoint(const std::string& path) {
   if (version != 1 && version != kCheckpointVersion) throw std::runtime_error(path + ": unsupported checkpoint version");
   TrainConfig no_steps = config_;
   no_steps.steps = 0;
-  const std::string saved = getString(in);
+  // Compare as configs, not text: keys added to TrainConfig later take their defaults.
+  const std::string saved_text = getString(in);
+  TrainConfig saved_config;
+  applyYamlString(saved_text, path, &saved_config);
+  const std::string saved = toYaml(saved_config);
   if (saved != toYaml(no_steps)) {
     throw std::runtime_error(path + " was written with another config (only 'steps' may change on --resume):\n" + saved);
   }

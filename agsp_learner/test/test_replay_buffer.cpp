@@ -87,3 +87,34 @@ TEST(ReplayBuffer, SaveLoadRoundTrip) {
   std::stringstream cut(s.str().substr(0, 60));
   EXPECT_THROW(b.load(cut), std::runtime_error);
 }
+
+TEST(ReplayBuffer, JointSamplesKeepEveryLegOfTheStepInTheLegsOrder) {
+  const int legs = 4;
+  ReplayBuffer b(40, 1, 2);
+  for (int step = 0; step < 10; ++step) {
+    std::vector<float> o(legs), a(2 * legs), n(legs);
+    for (int l = 0; l < legs; ++l) {
+      o[l] = step * 10 + l;
+      n[l] = 1000 + step * 10 + l;
+      a[2 * l] = step * 10 + l;
+      a[2 * l + 1] = -(step * 10 + l);
+    }
+    b.addRows(legs, o.data(), a.data(), static_cast<float>(step), n.data(), false);
+  }
+  std::mt19937_64 rng(3);
+  std::vector<float> o(50), a(50 * 2 * legs), r(50), n(50 * legs), d(50);
+  b.sampleJoint(50, legs, rng, o.data(), a.data(), r.data(), n.data(), d.data());
+  for (int i = 0; i < 50; ++i) {
+    const int step = static_cast<int>(o[i]) / 10, leg = static_cast<int>(o[i]) % 10;
+    EXPECT_EQ(r[i], static_cast<float>(step));
+    for (int k = 0; k < legs; ++k) {
+      const int j = (leg + k) % legs;
+      EXPECT_EQ(a[(i * legs + k) * 2], step * 10 + j);
+      EXPECT_EQ(n[i * legs + k], 1000 + step * 10 + j);
+    }
+  }
+  ReplayBuffer odd(10, 1, 2);
+  std::vector<float> x(3), y(6);
+  odd.addRows(3, x.data(), y.data(), 0.0f, x.data(), false);
+  EXPECT_THROW(odd.sampleJoint(1, 4, rng, o.data(), a.data(), r.data(), n.data(), d.data()), std::logic_error);
+}

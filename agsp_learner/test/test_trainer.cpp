@@ -66,10 +66,12 @@ std::string withoutTimes(std::string line, int drop_from_end) {
 }  // namespace
 
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
-  for (const char* method : {"baseline", "centralized", "agsp", "kalman"}) {
+  for (const char* method : {"baseline", "centralized", "agsp", "kalman", "joint"}) {
     TrainConfig c = small();
-    c.method = std::string(method) == "kalman" ? "agsp" : method;
-    if (std::string(method) == "kalman") c.predictor = "kalman";
+    const std::string m = method;
+    c.method = (m == "kalman") ? "agsp" : (m == "joint") ? "baseline" : m;
+    if (m == "kalman") c.predictor = "kalman";
+    if (m == "joint") c.critic = "joint";
     const std::string a = freshDir(std::string("full_") + method), b = freshDir(std::string("resumed_") + method);
     Trainer full(c, a, false, nullptr);
     full.run();

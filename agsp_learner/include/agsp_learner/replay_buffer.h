@@ -25,6 +25,14 @@ class ReplayBuffer {
   void sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward, float* next_obs,
               float* not_done) const;
 
+  /// \brief For a critic that sees all legs: rows are stored `legs` per env step (addRows with
+  /// rows == legs, capacity a multiple of legs). Draws a step and a leg uniformly and writes the
+  /// leg's obs, the step's actions in the leg's order (own first, then i+1, ... mod legs:
+  /// batch x legs*act_dim), reward, not_done, and every leg's next obs in the same order
+  /// (batch*legs x obs_dim).
+  void sampleJoint(int batch, int legs, std::mt19937_64& rng, float* obs, float* joint_act, float* reward,
+                   float* next_obs_all, float* not_done) const;
+
   std::int64_t size() const { return size_; }
   std::int64_t capacity() const { return capacity_; }
   std::int64_t next() const { return next_; }  ///< slot the next row goes to

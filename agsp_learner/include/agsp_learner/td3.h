@@ -28,6 +28,11 @@ struct Td3Config {
   double noise_clip = 0.5;
   int policy_delay = 2;       ///< actor and target updates every policy_delay critic updates
   std::uint64_t seed = 0;     ///< network initialization
+  /// 1: the critic sees the module's own action (Q(o_i, a_i)). N > 1: the critic sees the
+  /// actions of all N legs of the step, own first then clockwise (Q(o_i, a_i, a_i+1, ...)), the
+  /// target uses the target actor on every leg's next observation, and the actor step varies
+  /// only the own action (a centralized critic for decentralized actors; needs sampleJoint).
+  int joint_legs = 1;
 };
 
 /// \brief Losses of one update.

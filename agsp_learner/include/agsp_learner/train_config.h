@@ -30,6 +30,10 @@ struct TrainConfig {
   long warmup_steps = 10000;        ///< uniform random actions, no updates
   int updates_per_step = 1;
   long replay_capacity = 1000000;   ///< transitions (N per env step with A-CTDE)
+  /// Module critics (baseline, agsp): "local" = Q(o_i, a_i) as in the thesis; "joint" = the
+  /// critic also sees the other legs' actions of the step (centralized critic, decentralized
+  /// actor). Ignored by the centralized method.
+  std::string critic = "local";
   // Schedule
   long eval_interval = 10000;       ///< env steps between deterministic evaluations
   int eval_episodes = 5;
@@ -57,6 +61,9 @@ void validate(const TrainConfig& c);
 /// \brief Overrides fields from a YAML file; unknown keys and malformed values are errors
 /// that name the key and the expected form.
 void applyYamlFile(const std::string& path, TrainConfig* c);
+
+/// \brief Same as applyYamlFile for YAML text (`what` names the source in errors).
+void applyYamlString(const std::string& text, const std::string& what, TrainConfig* c);
 
 /// \brief The resolved config as YAML (what <run>/config.yaml holds).
 std::string toYaml(const TrainConfig& c);

@@ -1,0 +1,172 @@
+// agsp_predictor_study: compares dV predictors on the same data. Rolls out a trained policy
+// (with exploration noise for variety), collects causal (window, dV) pairs, trains the AGSP
+// transformer with the supervised and the rl objective and the RLS/Kalman baseline on the
+// training episodes, and scores all of them and the naive predictors on held-out episodes.
+//   agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000]
+//                        [--seed S] [--noise 0.1] [--d-model 32]
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "agsp_learner/env_adapter.h"
+#include "agsp_learner/predictor_feed.h"
+#include "agsp_learner/td3.h"
+#include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_predictor/agsp_model.h"
+#include "agsp_predictor/metrics.h"
+#include "agsp_predictor/rls_predictor.h"
+#include "agsp_predictor/sequence.h"
+#include "cli_args.h"
+
+namespace {
+
+using agsp::predictor::PredictionMetrics;
+
+struct Data {
+  std::vector<float> windows, targets;
+  std::vector<int> episode_start;  // row index of each episode's first pair
+  int rows() const { return static_cast<int>(targets.size() / 3); }
+};
+
+Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uint64_t seed, double noise) {
+  const auto& info = policy.info();
+  agsp::sim::AntEnvConfig cfg;
+  cfg.model.legs = info.legs;
+  agsp::sim::AntEnv env(cfg);
+  agsp::learner::AgentInterface agent(env.legs(), agsp::learner::agentKindOf(info.method));
+  agsp::learner::PredictorFeed feed(agent.view(), 5);
+  std::vector<float> obs(agent.rows() * agent.obsDim()), act(agent.rows() * agent.actDim()), legs(2 * info.legs);
+  std::vector<double> env_action(env.actionDim());
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  Data d;
+  for (int e = 0; e < episodes; ++e) {
+    d.episode_start.push_back(d.rows());
+    env.reset(seed + e);
+    feed.start(env.state());
+    while (!env.done()) {
+      // The policy sees zeros in its dV slots here: this studies the predictors, not AGSP's effect.
+      agent.observe(env.state(), nullptr, obs.data());
+      policy.act(obs.data(), agent.rows(), act.data());
+      for (auto& a : act) a = std::clamp(a + static_cast<float>(noise) * g(rng), -1.0f, 1.0f);
+      agent.toEnv(act.data(), env_action.data());
+      env.step(env_action);
+      agent.view().envToLegActions(env_action.data(), legs.data());
+      feed.advance(legs.data(), env.state());
+      d.windows.insert(d.windows.end(), feed.lastWindow().begin(), feed.lastWindow().end());
+      d.targets.insert(d.targets.end(), feed.lastTarget(), feed.lastTarget() + 3);
+    }
+  }
+  return d;
+}
+
+void report(const char* name, const PredictionMetrics& m, bool last_row) {
+  const auto r2 = m.r2(), mae = m.mae();
+  std::printf(
+      "    {\"predictor\": \"%s\", \"steps\": %ld, \"normalized_error\": %.4f, \"within_30\": %.4f, \"r2\": [%.4f, "
+      "%.4f, %.4f], \"r2_mean\": %.4f, \"mae\": [%.5f, %.5f, %.5f]}%s\n",
+      name, static_cast<long>(m.steps()), m.normalizedError(), m.within30(), r2[0], r2[1], r2[2], m.meanR2(), mae[0],
+      mae[1], mae[2], last_row ? "" : ",");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const char* usage =
+      "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000] [--seed S] "
+      "[--noise 0.1] [--d-model 32]";
+  try {
+    agsp::learner::cli::Args args(argc, argv, {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "d-model"},
+                                  {"help"});
+    if (args.has("help") || !args.has("run")) {
+      std::cout << usage << "\n";
+      return args.has("help") ? 0 : 2;
+    }
+    agsp::learner::useSingleThread();
+    const int train_eps = args.has("train-episodes") ? static_cast<int>(args.integer("train-episodes", 1)) : 20;
+    const int test_eps = args.has("test-episodes") ? static_cast<int>(args.integer("test-episodes", 1)) : 5;
+    const int updates = args.has("updates") ? static_cast<int>(args.integer("updates", 0)) : 2000;
+    const long seed = args.has("seed") ? args.integer("seed", 0) : 0;
+    const double noise = args.has("noise") ? std::stod(args.str("noise")) : 0.1;
+    const int d_model = args.has("d-model") ? static_cast<int>(args.integer("d-model", 8)) : 32;
+
+    agsp::leg_controller::PolicyRuntime policy(args.str("run"));
+    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise);
+    const Data test = collect(policy, test_eps, 9000 + seed * 100, noise);
+    const int td = static_cast<int>(train.windows.size() / train.rows() / 5), ws = 5 * td;
+
+    agsp::predictor::RunningStats tokens(td), targets(3);
+    for (int i = 0; i < train.rows(); ++i) {
+      tokens.add(&train.windows[static_cast<std::size_t>(i) * ws + 4 * td]);  // each step's own token once
+      targets.add(&train.targets[i * 3]);
+    }
+    // Naive and classical predictors.
+    PredictionMetrics zero, last, kalman;
+    agsp::predictor::RlsPredictor rls(ws);
+    for (int i = 0; i < train.rows(); ++i) rls.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
+    std::vector<float> prev(3, 0.0f);
+    for (int i = 0; i < test.rows(); ++i) {
+      if (std::find(test.episode_start.begin(), test.episode_start.end(), i) != test.episode_start.end()) prev.assign(3, 0.0f);
+      const float z[3] = {0, 0, 0};
+      float k[3];
+      rls.predict(&test.windows[static_cast<std::size_t>(i) * ws], k);
+      zero.add(z, &test.targets[i * 3]);
+      last.add(prev.data(), &test.targets[i * 3]);
+      kalman.add(k, &test.targets[i * 3]);
+      prev.assign(&test.targets[i * 3], &test.targets[i * 3] + 3);
+    }
+    std::printf("{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
+                "\"d_model\": %d, \"noise\": %.3f, \"results\": [\n",
+                args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model, noise);
+    report("zero", zero, false);
+    report("last", last, false);
+    report("kalman", kalman, false);
+    for (const char* objective : {"supervised", "rl"}) {
+      agsp::predictor::AgspConfig c;
+      c.token_dim = td;
+      c.d_model = d_model;
+      c.objective = objective;
+      c.seed = static_cast<std::uint64_t>(seed);
+      agsp::predictor::AgspModel model(c);
+      model.setNormalization(tokens, targets);
+      std::mt19937_64 rng(seed + 1);
+      std::uniform_int_distribution<int> pick(0, train.rows() - 1);
+      std::vector<float> w(static_cast<std::size_t>(c.batch) * ws), t(3 * c.batch);
+      for (int u = 0; u < updates; ++u) {
+        for (int b = 0; b < c.batch; ++b) {
+          const int i = pick(rng);
+          std::copy_n(&train.windows[static_cast<std::size_t>(i) * ws], ws, &w[static_cast<std::size_t>(b) * ws]);
+          std::copy_n(&train.targets[i * 3], 3, &t[b * 3]);
+        }
+        model.update(w.data(), t.data(), c.batch);
+      }
+      std::vector<float> p(static_cast<std::size_t>(test.rows()) * 3);
+      model.predict(test.windows.data(), test.rows(), p.data());
+      PredictionMetrics m;
+      double spread = 0;  // does the rl objective collapse to a constant? std of its predictions
+      std::array<double, 3> mean{};
+      for (int i = 0; i < test.rows(); ++i) {
+        m.add(&p[i * 3], &test.targets[i * 3]);
+        for (int k = 0; k < 3; ++k) mean[k] += p[i * 3 + k] / test.rows();
+      }
+      for (int i = 0; i < test.rows(); ++i) {
+        for (int k = 0; k < 3; ++k) spread += (p[i * 3 + k] - mean[k]) * (p[i * 3 + k] - mean[k]) / test.rows();
+      }
+      std::printf("    {\"prediction_std\": %.5f},\n", std::sqrt(spread / 3));
+      report((std::string("agsp_") + objective).c_str(), m, std::string(objective) == "rl");
+    }
+    std::printf("]}\n");
+    return 0;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "agsp_predictor_study: error: " << e.what() << "\n" << usage << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "agsp_predictor_study: error: " << e.what() << "\n";
+    return 1;
+  }
+}
