@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Summarizes every run under results/ant<N>/<method>/seed<S>/ into results/summary.csv and the
+tables of results/README.md (between the AUTO-TABLES markers). Every number comes from the
+runs' committed CSV/JSON files; nothing is typed by hand.
+
+usage: scripts/summarize_results.py [results_dir]
+"""
+import csv
+import json
+import pathlib
+import statistics
+import sys
+
+SUCCESS = 1500.0
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def summarize(run):
+    legs = int(run.parts[-3][3:])
+    method, seed = run.parts[-2], int(run.parts[-1][4:])
+    metrics, evals = read_csv(run / "metrics.csv"), read_csv(run / "eval.csv")
+    if not metrics or not evals:
+        return None
+    row = {"legs": legs, "method": method, "seed": seed}
+    row["env_steps"] = int(evals[-1]["env_steps"])
+    row["episodes"] = len(metrics)
+    row["wall_min"] = round(float(evals[-1]["wall_s"]) / 60.0, 1)
+    ups = [float(m["updates_per_s"]) for m in metrics if float(m["updates_per_s"]) > 0]
+    row["updates_per_s"] = round(statistics.median(ups), 1) if ups else 0.0
+    returns = [float(e["mean_return"]) for e in evals]
+    row["best_eval_return"] = round(max(returns), 1)
+    row["final_eval_return"] = round(returns[-1], 1)
+    at = {int(e["env_steps"]): float(e["mean_return"]) for e in evals}
+    row["eval_return_200k"] = round(at[200000], 1) if 200000 in at else ""
+    first = next((int(e["env_steps"]) for e in evals if float(e["mean_return"]) >= SUCCESS), None)
+    row["first_success_steps"] = first if first is not None else ""
+    row["first_success_episodes"] = (
+        sum(1 for m in metrics if int(m["env_steps"]) <= first) if first is not None else "")
+    ev = run / "eval_100.json"
+    if ev.exists():
+        e = json.loads(ev.read_text())
+        for k in ("episodes", "mean_return", "std_return", "failure_rate", "early_termination_rate",
+                  "mean_forward_velocity", "mean_forward", "mean_healthy", "mean_ctrl", "mean_contact"):
+            row["eval100_" + k] = e[k]
+        p = e.get("prediction")
+        if p:
+            row["pred_normalized_error"] = p["normalized_error"]
+            row["pred_within_30"] = p["within_30"]
+            row["pred_r2_mean"] = round(sum(p["r2"]) / 3, 4)
+            row["zero_r2_mean"] = p["zero"]["r2_mean"]
+            row["last_r2_mean"] = p["last"]["r2_mean"]
+    return row
+
+
+def table(rows, cols):
+    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in rows:
+        out.append("| " + " | ".join(str(r.get(c, "")) for c in cols) + " |")
+    return "\n".join(out)
+
+
+def main(root):
+    root = pathlib.Path(root)
+    runs = sorted(p for p in root.glob("ant*/*/seed*") if (p / "metrics.csv").exists())
+    rows = [r for r in (summarize(p) for p in runs) if r]
+    keys = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    with open(root / "summary.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    runs_table = table(rows, ["legs", "method", "seed", "env_steps", "episodes", "wall_min", "updates_per_s",
+                              "eval_return_200k", "best_eval_return", "final_eval_return",
+                              "first_success_steps", "first_success_episodes"])
+    eval_table = table([r for r in rows if "eval100_mean_return" in r],
+                       ["legs", "method", "seed", "eval100_episodes", "eval100_mean_return", "eval100_std_return",
+                        "eval100_failure_rate", "eval100_early_termination_rate", "eval100_mean_forward_velocity",
+                        "eval100_mean_forward", "eval100_mean_healthy", "eval100_mean_ctrl", "eval100_mean_contact"])
+    groups = {}
+    for r in rows:
+        groups.setdefault((r["legs"], r["method"]), []).append(r)
+    agg = []
+    for (legs, method), rs in sorted(groups.items()):
+        def ms(key):
+            v = [float(r[key]) for r in rs if r.get(key, "") != ""]
+            if not v:
+                return ""
+            return f"{statistics.mean(v):.1f} +- {statistics.pstdev(v):.1f}" if len(v) > 1 else f"{v[0]:.1f}"
+        agg.append({"legs": legs, "method": method, "seeds": len(rs), "best_eval_return": ms("best_eval_return"),
+                    "final_eval_return": ms("final_eval_return"),
+                    "seeds_reaching_1500": sum(1 for r in rs if r["first_success_steps"] != ""),
+                    "eval100_failure_rate": ms("eval100_failure_rate"), "wall_min": ms("wall_min")})
+    agg_table = table(agg, ["legs", "method", "seeds", "best_eval_return", "final_eval_return",
+                            "seeds_reaching_1500", "eval100_failure_rate", "wall_min"])
+    text = ("<!-- AUTO-TABLES: written by scripts/summarize_results.py from the runs' CSV/JSON; do not edit -->\n"
+            "### Per method (mean +- std over seeds)\n\n" + agg_table + "\n\n### Per run (training)\n\n" + runs_table +
+            "\n\n### Per run (agsp_eval --episodes 100 --seed 0)\n\n" + eval_table + "\n<!-- END AUTO-TABLES -->")
+    readme = root / "README.md"
+    old = readme.read_text() if readme.exists() else "# Results\n\n<!-- AUTO-TABLES -->\n<!-- END AUTO-TABLES -->\n"
+    start = old.find("<!-- AUTO-TABLES")
+    end = old.find("<!-- END AUTO-TABLES -->")
+    if start < 0 or end < 0:
+        old, start, end = old + "\n<!-- AUTO-TABLES -->\n<!-- END AUTO-TABLES -->\n", None, None
+        start, end = old.find("<!-- AUTO-TABLES"), old.find("<!-- END AUTO-TABLES -->")
+    readme.write_text(old[:start] + text + old[end + len("<!-- END AUTO-TABLES -->"):])
+    print(f"summarized {len(rows)} runs into {root / 'summary.csv'} and {readme}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "results")
