@@ -14,5 +14,6 @@
   <build_depend>libmujoco-dev</build_depend>
   <build_depend>libtorch-dev</build_depend>
   <exec_depend>libopenblas0-pthread</exec_depend>
+  <depend>yaml-cpp</depend>
   <test_depend>rosunit</test_depend>
 </package>

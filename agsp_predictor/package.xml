@@ -8,5 +8,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <depend>agsp_msgs</depend>
   <depend>roscpp</depend>
+  <build_depend>libtorch-dev</build_depend>
+  <exec_depend>libopenblas0-pthread</exec_depend>
   <test_depend>rosunit</test_depend>
 </package>
