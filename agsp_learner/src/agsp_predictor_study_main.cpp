@@ -28,7 +28,9 @@ namespace {
 using agsp::predictor::PredictionMetrics;
 
 struct Data {
-  std::vector<float> windows, targets;
+  std::vector<float> windows, targets;  // targets in the heading frame of the window's last step
+  std::vector<float> world;             // the same dV in the world frame
+  std::vector<float> yaw_cs;            // cos, sin of that step's yaw (to rotate predictions back)
   std::vector<int> episode_start;  // row index of each episode's first pair
   int rows() const { return static_cast<int>(targets.size() / 3); }
 };
@@ -57,12 +59,27 @@ Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uin
       agent.toEnv(act.data(), env_action.data());
       env.step(env_action);
       agent.view().envToLegActions(env_action.data(), legs.data());
+      // toWorld before advance uses step t's yaw: recover it from a unit x vector.
+      const float ex[3] = {1, 0, 0};
+      float r[3];
+      feed.toWorld(ex, r);
       feed.advance(legs.data(), env.state());
       d.windows.insert(d.windows.end(), feed.lastWindow().begin(), feed.lastWindow().end());
       d.targets.insert(d.targets.end(), feed.lastTarget(), feed.lastTarget() + 3);
+      d.world.insert(d.world.end(), feed.lastTargetWorld(), feed.lastTargetWorld() + 3);
+      d.yaw_cs.push_back(r[0]);
+      d.yaw_cs.push_back(r[1]);
     }
   }
   return d;
+}
+
+// Heading-frame dV of row i -> world frame (in place allowed).
+void toWorld(const Data& d, int i, const float* h, float* w) {
+  const float c = d.yaw_cs[2 * i], s = d.yaw_cs[2 * i + 1], x = h[0], y = h[1];
+  w[0] = c * x - s * y;
+  w[1] = s * x + c * y;
+  w[2] = h[2];
 }
 
 void report(const char* name, const PredictionMetrics& m, bool last_row) {
@@ -106,26 +123,36 @@ int main(int argc, char** argv) {
       targets.add(&train.targets[i * 3]);
     }
     // Naive and classical predictors.
-    PredictionMetrics zero, last, kalman;
+    PredictionMetrics zero, last, kalman, kalman_train;
     agsp::predictor::RlsPredictor rls(ws);
     for (int i = 0; i < train.rows(); ++i) rls.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
+    for (int i = 0; i < train.rows(); ++i) {  // in-sample fit, to tell over-fitting from no signal
+      float k[3], kw[3];
+      rls.predict(&train.windows[static_cast<std::size_t>(i) * ws], k);
+      toWorld(train, i, k, kw);
+      kalman_train.add(kw, &train.world[i * 3]);
+    }
     std::vector<float> prev(3, 0.0f);
     for (int i = 0; i < test.rows(); ++i) {
       if (std::find(test.episode_start.begin(), test.episode_start.end(), i) != test.episode_start.end()) prev.assign(3, 0.0f);
       const float z[3] = {0, 0, 0};
-      float k[3];
+      float k[3], kw[3];
       rls.predict(&test.windows[static_cast<std::size_t>(i) * ws], k);
-      zero.add(z, &test.targets[i * 3]);
-      last.add(prev.data(), &test.targets[i * 3]);
-      kalman.add(k, &test.targets[i * 3]);
-      prev.assign(&test.targets[i * 3], &test.targets[i * 3] + 3);
+      toWorld(test, i, k, kw);
+      zero.add(z, &test.world[i * 3]);
+      last.add(prev.data(), &test.world[i * 3]);
+      kalman.add(kw, &test.world[i * 3]);
+      prev.assign(&test.world[i * 3], &test.world[i * 3] + 3);
     }
+    const auto tstd = targets.stddev();
     std::printf("{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
-                "\"d_model\": %d, \"noise\": %.3f, \"results\": [\n",
-                args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model, noise);
+                "\"d_model\": %d, \"noise\": %.3f, \"target_std\": [%.4f, %.4f, %.4f], \"results\": [\n",
+                args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model, noise,
+                tstd[0], tstd[1], tstd[2]);
     report("zero", zero, false);
     report("last", last, false);
     report("kalman", kalman, false);
+    report("kalman_train_set", kalman_train, false);
     for (const char* objective : {"supervised", "rl"}) {
       agsp::predictor::AgspConfig c;
       c.token_dim = td;
@@ -150,14 +177,23 @@ int main(int argc, char** argv) {
       PredictionMetrics m;
       double spread = 0;  // does the rl objective collapse to a constant? std of its predictions
       std::array<double, 3> mean{};
+      for (int i = 0; i < test.rows(); ++i) toWorld(test, i, &p[i * 3], &p[i * 3]);
       for (int i = 0; i < test.rows(); ++i) {
-        m.add(&p[i * 3], &test.targets[i * 3]);
+        m.add(&p[i * 3], &test.world[i * 3]);
         for (int k = 0; k < 3; ++k) mean[k] += p[i * 3 + k] / test.rows();
       }
       for (int i = 0; i < test.rows(); ++i) {
         for (int k = 0; k < 3; ++k) spread += (p[i * 3 + k] - mean[k]) * (p[i * 3 + k] - mean[k]) / test.rows();
       }
       std::printf("    {\"prediction_std\": %.5f},\n", std::sqrt(spread / 3));
+      std::vector<float> pt(static_cast<std::size_t>(train.rows()) * 3);
+      model.predict(train.windows.data(), train.rows(), pt.data());
+      PredictionMetrics in_sample;
+      for (int i = 0; i < train.rows(); ++i) {
+        toWorld(train, i, &pt[i * 3], &pt[i * 3]);
+        in_sample.add(&pt[i * 3], &train.world[i * 3]);
+      }
+      report((std::string("agsp_") + objective + "_train_set").c_str(), in_sample, false);
       report((std::string("agsp_") + objective).c_str(), m, std::string(objective) == "rl");
     }
     std::printf("]}\n");

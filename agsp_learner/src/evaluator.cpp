@@ -37,7 +37,9 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
     }
     while (!env.done()) {
       if (feed) {
-        predictor->predict(feed->window().data(), dv);
+        float heading[3];
+        predictor->predict(feed->window().data(), heading);
+        feed->toWorld(heading, dv);
         for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
       }
       agent.observe(s, feed ? dvd : nullptr, obs.data());
@@ -46,10 +48,10 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
       const auto step = env.step(env_action);
       if (feed) {
         feed->advance(a.data(), s);
-        r.prediction.add(dv, feed->lastTarget());
-        r.zero_prediction.add(zero, feed->lastTarget());
-        r.last_prediction.add(last_dv, feed->lastTarget());
-        std::copy_n(feed->lastTarget(), 3, last_dv);
+        r.prediction.add(dv, feed->lastTargetWorld());
+        r.zero_prediction.add(zero, feed->lastTargetWorld());
+        r.last_prediction.add(last_dv, feed->lastTargetWorld());
+        std::copy_n(feed->lastTargetWorld(), 3, last_dv);
       }
       ret += step.reward;
       r.mean_forward += step.forward;

@@ -1,6 +1,7 @@
 #include "agsp_learner/predictor_feed.h"
 
 #include <algorithm>
+#include <cmath>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
@@ -19,6 +20,20 @@ PredictorFeed::PredictorFeed(const leg_controller::ModuleView& view, int seq_len
 void PredictorFeed::buildToken(const sim::AntState& s, const float* prev_actions) {
   toRobotState(s, &robot_);
   view_.centralizedObservation(robot_, token_.data());
+  // Heading frame: remove the torso's yaw from the orientation and the linear velocity, so the
+  // same motion looks the same whichever way the ant happens to face.
+  const auto& q = s.quaternion;
+  yaw_ = std::atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+  const double ch = std::cos(0.5 * yaw_), sh = -std::sin(0.5 * yaw_);  // q_z(-yaw) (x) q
+  token_[1] = static_cast<float>(ch * q[0] - sh * q[3]);
+  token_[2] = static_cast<float>(ch * q[1] - sh * q[2]);
+  token_[3] = static_cast<float>(ch * q[2] + sh * q[1]);
+  token_[4] = static_cast<float>(ch * q[3] + sh * q[0]);
+  const double c = std::cos(yaw_), sn = std::sin(yaw_);
+  const auto& v = s.linear_velocity;
+  token_[5] = static_cast<float>(c * v[0] + sn * v[1]);
+  token_[6] = static_cast<float>(-sn * v[0] + c * v[1]);
+  token_[7] = static_cast<float>(v[2]);
   float* a = token_.data() + view_.centralizedObsDim();
   if (prev_actions) {
     std::copy_n(prev_actions, view_.envActionDim(), a);
@@ -36,9 +51,22 @@ void PredictorFeed::start(const sim::AntState& s) {
 
 void PredictorFeed::advance(const float* leg_actions, const sim::AntState& next) {
   last_window_ = history_.window();
-  for (int k = 0; k < 3; ++k) last_target_[k] = static_cast<float>(next.linear_velocity[k] - velocity_[k]);
+  for (int k = 0; k < 3; ++k) last_target_world_[k] = static_cast<float>(next.linear_velocity[k] - velocity_[k]);
+  // The target in the heading frame of step t (the window's last step).
+  const double c = std::cos(yaw_), sn = std::sin(yaw_);
+  last_target_[0] = static_cast<float>(c * last_target_world_[0] + sn * last_target_world_[1]);
+  last_target_[1] = static_cast<float>(-sn * last_target_world_[0] + c * last_target_world_[1]);
+  last_target_[2] = last_target_world_[2];
   buildToken(next, leg_actions);
   history_.push(token_.data());
+}
+
+void PredictorFeed::toWorld(const float* dv_heading, float* dv_world) const {
+  const double c = std::cos(yaw_), sn = std::sin(yaw_);
+  const float x = dv_heading[0], y = dv_heading[1];
+  dv_world[0] = static_cast<float>(c * x - sn * y);
+  dv_world[1] = static_cast<float>(sn * x + c * y);
+  dv_world[2] = dv_heading[2];
 }
 
 namespace {
@@ -57,7 +85,9 @@ void PredictorFeed::save(std::ostream& out) const {
   writeFloats(out, token_.data(), token_.size());
   writeFloats(out, last_window_.data(), last_window_.size());
   writeFloats(out, last_target_.data(), 3);
+  writeFloats(out, last_target_world_.data(), 3);
   out.write(reinterpret_cast<const char*>(velocity_.data()), sizeof(double) * 3);
+  out.write(reinterpret_cast<const char*>(&yaw_), sizeof(yaw_));
 }
 
 void PredictorFeed::load(std::istream& in) {
@@ -68,7 +98,9 @@ void PredictorFeed::load(std::istream& in) {
   readFloats(in, token_.data(), token_.size());
   readFloats(in, last_window_.data(), last_window_.size());
   readFloats(in, last_target_.data(), 3);
+  readFloats(in, last_target_world_.data(), 3);
   in.read(reinterpret_cast<char*>(velocity_.data()), sizeof(double) * 3);
+  in.read(reinterpret_cast<char*>(&yaw_), sizeof(yaw_));
   if (!in) throw std::runtime_error("predictor feed state is truncated");
   history_.restore(window, filled);
 }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -152,27 +153,55 @@ TEST(Trainer, PredictorTrainsOnSchedule) {
 // the window never contains the step it predicts.
 TEST(PredictorFeed, IsCausal) {
   agsp::sim::AntEnvConfig cfg;
+  cfg.reset_noise = false;  // start facing +x at rest: heading frame == world frame at step 0
   agsp::sim::AntEnv env(cfg);
   const auto view = agsp::learner::makeModuleView(env.legs());
   agsp::learner::PredictorFeed feed(view, 5);
   EXPECT_EQ(feed.tokenDim(), 27 + 8);
   env.reset(1);
   feed.start(env.state());
-  const std::array<double, 3> v0 = env.state().linear_velocity;
   const int td = feed.tokenDim(), last = 4 * td;
-  EXPECT_FLOAT_EQ(feed.window()[last + 5], static_cast<float>(v0[0]));  // token: body vx at index 5
-  for (int i = 0; i < 4 * td; ++i) EXPECT_EQ(feed.window()[i], 0.0f);   // zero-padded history
+  EXPECT_FLOAT_EQ(feed.window()[last + 0], 0.75f);                     // token: torso z first
+  for (int i = 0; i < 4 * td; ++i) EXPECT_EQ(feed.window()[i], 0.0f);  // zero-padded history
   const float act[8] = {0.5f, -0.5f, 0.1f, 0.2f, 0.3f, 0.4f, -0.1f, -0.2f};
   std::vector<double> env_action(8);
   view.legActionsToEnv(act, env_action.data());
+  const auto before = feed.window();
   env.step(env_action);
   const std::array<double, 3> v1 = env.state().linear_velocity;
   feed.advance(act, env.state());
-  EXPECT_FLOAT_EQ(feed.lastTarget()[0], static_cast<float>(v1[0] - v0[0]));
-  EXPECT_FLOAT_EQ(feed.lastWindow()[last + 5], static_cast<float>(v0[0]));  // input ends at step t
-  EXPECT_FLOAT_EQ(feed.window()[last + 5], static_cast<float>(v1[0]));      // next window ends at t+1
-  EXPECT_FLOAT_EQ(feed.window()[last + 27], 0.5f);  // ... with the actions of step t
+  EXPECT_EQ(feed.lastWindow(), before);  // the training input ends at step t, not t+1
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_FLOAT_EQ(feed.lastTargetWorld()[k], static_cast<float>(v1[k]));  // v0 = 0
+    EXPECT_FLOAT_EQ(feed.lastTarget()[k], feed.lastTargetWorld()[k]);      // yaw 0 at step t
+  }
+  // The next token is step t+1's state in its heading frame (a rotation: norms are kept) ...
+  EXPECT_NEAR(std::hypot(feed.window()[last + 5], feed.window()[last + 6]), std::hypot(v1[0], v1[1]), 1e-5);
+  EXPECT_FLOAT_EQ(feed.window()[last + 7], static_cast<float>(v1[2]));
+  EXPECT_FLOAT_EQ(feed.window()[last + 27], 0.5f);    // ... with the actions of step t
   EXPECT_FLOAT_EQ(feed.window()[3 * td + 27], 0.0f);  // the first token had no previous action
+  const float h[3] = {1.0f, 0.0f, 0.5f};
+  float w[3];
+  feed.toWorld(h, w);
+  EXPECT_NEAR(std::hypot(w[0], w[1]), 1.0, 1e-6);
+  EXPECT_FLOAT_EQ(w[2], 0.5f);
+}
+
+// Tokens do not depend on which way the ant faces: yawing the whole state leaves them unchanged.
+TEST(PredictorFeed, TokensAreHeadingInvariant) {
+  agsp::sim::AntEnvConfig cfg;
+  agsp::sim::AntEnv env(cfg);
+  const auto view = agsp::learner::makeModuleView(env.legs());
+  agsp::learner::PredictorFeed a(view, 5), b(view, 5);
+  agsp::sim::AntState s = env.reset(4);
+  a.start(s);
+  const double yaw = 1.1, c = std::cos(yaw / 2), sn = std::sin(yaw / 2);
+  const auto q = s.quaternion;  // q_z(yaw) (x) q
+  s.quaternion = {c * q[0] - sn * q[3], c * q[1] - sn * q[2], c * q[2] + sn * q[1], c * q[3] + sn * q[0]};
+  const auto v = s.linear_velocity;
+  s.linear_velocity = {std::cos(yaw) * v[0] - std::sin(yaw) * v[1], std::sin(yaw) * v[0] + std::cos(yaw) * v[1], v[2]};
+  b.start(s);
+  for (std::size_t i = 0; i < a.window().size(); ++i) EXPECT_NEAR(a.window()[i], b.window()[i], 1e-5) << i;
 }
 
 TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {

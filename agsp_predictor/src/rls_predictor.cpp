@@ -46,11 +46,15 @@ void RlsPredictor::update(const float* window, const float* dv) {
     const double g = px_[i] / denom;
     for (int k = 0; k < 3; ++k) w_[static_cast<std::size_t>(i) * 3 + k] += g * e[k];
   }
-  // P is symmetric, so x^T P = (P x)^T.
+  // P is symmetric, so x^T P = (P x)^T. Update the upper triangle and mirror it: plain RLS
+  // loses P's symmetry (and then its definiteness) to rounding over many thousands of updates.
   for (int i = 0; i < f_; ++i) {
-    double* row = &p_[static_cast<std::size_t>(i) * f_];
     const double gi = px_[i] / denom;
-    for (int j = 0; j < f_; ++j) row[j] = (row[j] - gi * px_[j]) / lambda_;
+    for (int j = i; j < f_; ++j) {
+      const double v = (p_[static_cast<std::size_t>(i) * f_ + j] - gi * px_[j]) / lambda_;
+      p_[static_cast<std::size_t>(i) * f_ + j] = v;
+      p_[static_cast<std::size_t>(j) * f_ + i] = v;
+    }
   }
 }
 

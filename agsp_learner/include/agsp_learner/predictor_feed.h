@@ -12,11 +12,15 @@ namespace agsp::learner {
 
 /// \brief Builds the predictor's tokens from the env and keeps the causal window.
 ///
-/// Token of step t: the whole-body observation of step t (11 + 4N, torso frame, as the
-/// centralized agent sees it) followed by the collective module actions of step t-1 (2N,
-/// normalized knee sign; zeros at the start of an episode). The window ending at step t is the
-/// input of the prediction of dV_t = v_{t+1} - v_t (torso linear velocity, world frame), which
-/// goes into every module's observation of step t: the prediction never sees the step it predicts.
+/// Token of step t: the whole-body observation of step t (11 + 4N, as the centralized agent
+/// sees it, but in the torso's heading frame: yaw removed from the quaternion and from the
+/// linear velocity) followed by the collective module actions of step t-1 (2N, normalized knee
+/// sign; zeros at the start of an episode). The window ending at step t is the input of the
+/// prediction of dV_t = v_{t+1} - v_t (torso linear velocity), which goes into every module's
+/// observation of step t: the prediction never sees the step it predicts. Predictors learn dV
+/// in the heading frame of step t (lastTarget); toWorld() turns a prediction into the world
+/// frame with step t's yaw. Without the heading frame a predictor has to learn the rotation by
+/// the ant's current heading and over-fits the headings of its training episodes.
 class PredictorFeed {
  public:
   PredictorFeed(const leg_controller::ModuleView& view, int seq_len);
@@ -29,9 +33,13 @@ class PredictorFeed {
   void advance(const float* leg_actions, const sim::AntState& next);
   /// \brief The window ending at the current step (input of the current prediction).
   const std::vector<float>& window() const { return history_.window(); }
-  /// \brief The window and true dV of the last advance (a training pair).
+  /// \brief The window and true dV (heading frame of its last step) of the last advance: a
+  /// training pair; lastTargetWorld() is the same dV in the world frame.
   const std::vector<float>& lastWindow() const { return last_window_; }
   const float* lastTarget() const { return last_target_.data(); }
+  const float* lastTargetWorld() const { return last_target_world_.data(); }
+  /// \brief A heading-frame dV predicted from window() -> world frame (current step's yaw).
+  void toWorld(const float* dv_heading, float* dv_world) const;
   /// \brief The newest token (for running statistics).
   const float* currentToken() const { return token_.data(); }
   /// \brief Exact state for checkpoints (window, last pair, last velocity).
@@ -46,8 +54,9 @@ class PredictorFeed {
   predictor::TokenHistory history_;
   leg_controller::RobotState robot_;
   std::vector<float> token_, last_window_;
-  std::array<float, 3> last_target_{};
+  std::array<float, 3> last_target_{}, last_target_world_{};
   std::array<double, 3> velocity_{};
+  double yaw_ = 0.0;
 };
 
 }  // namespace agsp::learner

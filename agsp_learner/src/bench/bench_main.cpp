@@ -1,6 +1,6 @@
 // agsp_bench: the suite's benchmarks, one JSON object per run on stdout.
 //   agsp_bench env [--steps K] [--rounds R] [--json]
-//   agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--updates U] [--json]
+//   agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates U] [--json]
 //   agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--json]
 #include <cstdio>
 #include <iostream>
@@ -61,7 +61,7 @@ std::string Options::getString(const std::string& key, const std::string& fallba
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_bench env [--steps K] [--rounds R] [--json]\n"
-      "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--updates U] [--json]\n"
+      "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates U] [--json]\n"
       "       agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--json]";
   if (argc < 2) {
     std::cerr << usage << "\n";

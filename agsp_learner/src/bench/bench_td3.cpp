@@ -38,6 +38,7 @@ int runTd3Bench(const Options& opt) {
   cfg.batch = static_cast<int>(opt.getLong("batch", 200));
   const int hidden = static_cast<int>(opt.getLong("hidden", 256));
   cfg.hidden = {hidden, hidden};
+  cfg.joint_legs = static_cast<int>(opt.getLong("joint", 1));  // > 1: critic sees that many legs' actions
   const long updates = opt.getLong("updates", 3000);
 
   // A replay buffer of random transitions, as large as a pooled ant4 buffer after 25k steps.
@@ -45,11 +46,13 @@ int runTd3Bench(const Options& opt) {
   std::mt19937_64 rng(0);
   std::normal_distribution<float> g(0.0f, 1.0f);
   std::vector<float> o(cfg.obs_dim), a(cfg.act_dim), o2(cfg.obs_dim);
-  for (int i = 0; i < 100000; ++i) {
-    for (auto& v : o) v = g(rng);
-    for (auto& v : a) v = std::clamp(g(rng), -1.0f, 1.0f);
-    for (auto& v : o2) v = g(rng);
-    buffer.addRows(1, o.data(), a.data(), g(rng), o2.data(), i % 50 == 0);
+  for (int i = 0; i < 100000 / cfg.joint_legs; ++i) {  // whole steps of joint_legs rows
+    for (int l = 0; l < cfg.joint_legs; ++l) {
+      for (auto& v : o) v = g(rng);
+      for (auto& v : a) v = std::clamp(g(rng), -1.0f, 1.0f);
+      for (auto& v : o2) v = g(rng);
+      buffer.addRows(1, o.data(), a.data(), g(rng), o2.data(), i % 50 == 0);
+    }
   }
   Td3 td3(cfg);
   for (int i = 0; i < 100; ++i) td3.update(buffer, rng);  // warm caches and allocator
@@ -69,10 +72,10 @@ int runTd3Bench(const Options& opt) {
   const double gflops = flops * ups / 1e9;
   const double sgemm = flops / ideal / 1e9;
   std::printf(
-      "{\"bench\": \"td3\", \"obs\": %d, \"act\": %d, \"batch\": %d, \"hidden\": %d, \"policy_delay\": %d, "
+      "{\"bench\": \"td3\", \"obs\": %d, \"act\": %d, \"joint_legs\": %d, \"batch\": %d, \"hidden\": %d, \"policy_delay\": %d, "
       "\"updates_per_s\": %.1f, \"ms_per_update\": %.4f, \"mflop_per_update\": %.3f, \"gflops\": %.3f, "
       "\"sgemm_gflops\": %.3f, \"fraction_of_sgemm\": %.4f, \"threads\": %d}\n",
-      cfg.obs_dim, cfg.act_dim, cfg.batch, hidden, cfg.policy_delay, ups, 1e3 * best, flops / 1e6, gflops, sgemm,
+      cfg.obs_dim, cfg.act_dim, cfg.joint_legs, cfg.batch, hidden, cfg.policy_delay, ups, 1e3 * best, flops / 1e6, gflops, sgemm,
       gflops / sgemm, at::get_num_threads());
   return 0;
 }
