@@ -107,7 +107,24 @@ def main(root):
     if start < 0 or end < 0:
         old, start, end = old + "\n<!-- AUTO-TABLES -->\n<!-- END AUTO-TABLES -->\n", None, None
         start, end = old.find("<!-- AUTO-TABLES"), old.find("<!-- END AUTO-TABLES -->")
-    readme.write_text(old[:start] + text + old[end + len("<!-- END AUTO-TABLES -->"):])
+    new = old[:start] + text + old[end + len("<!-- END AUTO-TABLES -->"):]
+    # Predictor study tables, one per JSON in results/predictor_study/.
+    ps, pe = new.find("<!-- PREDICTOR-TABLE -->"), new.find("<!-- END PREDICTOR-TABLE -->")
+    if ps >= 0 and pe >= 0:
+        parts = []
+        for f in sorted((root / "predictor_study").glob("*.json")):
+            study = json.loads(f.read_text())
+            rows = [r for r in study["results"] if "predictor" in r]
+            for r in rows:
+                r["r2 x / y / z"] = " / ".join(f"{v:.3f}" for v in r["r2"])
+                r["mae x / y / z"] = " / ".join(f"{v:.3f}" for v in r["mae"])
+            parts.append(f"`{f.name}` ({study['train_steps']} training, {study['test_steps']} held-out steps; "
+                         f"`*_train_set` rows are in-sample):\n\n" +
+                         table(rows, ["predictor", "steps", "normalized_error", "within_30", "r2 x / y / z",
+                                      "r2_mean", "mae x / y / z"]))
+        new = new[:ps] + "<!-- PREDICTOR-TABLE: written by scripts/summarize_results.py -->\n" + "\n\n".join(parts) + \
+            "\n" + new[pe:]
+    readme.write_text(new)
     print(f"summarized {len(rows)} runs into {root / 'summary.csv'} and {readme}")
 
 

@@ -150,8 +150,8 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
     << ", \"d_model\": " << config_.agsp_d_model << ", \"layers\": " << config_.agsp_layers
     << ", \"heads\": " << config_.agsp_heads << ", \"expansion\": " << config_.agsp_expansion
     << ", \"objective\": \"" << config_.agsp_objective << "\", \"updates\": " << updates()
-    << ", \"token\": \"whole-body observation (11 + 4N, torso frame) + previous module actions (2N)\""
-    << ", \"output\": \"dV of the torso linear velocity over the next step, world frame, m/s, in [-3, 3]\"}";
+    << ", \"token\": \"whole-body observation (11 + 4N) in the torso heading frame + previous module actions (2N)\""
+    << ", \"output\": \"dV of the torso linear velocity over the next step in the heading frame of the last token, m/s, in [-3, 3]; rotate by that step yaw for the world frame\"}";
   return j.str();
 }
 
