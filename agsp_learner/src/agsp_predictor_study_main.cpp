@@ -16,6 +16,7 @@
 #include "agsp_learner/env_adapter.h"
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/td3.h"
+#include "agsp_learner/train_config.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/metrics.h"
@@ -124,7 +125,7 @@ int main(int argc, char** argv) {
     }
     // Naive and classical predictors.
     PredictionMetrics zero, last, kalman, kalman_train;
-    agsp::predictor::RlsPredictor rls(ws);
+    agsp::predictor::RlsPredictor rls(ws, 1.0, agsp::learner::TrainConfig().kalman_ridge);  // trainer's default
     for (int i = 0; i < train.rows(); ++i) rls.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
     for (int i = 0; i < train.rows(); ++i) {  // in-sample fit, to tell over-fitting from no signal
       float k[3], kw[3];

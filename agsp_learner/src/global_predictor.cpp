@@ -48,7 +48,7 @@ struct GlobalPredictor::Impl {
       a.seed = c.seed;
       model = std::make_unique<predictor::AgspModel>(a);
     } else {
-      rls = std::make_unique<predictor::RlsPredictor>(window, c.kalman_forgetting);
+      rls = std::make_unique<predictor::RlsPredictor>(window, c.kalman_forgetting, c.kalman_ridge);
     }
   }
 };

@@ -76,6 +76,7 @@ FieldTable table(TrainConfig* c) {
   t.add("predictor_updates", &c->predictor_updates, "a non-negative integer");
   t.add("predictor_buffer", &c->predictor_buffer, "a positive integer");
   t.add("kalman_forgetting", &c->kalman_forgetting, "a number in (0, 1]");
+  t.add("kalman_ridge", &c->kalman_ridge, "a positive number");
   return t;
 }
 
@@ -123,6 +124,7 @@ void validate(const TrainConfig& c) {
   need(c.predictor_buffer > 0, "predictor_buffer", c.predictor_buffer, "a positive integer");
   need(c.kalman_forgetting > 0 && c.kalman_forgetting <= 1, "kalman_forgetting", c.kalman_forgetting,
        "a number in (0, 1]");
+  need(c.kalman_ridge > 0, "kalman_ridge", c.kalman_ridge, "a positive number");
 }
 
 namespace {

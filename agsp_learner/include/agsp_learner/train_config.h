@@ -52,7 +52,8 @@ struct TrainConfig {
   long predictor_interval = 5000;        ///< policy learning steps between predictor trainings
   int predictor_updates = 500;           ///< predictor updates per training
   long predictor_buffer = 200000;        ///< (window, dV) pairs kept for predictor training
-  double kalman_forgetting = 1.0;        ///< RLS forgetting factor (1: exact least squares)
+  double kalman_forgetting = 1.0;        ///< RLS forgetting factor (1: least squares)
+  double kalman_ridge = 1.0;             ///< RLS prior: P0 = I / ridge (ridge regression weight)
 };
 
 /// \brief Throws std::invalid_argument naming the field and the expected form.
