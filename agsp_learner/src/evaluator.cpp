@@ -37,9 +37,7 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
     }
     while (!env.done()) {
       if (feed) {
-        float heading[3];
-        predictor->predict(feed->window().data(), heading);
-        feed->toWorld(heading, dv);
+        predictor->predictWorld(*feed, dv);
         for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
       }
       agent.observe(s, feed ? dvd : nullptr, obs.data());

@@ -13,6 +13,7 @@
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/rls_predictor.h"
 #include "agsp_predictor/sequence.h"
+#include "agsp_learner/predictor_feed.h"
 
 namespace agsp::learner {
 
@@ -73,11 +74,16 @@ void GlobalPredictor::observeToken(const float* token) { impl_->tokens.add(token
 void GlobalPredictor::addPair(const float* window, const float* target) {
   impl_->targets.add(target);
   if (impl_->model) {
-    std::vector<float> w(window, window + impl_->window);
-    impl_->pairs.add(w, target);
+    impl_->pairs.add(window, target);
   } else {
     impl_->rls->update(window, target);
   }
+}
+
+void GlobalPredictor::predictWorld(const PredictorFeed& feed, float* dv) const {
+  float heading[3];
+  predict(feed.window().data(), heading);
+  feed.toWorld(heading, dv);
 }
 
 bool GlobalPredictor::learningStep() {

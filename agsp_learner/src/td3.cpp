@@ -225,18 +225,10 @@ struct Td3::Impl {
     return h;
   }
 
-  Tensor target(const Tensor& r, const Tensor& next, const Tensor& nd, const Tensor* eps) {
+  // y = r + gamma * not_done * min(Q1', Q2')(s', clip(pi'(s') + clip(noise))), from the batch
+  // tensors next_obs, reward, not_done and noise (scaled in place) into y.
+  void computeTarget(bool with_noise) {
     torch::NoGradGuard ng;
-    Tensor na = actorForward(actor.tw, actor.tb, next);
-    if (eps) na = (na + (*eps * cfg.policy_noise).clamp_(-cfg.noise_clip, cfg.noise_clip)).clamp_(-1.0, 1.0);
-    Tensor q = twinForward(critic.tw, critic.tb, torch::cat({next, na}, 1));
-    return r + cfg.gamma * nd * torch::min(q[0], q[1]);
-  }
-
-  Td3Losses step(bool with_noise) {
-    torch::NoGradGuard ng;
-    Td3Losses out;
-    // Target: y = r + gamma * not_done * min(Q1', Q2')(s', clip(pi'(s') + clip(noise))).
     Tensor na = mlpForward(actor.tw, actor.tb, next_obs, OutAct::kTanh, target_actor_pass)[0];
     if (with_noise) {
       noise.mul_(cfg.policy_noise).clamp_(-cfg.noise_clip, cfg.noise_clip);
@@ -251,7 +243,12 @@ struct Td3::Impl {
     const Tensor& qt = mlpForward(critic.tw, critic.tb, next_sa, OutAct::kLinear, target_critic_pass);
     torch::min_out(y, qt[0], qt[1]);
     y.mul_(not_done).mul_(cfg.gamma).add_(reward);
+  }
 
+  Td3Losses step(bool with_noise) {
+    computeTarget(with_noise);
+    torch::NoGradGuard ng;
+    Td3Losses out;
     // Critics: loss = sum over both of mean (Q - y)^2, as in Fujimoto et al.
     torch::cat_out(sa, {obs, act}, 1);
     const Tensor& q = mlpForward(critic.w, critic.b, sa, OutAct::kLinear, critic_pass);
@@ -337,13 +334,14 @@ std::vector<float> Td3::targetQ(const float* reward, const float* next_obs, cons
                                 const float* noise, int rows) const {
   auto& m = *impl_;
   if (m.joint != 1) throw std::logic_error("Td3::targetQ supports the local critic only");
-  Tensor r = torch::from_blob(const_cast<float*>(reward), {rows, 1});
-  Tensor nx = torch::from_blob(const_cast<float*>(next_obs), {rows, m.cfg.obs_dim});
-  Tensor nd = torch::from_blob(const_cast<float*>(not_done), {rows, 1});
-  Tensor eps;
-  if (noise) eps = torch::from_blob(const_cast<float*>(noise), {rows, m.cfg.act_dim});
-  Tensor y = m.target(r, nx, nd, noise ? &eps : nullptr).contiguous();
-  return std::vector<float>(y.data_ptr<float>(), y.data_ptr<float>() + rows);
+  if (rows != m.cfg.batch) throw std::invalid_argument("Td3::targetQ: rows must equal the batch size");
+  // The update's own target code, on the update's batch tensors.
+  std::memcpy(m.reward.data_ptr<float>(), reward, sizeof(float) * rows);
+  std::memcpy(m.next_obs.data_ptr<float>(), next_obs, sizeof(float) * rows * m.cfg.obs_dim);
+  std::memcpy(m.not_done.data_ptr<float>(), not_done, sizeof(float) * rows);
+  if (noise) std::memcpy(m.noise.data_ptr<float>(), noise, sizeof(float) * rows * m.cfg.act_dim);
+  m.computeTarget(noise != nullptr);
+  return std::vector<float>(m.y.data_ptr<float>(), m.y.data_ptr<float>() + rows);
 }
 
 std::vector<float> Td3::criticValues(const float* obs, const float* act, int rows) const {

@@ -142,9 +142,7 @@ struct Trainer::State {
   // The prediction for the current step (zeros until the predictor has been trained).
   const double* refreshPrediction() {
     if (!feed) return nullptr;
-    float heading[3];
-    predictor->predict(feed->window().data(), heading);
-    feed->toWorld(heading, dv);
+    predictor->predictWorld(*feed, dv);
     for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
     return dvd;
   }

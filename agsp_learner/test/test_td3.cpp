@@ -57,10 +57,10 @@ TEST(Td3, TargetMatchesHandComputation) {
   EXPECT_NEAR(y[3], 2.0, 1e-6);                // terminal: no bootstrap
   // The action is clamped to [-1, 1] after the noise.
   td3.setParameters(Td3::Net::kActorTarget, {0, 0, 0, std::atanh(0.9f)});
-  const float big[1] = {2.0f};
-  EXPECT_NEAR(td3.targetQ(r, next, nd, big, 1)[0], 0.5 + 0.99 * 1.0, 1e-6);
+  const float big[4] = {2.0f, 2.0f, 2.0f, 2.0f};
+  EXPECT_NEAR(td3.targetQ(r, next, nd, big, 4)[0], 0.5 + 0.99 * 1.0, 1e-6);
   // Without noise: plain r + gamma * min(Q1', Q2').
-  EXPECT_NEAR(td3.targetQ(r, next, nd, nullptr, 1)[0], 0.5 + 0.99 * 0.9, 1e-6);
+  EXPECT_NEAR(td3.targetQ(r, next, nd, nullptr, 4)[0], 0.5 + 0.99 * 0.9, 1e-6);
 }
 
 TEST(Td3, PolicyDelayAndSoftUpdate) {

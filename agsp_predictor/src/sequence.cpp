@@ -41,9 +41,8 @@ SequenceBuffer::SequenceBuffer(std::int64_t capacity, int seq_len, int token_dim
   targets_.assign(capacity * 3, 0.0f);
 }
 
-void SequenceBuffer::add(const std::vector<float>& window, const float* target) {
-  if (static_cast<int>(window.size()) != window_size_) throw std::invalid_argument("SequenceBuffer::add: window size");
-  std::memcpy(&windows_[next_ * window_size_], window.data(), sizeof(float) * window_size_);
+void SequenceBuffer::add(const float* window, const float* target) {
+  std::memcpy(&windows_[next_ * window_size_], window, sizeof(float) * window_size_);
   std::memcpy(&targets_[next_ * 3], target, sizeof(float) * 3);
   next_ = (next_ + 1) % capacity_;
   size_ = std::min(size_ + 1, capacity_);

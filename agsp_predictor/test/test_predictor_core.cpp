@@ -29,7 +29,8 @@ TEST(SequenceBuffer, WrapsAndSamplesStoredPairs) {
   SequenceBuffer buf(4, 2, 1);
   for (int i = 0; i < 6; ++i) {
     const float t[3] = {static_cast<float>(i), 0, 0};
-    buf.add({static_cast<float>(i), static_cast<float>(i)}, t);
+    const float w[2] = {static_cast<float>(i), static_cast<float>(i)};
+    buf.add(w, t);
   }
   EXPECT_EQ(buf.size(), 4);
   std::uint64_t rng = 1;

@@ -16,6 +16,8 @@ namespace agsp::learner {
 /// and predicts zeros, so modules see zeros early in training. The transformer then gets
 /// predictor_updates updates every predictor_interval learning steps, with input and target
 /// statistics refreshed before each training; the RLS baseline learns from every pair online.
+class PredictorFeed;
+
 class GlobalPredictor {
  public:
   GlobalPredictor(const TrainConfig& config, int token_dim);
@@ -25,6 +27,9 @@ class GlobalPredictor {
   const std::string& kind() const { return kind_; }
   /// \brief dV for the window ending at the current step; zeros while not ready.
   void predict(const float* window, float* dv) const;
+  /// \brief The world-frame dV for the feed's current window (predicts in the heading frame
+  /// and rotates by the current yaw).
+  void predictWorld(const PredictorFeed& feed, float* dv) const;
   /// \brief Each new token once (running input statistics).
   void observeToken(const float* token);
   /// \brief A finished training pair.

@@ -65,7 +65,8 @@ class Td3 {
   /// target policy smoothing, or null for none).
   Td3Losses updateOnBatch(const float* obs, const float* act, const float* reward,
                           const float* next_obs, const float* not_done, const float* noise);
-  /// \brief The TD3 target y = r + gamma * not_done * min(Q1', Q2')(s', clip(pi'(s') + eps)).
+  /// \brief The TD3 target y = r + gamma * not_done * min(Q1', Q2')(s', clip(pi'(s') + eps)),
+  /// computed by the same code as update(); rows must equal the batch size.
   std::vector<float> targetQ(const float* reward, const float* next_obs, const float* not_done,
                              const float* noise, int rows) const;
   /// \brief Both critics' values (rows x 2) for given observations and actions.

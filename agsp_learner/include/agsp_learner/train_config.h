@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "agsp_learner/td3.h"
+
 namespace agsp::learner {
 
 /// \brief Everything a training run depends on; written resolved to <run>/config.yaml.
@@ -16,16 +18,16 @@ struct TrainConfig {
   // Env
   std::string ctrl_cost_mode = "thesis";  ///< thesis | sum | per_leg
   int max_episode_steps = 1000;
-  // TD3 (thesis / Fujimoto et al. 2018)
-  std::vector<int> hidden{256, 256};
-  double actor_lr = 1e-3;
-  double critic_lr = 2e-3;
-  int batch = 200;
-  double gamma = 0.99;
-  double tau = 0.005;
-  double policy_noise = 0.2;
-  double noise_clip = 0.5;
-  int policy_delay = 2;
+  // TD3 (thesis / Fujimoto et al. 2018): defaults are Td3Config's, defined once there
+  std::vector<int> hidden = Td3Config().hidden;
+  double actor_lr = Td3Config().actor_lr;
+  double critic_lr = Td3Config().critic_lr;
+  int batch = Td3Config().batch;
+  double gamma = Td3Config().gamma;
+  double tau = Td3Config().tau;
+  double policy_noise = Td3Config().policy_noise;
+  double noise_clip = Td3Config().noise_clip;
+  int policy_delay = Td3Config().policy_delay;
   double exploration_noise = 0.1;
   long warmup_steps = 10000;        ///< uniform random actions, no updates
   int updates_per_step = 1;

@@ -35,7 +35,8 @@ class TokenHistory {
 class SequenceBuffer {
  public:
   SequenceBuffer(std::int64_t capacity, int seq_len, int token_dim);
-  void add(const std::vector<float>& window, const float* target);
+  /// \brief window: windowSize() values.
+  void add(const float* window, const float* target);
   /// \brief `batch` uniform draws into windows (batch x seq_len x token_dim) and targets (batch x 3).
   void sample(int batch, std::uint64_t* rng_state, float* windows, float* targets) const;
   std::int64_t size() const { return size_; }
