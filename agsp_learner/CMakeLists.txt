@@ -1,7 +1,10 @@
 cmake_minimum_required(VERSION 3.10)
 project(agsp_learner)
 
-# Core dependencies only; the ROS shells add roscpp and agsp_msgs.
+# The ROS shells' dependencies first (saved), then the core's only: the core links no ROS.
+find_package(catkin REQUIRED COMPONENTS agsp_sim agsp_leg_controller agsp_predictor agsp_msgs roscpp rosbag nodelet pluginlib)
+set(AGSP_ROS_LIBRARIES ${catkin_LIBRARIES})
+set(AGSP_ROS_INCLUDE_DIRS ${catkin_INCLUDE_DIRS})
 find_package(catkin REQUIRED COMPONENTS agsp_sim agsp_leg_controller agsp_predictor)
 agsp_default_settings()  # from agsp_sim's CFG_EXTRAS
 agsp_find_mujoco()
@@ -31,6 +34,19 @@ target_link_libraries(agsp_predictor_study agsp_learner_core)
 add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp src/bench/bench_td3.cpp
   src/bench/bench_predictor.cpp)
 target_link_libraries(agsp_bench agsp_learner_core mujoco::mujoco ${TORCH_LIBRARIES})
+
+# ROS shells: the learner node (live or from a bag) and the predictor nodelet.
+add_executable(learner_node src/ros/learner_node.cpp)
+target_include_directories(learner_node PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
+target_link_libraries(learner_node agsp_learner_core ${AGSP_ROS_LIBRARIES})
+add_library(agsp_predictor_nodelet src/ros/predictor_nodelet.cpp)
+target_include_directories(agsp_predictor_nodelet PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
+target_link_libraries(agsp_predictor_nodelet agsp_learner_core ${AGSP_ROS_LIBRARIES})
+install(TARGETS learner_node agsp_predictor_nodelet
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 install(TARGETS agsp_learner_core agsp_train agsp_eval agsp_bench agsp_predictor_study
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -11,9 +11,15 @@
   <depend>agsp_leg_controller</depend>
   <depend>agsp_predictor</depend>
   <depend>roscpp</depend>
+  <depend>rosbag</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
   <build_depend>libmujoco-dev</build_depend>
   <build_depend>libtorch-dev</build_depend>
   <exec_depend>libopenblas0-pthread</exec_depend>
   <depend>yaml-cpp</depend>
   <test_depend>rosunit</test_depend>
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

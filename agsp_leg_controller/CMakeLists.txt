@@ -7,13 +7,15 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
-find_package(catkin REQUIRED)
+set(AGSP_ROS_DEPS roscpp nodelet pluginlib agsp_msgs sensor_msgs nav_msgs std_msgs)
+find_package(catkin REQUIRED COMPONENTS ${AGSP_ROS_DEPS})
 find_package(Torch REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES agsp_leg_controller_core agsp_policy_runtime)
+  LIBRARIES agsp_leg_controller_core agsp_policy_runtime agsp_leg_control
+  CATKIN_DEPENDS agsp_msgs)
 
 # ROS-free core: module view (observation layout, action mapping).
 add_library(agsp_leg_controller_core src/module_view.cpp)
@@ -23,6 +25,21 @@ target_include_directories(agsp_leg_controller_core PUBLIC include)
 add_library(agsp_policy_runtime src/policy_runtime.cpp)
 target_include_directories(agsp_policy_runtime PUBLIC include)
 target_link_libraries(agsp_policy_runtime PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
+
+# ROS-free core: one leg's control law (policy swap, exploration, rejection of bad input).
+add_library(agsp_leg_control src/leg_controller.cpp)
+target_include_directories(agsp_leg_control PUBLIC include)
+target_link_libraries(agsp_leg_control PUBLIC agsp_policy_runtime agsp_leg_controller_core)
+
+# ROS shell: LegControllerNodelet (one per leg) and the hardware state aggregator.
+add_library(agsp_leg_controller_nodelets src/ros/leg_controller_nodelet.cpp src/ros/state_aggregator_nodelet.cpp)
+target_include_directories(agsp_leg_controller_nodelets PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(agsp_leg_controller_nodelets agsp_leg_control ${catkin_LIBRARIES})
+add_dependencies(agsp_leg_controller_nodelets ${catkin_EXPORTED_TARGETS})
+install(TARGETS agsp_leg_control agsp_leg_controller_nodelets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 install(TARGETS agsp_leg_controller_core agsp_policy_runtime
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -8,8 +8,16 @@
   <buildtool_depend>catkin</buildtool_depend>
   <depend>agsp_msgs</depend>
   <depend>roscpp</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>sensor_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>std_msgs</depend>
   <build_depend>libtorch-dev</build_depend>
   <depend>yaml-cpp</depend>
   <exec_depend>libopenblas0-pthread</exec_depend>
   <test_depend>rosunit</test_depend>
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

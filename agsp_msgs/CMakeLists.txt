@@ -1,6 +1,10 @@
 cmake_minimum_required(VERSION 3.10)
 project(agsp_msgs)
-find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
-add_message_files(FILES AntState.msg LegCommand.msg)
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs roscpp)
+add_message_files(FILES AntState.msg LegCommand.msg PredictedDv.msg Transition.msg TransitionAck.msg
+  TrainingStatus.msg PolicyUpdate.msg)
+add_service_files(FILES Reset.srv LoadPolicy.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
+# include/agsp_msgs/params.h: the start-up parameter helper every shell uses (header only).
+catkin_package(INCLUDE_DIRS include CATKIN_DEPENDS message_runtime std_msgs geometry_msgs roscpp)
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

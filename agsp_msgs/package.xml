@@ -9,5 +9,6 @@
   <build_depend>message_generation</build_depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>roscpp</depend>
   <exec_depend>message_runtime</exec_depend>
 </package>

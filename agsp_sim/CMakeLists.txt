@@ -3,21 +3,40 @@ project(agsp_sim)
 include(cmake/agsp_mujoco.cmake)
 agsp_default_settings()
 
-find_package(catkin REQUIRED)
+set(AGSP_ROS_DEPS roscpp nodelet pluginlib agsp_msgs geometry_msgs sensor_msgs visualization_msgs rosgraph_msgs tf2_ros)
+find_package(catkin REQUIRED COMPONENTS ${AGSP_ROS_DEPS})
 agsp_find_mujoco()
 
+# Exported: the ROS-free core (and agsp_msgs for the header-only conversions in ros/).
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES agsp_sim_core
+  CATKIN_DEPENDS agsp_msgs
   CFG_EXTRAS agsp_mujoco.cmake)
 
 # ROS-free core: model generator and AntEnv.
-add_library(agsp_sim_core src/ant_model.cpp src/ant_env.cpp)
+add_library(agsp_sim_core src/ant_model.cpp src/ant_env.cpp src/lockstep.cpp)
 target_include_directories(agsp_sim_core PUBLIC include)
 target_link_libraries(agsp_sim_core PRIVATE mujoco::mujoco)
 
 add_executable(agsp_env src/agsp_env_main.cpp)
 target_link_libraries(agsp_env agsp_sim_core)
+
+# ROS shell: the sim nodelet and its standalone node.
+add_library(agsp_sim_nodelet src/ros/sim_nodelet.cpp)
+target_include_directories(agsp_sim_nodelet PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(agsp_sim_nodelet agsp_sim_core ${catkin_LIBRARIES})
+add_dependencies(agsp_sim_nodelet ${catkin_EXPORTED_TARGETS})
+add_executable(sim_node src/ros/sim_node.cpp)
+target_include_directories(sim_node PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(sim_node ${catkin_LIBRARIES})
+
+install(TARGETS agsp_sim_nodelet sim_node
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch rviz config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 install(TARGETS agsp_sim_core agsp_env
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -8,8 +8,20 @@
   <buildtool_depend>catkin</buildtool_depend>
   <depend>agsp_msgs</depend>
   <depend>roscpp</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>rosgraph_msgs</depend>
+  <depend>tf2_ros</depend>
+  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>rosbag</exec_depend>
   <build_depend>libmujoco-dev</build_depend>
   <exec_depend>libmujoco-dev</exec_depend>
   <test_depend>liburdfdom-dev</test_depend>
   <test_depend>rosunit</test_depend>
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

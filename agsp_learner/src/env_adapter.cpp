@@ -44,4 +44,6 @@ void AgentInterface::toEnv(const float* act, double* env_action) const {
   view_.legActionsToEnv(act, env_action);  // centralized: the same 2N layout, leg by leg
 }
 
+void AgentInterface::fromEnv(const double* env_action, float* act) const { view_.envToLegActions(env_action, act); }
+
 }  // namespace agsp::learner

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <ostream>
 #include <random>
 #include <sstream>
@@ -98,6 +99,22 @@ std::string jsonList(const std::vector<double>& v) {
 
 }  // namespace
 
+// Running sums of the current episode.
+struct EpisodeStats {
+  double ret = 0, forward = 0, healthy = 0, ctrl = 0, contact = 0;
+  long updates = 0;
+  double wall_start = 0;
+};
+
+// An external sim's current episode: its token window and sums.
+struct ExternalEnv {
+  std::unique_ptr<PredictorFeed> feed;
+  EpisodeStats ep;
+  bool running = false;
+  std::uint32_t episode = 0;
+  int next_step = 0;  // the state.step the next transition of this episode must start from
+};
+
 struct Trainer::State {
   sim::AntEnvConfig env_config;
   sim::AntEnv env;
@@ -115,12 +132,17 @@ struct Trainer::State {
   // Progress
   long env_steps = 0, episode = 0;
   bool running = false;
-  double ep_return = 0, ep_forward = 0, ep_healthy = 0, ep_ctrl = 0, ep_contact = 0;
-  long ep_updates = 0;
-  double ep_wall_start = 0;
+  EpisodeStats ep;
+  // Steps fed from outside (ROS learner): one context per sim, see addStep().
+  std::map<int, ExternalEnv> external;
+  double last_return = std::nan(""), last_eval_return = std::nan("");
+  Td3Losses last_losses{std::nan(""), std::nan(""), false};
+  double last_actor_loss = std::nan("");
+  long stop_at = -1;
   double wall_before = 0;  // wall time of earlier sittings
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   long steps_at_start = 0;
+  std::unique_ptr<std::ofstream> metrics_out;  // external steps' metrics.csv
 
   State(const TrainConfig& c, const sim::AntEnvConfig& ec, AgentKind kind)
       : env_config(ec),
@@ -208,6 +230,7 @@ void Trainer::run() {
   s.t0 = std::chrono::steady_clock::now();
   s.steps_at_start = s.env_steps;
   const long stop_at = stop_after_ >= 0 ? s.env_steps + stop_after_ : c.steps;
+  s.stop_at = stop_at;
   std::ofstream metrics(dir_ + "/metrics.csv", std::ios::app);
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   std::normal_distribution<float> normal(0.0f, 1.0f);
@@ -222,9 +245,8 @@ void Trainer::run() {
       }
       s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
       s.running = true;
-      s.ep_return = s.ep_forward = s.ep_healthy = s.ep_ctrl = s.ep_contact = 0;
-      s.ep_updates = 0;
-      s.ep_wall_start = s.wall();
+      s.ep = EpisodeStats{};
+      s.ep.wall_start = s.wall();
     }
     if (s.env_steps < c.warmup_steps) {
       for (auto& a : s.act) a = uniform(s.rng);
@@ -234,56 +256,111 @@ void Trainer::run() {
     }
     s.agent.toEnv(s.act.data(), s.env_action.data());
     const sim::StepResult r = s.env.step(s.env_action);
-    if (s.feed) {
-      s.feed->advance(s.act.data(), s.env.state());
-      s.predictor->addPair(s.feed->lastWindow().data(), s.feed->lastTarget());
-      s.predictor->observeToken(s.feed->currentToken());
-    }
-    s.agent.observe(s.env.state(), s.refreshPrediction(), s.next_obs.data());
-    // Truncation bootstraps, termination does not.
-    s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward), s.next_obs.data(), r.terminated);
-    s.obs.swap(s.next_obs);
-    ++s.env_steps;
-    if (s.env_steps > c.warmup_steps) {
-      for (int u = 0; u < c.updates_per_step; ++u) s.td3.update(s.replay, s.rng);
-      s.ep_updates += c.updates_per_step;
-      if (s.predictor && s.predictor->learningStep() && log_) {
-        *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") trained at " << s.env_steps
-              << " steps: " << s.predictor->updates() << " updates so far, last loss " << s.predictor->lastLoss() << "\n";
-      }
-    }
-    s.ep_return += r.reward;
-    s.ep_forward += r.forward;
-    s.ep_healthy += r.healthy;
-    s.ep_ctrl += r.ctrl;
-    s.ep_contact += r.contact;
-
-    if (s.env.done()) {
-      const double wall = s.wall();
-      const double ep_wall = wall - s.ep_wall_start;
-      char row[512];
-      std::snprintf(row, sizeof(row), "%ld,%ld,%.6f,%d,%.6f,%.6f,%.6f,%.6f,%d,%.3f,%.1f\n", s.episode, s.env_steps,
-                    s.ep_return, s.env.state().step, s.ep_forward, s.ep_healthy, s.ep_ctrl, s.ep_contact,
-                    r.terminated ? 1 : 0, wall, ep_wall > 0 ? s.ep_updates / ep_wall : 0.0);
-      metrics << row;
-      metrics.flush();
-      if (log_) {
-        const double rate = (s.env_steps - s.steps_at_start) / std::max(1e-9, wall - s.wall_before);
-        const double eta = (c.steps - s.env_steps) / std::max(1e-9, rate);
-        char line[256];
-        std::snprintf(line, sizeof(line),
-                      "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d%s  %6.0f steps/s  ETA %5.1f min\n",
-                      s.episode, s.env_steps, c.steps, s.ep_return, s.env.state().step, r.terminated ? " (fell)" : "",
-                      rate, eta / 60.0);
-        *log_ << line << std::flush;
-      }
-      ++s.episode;
-      s.running = false;
-    }
-    if (s.env_steps % c.eval_interval == 0 || s.env_steps == c.steps) evaluateAndExport();
-    if (s.env_steps % c.checkpoint_interval == 0 || s.env_steps == c.steps || s.env_steps == stop_at) checkpoint();
+    finishStep(s.env.state(), nullptr, r, s.ep, s.feed.get(), metrics);
   }
 }
+
+void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const sim::StepResult& r,
+                         EpisodeStats& ep, PredictorFeed* feed, std::ostream& metrics) {
+  State& s = *s_;
+  const TrainConfig& c = config_;
+  const int rows = s.agent.rows();
+  if (feed) {
+    feed->advance(s.act.data(), next);
+    s.predictor->addPair(feed->lastWindow().data(), feed->lastTarget());
+    s.predictor->observeToken(feed->currentToken());
+  }
+  // In-process the run's own predictor sees the new state; from outside, what the modules saw.
+  static constexpr double kZeros[3] = {0, 0, 0};
+  const double* dv = next_dv ? next_dv : (feed == s.feed.get() ? s.refreshPrediction() : nullptr);
+  if (feed && !dv) dv = kZeros;
+  s.agent.observe(next, dv, s.next_obs.data());
+  // Truncation bootstraps, termination does not.
+  s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward), s.next_obs.data(), r.terminated);
+  s.obs.swap(s.next_obs);
+  ++s.env_steps;
+  if (s.env_steps > c.warmup_steps) {
+    for (int u = 0; u < c.updates_per_step; ++u) {
+      s.last_losses = s.td3.update(s.replay, s.rng);
+      if (s.last_losses.actor_updated) s.last_actor_loss = s.last_losses.actor;
+    }
+    ep.updates += c.updates_per_step;
+    if (s.predictor && s.predictor->learningStep() && log_) {
+      *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") trained at " << s.env_steps
+            << " steps: " << s.predictor->updates() << " updates so far, last loss " << s.predictor->lastLoss() << "\n";
+    }
+  }
+  ep.ret += r.reward;
+  ep.forward += r.forward;
+  ep.healthy += r.healthy;
+  ep.ctrl += r.ctrl;
+  ep.contact += r.contact;
+
+  if (r.terminated || r.truncated) {
+    const double wall = s.wall();
+    const double ep_wall = wall - ep.wall_start;
+    char row[512];
+    std::snprintf(row, sizeof(row), "%ld,%ld,%.6f,%d,%.6f,%.6f,%.6f,%.6f,%d,%.3f,%.1f\n", s.episode, s.env_steps,
+                  ep.ret, next.step, ep.forward, ep.healthy, ep.ctrl, ep.contact, r.terminated ? 1 : 0, wall,
+                  ep_wall > 0 ? ep.updates / ep_wall : 0.0);
+    metrics << row;
+    metrics.flush();
+    s.last_return = ep.ret;
+    if (log_) {
+      const double rate = (s.env_steps - s.steps_at_start) / std::max(1e-9, wall - s.wall_before);
+      const double eta = (c.steps - s.env_steps) / std::max(1e-9, rate);
+      char line[256];
+      std::snprintf(line, sizeof(line),
+                    "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d%s  %6.0f steps/s  ETA %5.1f min\n",
+                    s.episode, s.env_steps, c.steps, ep.ret, next.step, r.terminated ? " (fell)" : "", rate,
+                    eta / 60.0);
+      *log_ << line << std::flush;
+    }
+    ++s.episode;
+    s.running = false;
+  }
+  if (s.env_steps % c.eval_interval == 0 || s.env_steps == c.steps) evaluateAndExport();
+  if (s.env_steps % c.checkpoint_interval == 0 || s.env_steps == c.steps || s.env_steps == s.stop_at) checkpoint();
+}
+
+void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, const double* env_action,
+                      const sim::AntState& next, const double* next_dv, const sim::StepResult& r) {
+  State& s = *s_;
+  if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
+  if (!s.metrics_out) s.metrics_out = std::make_unique<std::ofstream>(dir_ + "/metrics.csv", std::ios::app);
+  ExternalEnv& x = s.external[env_id];
+  if (s.feed && !x.feed) x.feed = std::make_unique<PredictorFeed>(s.agent.view(), config_.agsp_seq_len);
+  // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
+  if (!x.running || state.step != x.next_step || state.step == 0) {
+    if (x.running && log_) {
+      *log_ << "[agsp_learner] env " << env_id << ": expected step " << x.next_step << ", got " << state.step
+            << ": counting a new episode from here\n";
+    }
+    x.ep = EpisodeStats{};
+    x.ep.wall_start = s.wall();
+    x.running = true;
+    if (x.feed) {
+      x.feed->start(state);
+      s.predictor->observeToken(x.feed->currentToken());
+    }
+  }
+  s.agent.observe(state, dv, s.obs.data());
+  s.agent.fromEnv(env_action, s.act.data());
+  for (float& a : s.act) a = std::clamp(a, -1.0f, 1.0f);
+  x.next_step = next.step;
+  finishStep(next, next_dv, r, x.ep, x.feed.get(), *s.metrics_out);
+  if (r.terminated || r.truncated) x.running = false;
+}
+
+bool Trainer::finished() const { return s_->env_steps >= config_.steps; }
+long Trainer::episodes() const { return s_->episode; }
+double Trainer::lastReturn() const { return s_->last_return; }
+double Trainer::lastEvalReturn() const { return s_->last_eval_return; }
+double Trainer::lastCriticLoss() const { return s_->last_losses.critic; }
+double Trainer::lastActorLoss() const { return s_->last_actor_loss; }
+std::int64_t Trainer::updates() const { return s_->td3.criticUpdates(); }
+void Trainer::exportNow() { exportPolicy(); }
+void Trainer::checkpointNow() { checkpoint(); }
 
 void Trainer::evaluateAndExport() {
   State& s = *s_;
@@ -299,6 +376,7 @@ void Trainer::evaluateAndExport() {
                 e.failure_rate, e.early_termination_rate, e.mean_forward_velocity, e.mean_forward, e.mean_healthy,
                 e.mean_ctrl, e.mean_contact, s.wall());
   std::ofstream(dir_ + "/eval.csv", std::ios::app) << row;
+  s.last_eval_return = e.mean_return;
   if (e.has_prediction) {
     const auto& p = e.prediction;
     const auto r2 = p.r2(), mae = p.mae();
@@ -358,10 +436,10 @@ void Trainer::checkpoint() {
     putPod(o, s.env_steps);
     putPod(o, s.episode);
     putPod(o, static_cast<std::uint8_t>(s.running));
-    for (double v : {s.ep_return, s.ep_forward, s.ep_healthy, s.ep_ctrl, s.ep_contact, s.ep_wall_start - s.wall()}) {
+    for (double v : {s.ep.ret, s.ep.forward, s.ep.healthy, s.ep.ctrl, s.ep.contact, s.ep.wall_start - s.wall()}) {
       putPod(o, v);
     }
-    putPod(o, s.ep_updates);
+    putPod(o, s.ep.updates);
     putPod(o, s.wall());
     std::ostringstream rng;
     rng << s.rng;
@@ -409,10 +487,10 @@ void Trainer::loadCheckpoint(const std::string& path) {
   getPod(in, running);
   s.running = running != 0;
   double ep_wall_offset = 0;
-  for (double* v : {&s.ep_return, &s.ep_forward, &s.ep_healthy, &s.ep_ctrl, &s.ep_contact, &ep_wall_offset}) getPod(in, *v);
-  getPod(in, s.ep_updates);
+  for (double* v : {&s.ep.ret, &s.ep.forward, &s.ep.healthy, &s.ep.ctrl, &s.ep.contact, &ep_wall_offset}) getPod(in, *v);
+  getPod(in, s.ep.updates);
   getPod(in, s.wall_before);
-  s.ep_wall_start = s.wall_before + ep_wall_offset;
+  s.ep.wall_start = s.wall_before + ep_wall_offset;
   std::istringstream rng(getString(in));
   rng >> s.rng;
   const std::string snap = getString(in);

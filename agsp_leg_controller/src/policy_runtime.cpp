@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -68,7 +69,10 @@ PolicyInfo readPolicyInfo(const std::string& path) {
 }
 
 struct PolicyRuntime::Impl {
-  std::vector<torch::Tensor> w, b;  // w stored [in, out] for addmm
+  std::vector<std::vector<float>> w, b;  // w row-major [out][in]
+  std::vector<int> in, out;
+  mutable std::vector<float> h0, h1;  // scratch: rows x widest layer
+  int widest = 0;
 };
 
 PolicyRuntime::PolicyRuntime(const std::string& path) : info_(readPolicyInfo(path)), impl_(std::make_unique<Impl>()) {
@@ -95,9 +99,26 @@ PolicyRuntime::PolicyRuntime(const std::string& path) : info_(readPolicyInfo(pat
                                std::to_string(w.size(0)) + "x" + std::to_string(w.dim() > 1 ? w.size(1) : 0) +
                                ", the sidecar implies " + std::to_string(out) + "x" + std::to_string(in));
     }
-    impl_->w.push_back(w.to(torch::kFloat32).t().contiguous());
-    impl_->b.push_back(b.to(torch::kFloat32).contiguous());
+    w = w.to(torch::kFloat32).contiguous();
+    b = b.to(torch::kFloat32).contiguous();
+    impl_->w.emplace_back(w.data_ptr<float>(), w.data_ptr<float>() + w.numel());
+    impl_->b.emplace_back(b.data_ptr<float>(), b.data_ptr<float>() + b.numel());
+    for (float v : impl_->w.back()) {
+      if (!std::isfinite(v)) throw std::runtime_error("policy weights '" + info_.weights_path + "': " + name + " is not finite");
+    }
+    impl_->in.push_back(in);
+    impl_->out.push_back(out);
+    impl_->widest = std::max({impl_->widest, in, out});
     in = out;
+  }
+  reserve(16);
+}
+
+void PolicyRuntime::reserve(int rows) const {
+  const std::size_t n = static_cast<std::size_t>(std::max(rows, 1)) * impl_->widest;
+  if (impl_->h0.size() < n) {
+    impl_->h0.resize(n);
+    impl_->h1.resize(n);
   }
 }
 
@@ -108,15 +129,28 @@ void PolicyRuntime::act(const float* obs, int rows, float* out) const {
   for (std::size_t i = 0; i < n; ++i) {
     if (!std::isfinite(obs[i])) throw std::invalid_argument("PolicyRuntime::act: observation is not finite");
   }
-  c10::InferenceMode guard;
-  torch::Tensor h = torch::from_blob(const_cast<float*>(obs), {rows, info_.obs_dim});
+  reserve(rows);  // no-op once sized: the control path does not allocate
+  // Plain loops: at batch 1 a 256-wide MLP is faster without a tensor library's dispatch.
   const std::size_t layers = impl_->w.size();
+  const float* x = obs;
   for (std::size_t k = 0; k < layers; ++k) {
-    h = torch::addmm(impl_->b[k], h, impl_->w[k]);
-    h = (k + 1 < layers) ? torch::relu(h) : torch::tanh(h).clamp(-1.0, 1.0);
+    const int in = impl_->in[k], o = impl_->out[k];
+    const bool last = k + 1 == layers;
+    float* y = last ? out : (k % 2 == 0 ? impl_->h0.data() : impl_->h1.data());
+    const float* w = impl_->w[k].data();
+    const float* b = impl_->b[k].data();
+    for (int r = 0; r < rows; ++r) {
+      const float* xr = x + static_cast<std::size_t>(r) * in;
+      float* yr = y + static_cast<std::size_t>(r) * o;
+      for (int j = 0; j < o; ++j) {
+        const float* wj = w + static_cast<std::size_t>(j) * in;
+        float acc = b[j];
+        for (int i = 0; i < in; ++i) acc += wj[i] * xr[i];
+        yr[j] = last ? std::clamp(std::tanh(acc), -1.0f, 1.0f) : std::max(acc, 0.0f);
+      }
+    }
+    x = y;
   }
-  h = h.contiguous();
-  std::memcpy(out, h.data_ptr<float>(), sizeof(float) * rows * info_.act_dim);
 }
 
 }  // namespace agsp::leg_controller

@@ -13,3 +13,5 @@ float64[] knee_position         # [rad], N values, MuJoCo joint sign (knee_<i>)
 float64[] hip_velocity          # [rad/s], N values
 float64[] knee_velocity         # [rad/s], N values
 float64[] foot_force            # [N] norm of the external force on each leg's shin body, N values
+float64[] last_action           # normalized env actions (2N: hip_0, knee_0, hip_1, ...) applied in the step
+                                # that led to this state, MuJoCo joint sign; zeros right after a reset

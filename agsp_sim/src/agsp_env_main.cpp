@@ -1,5 +1,6 @@
 // agsp_env: inspect the N-leg ant and roll it out without ROS.
 //   agsp_env --legs N --info
+//   agsp_env --legs N --urdf          (URDF on stdout, for robot_description)
 //   agsp_env --legs N --rollout --steps K --seed S --policy zero|random|constant:V|sine
 //            [--no-reset-noise] [--ctrl-cost thesis|sum|per_leg] [--mjcf-out F] [--urdf-out F]
 #include <cmath>
@@ -22,6 +23,7 @@ struct Args {
   int legs = 4;
   bool info = false;
   bool rollout = false;
+  bool urdf = false;  // print the URDF to stdout (robot_description in launch files)
   long steps = 1000;
   unsigned long long seed = 0;
   std::string policy = "zero";
@@ -31,7 +33,7 @@ struct Args {
 };
 
 const char* kUsage =
-    "usage: agsp_env --legs N (--info | --rollout --steps K --seed S --policy "
+    "usage: agsp_env --legs N (--info | --urdf | --rollout --steps K --seed S --policy "
     "zero|random|constant:V|sine) [--no-reset-noise] [--ctrl-cost thesis|sum|per_leg] "
     "[--mjcf-out FILE] [--urdf-out FILE]";
 
@@ -62,6 +64,7 @@ Args parse(int argc, char** argv) {
     if (f == "--legs") a.legs = static_cast<int>(parseLong(f, value()));
     else if (f == "--info") a.info = true;
     else if (f == "--rollout") a.rollout = true;
+    else if (f == "--urdf") a.urdf = true;
     else if (f == "--steps") a.steps = parseLong(f, value());
     else if (f == "--seed") {
       const long s = parseLong(f, value());
@@ -78,7 +81,7 @@ Args parse(int argc, char** argv) {
     } else fail("unknown argument '" + f + "'");
   }
   if (a.legs < 4 || a.legs % 2 != 0) fail("--legs must be an even number >= 4, got " + std::to_string(a.legs));
-  if (a.info == a.rollout) fail("give exactly one of --info or --rollout");
+  if (int(a.info) + int(a.rollout) + int(a.urdf) != 1) fail("give exactly one of --info, --urdf or --rollout");
   if (a.rollout && a.steps <= 0) fail("--steps must be > 0, got " + std::to_string(a.steps));
   return a;
 }
@@ -146,6 +149,10 @@ int main(int argc, char** argv) {
     if (!args.mjcf_out.empty()) writeFile(args.mjcf_out, agsp::sim::generateMjcf(cfg.model));
     if (!args.urdf_out.empty()) writeFile(args.urdf_out, agsp::sim::generateUrdf(cfg.model));
 
+    if (args.urdf) {
+      std::fputs(agsp::sim::generateUrdf(cfg.model).c_str(), stdout);
+      return 0;
+    }
     if (args.info) {
       using L = agsp::sim::ObservationLayout;
       const auto legs = agsp::sim::legLayout(cfg.model);

@@ -35,6 +35,8 @@ class AgentInterface {
   void observe(const sim::AntState& s, const double* dv, float* obs);
   /// \brief rows() x actDim() policy actions -> the env's 2N actions.
   void toEnv(const float* act, double* env_action) const;
+  /// \brief Inverse of toEnv: the env's 2N actions -> rows() x actDim() policy actions.
+  void fromEnv(const double* env_action, float* act) const;
 
  private:
   AgentKind kind_;

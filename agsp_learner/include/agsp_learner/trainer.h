@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <iosfwd>
 #include <memory>
 #include <string>
@@ -10,6 +11,15 @@ namespace agsp::learner {
 
 class Td3;
 class GlobalPredictor;
+class PredictorFeed;
+struct EpisodeStats;
+
+}  // namespace agsp::learner
+namespace agsp::sim {
+struct AntState;
+struct StepResult;
+}  // namespace agsp::sim
+namespace agsp::learner {
 
 /// \brief In-process TD3 training (A-CTDE modules or centralized) of the N-leg ant, no ROS.
 ///
@@ -32,6 +42,31 @@ class Trainer {
   /// \brief Stops after this many further env steps (tests: simulate a kill after a checkpoint).
   void stopAfter(long env_steps) { stop_after_ = env_steps; }
 
+  /// \brief Learns from one step simulated elsewhere (the ROS learner node) instead of run().
+  ///
+  /// `state` is where `env_action` (2N normalized env actions) was taken, `dv` / `next_dv` the
+  /// world-frame predictions the modules saw at state / next (null: zeros), `r` the step's
+  /// reward and flags. Each env_id (one per sim) has its own episode and token window; a
+  /// transition that does not continue its env's last one (state.step differs) starts a new
+  /// episode in the accounting. Storage, TD3 updates, the predictor schedule, metrics.csv,
+  /// evaluations, exports and checkpoints follow exactly the in-process loop. Resuming keeps
+  /// the learning state; the sims' current episodes are counted afresh. Throws once finished().
+  void addStep(int env_id, const sim::AntState& state, const double* dv, const double* env_action,
+               const sim::AntState& next, const double* next_dv, const sim::StepResult& r);
+  /// \brief True once config().steps env steps have been learned from.
+  bool finished() const;
+  /// \brief Writes policy.pt + policy.json (+ predictor) now (atomically, file by file).
+  void exportNow();
+  /// \brief Writes checkpoint.bin now (atomically).
+  void checkpointNow();
+
+  long episodes() const;
+  double lastReturn() const;        ///< NaN before the first finished episode
+  double lastEvalReturn() const;    ///< NaN before the first evaluation
+  double lastCriticLoss() const;    ///< NaN before the first update
+  double lastActorLoss() const;     ///< NaN before the first actor update
+  std::int64_t updates() const;     ///< TD3 critic updates so far
+
   long envSteps() const;
   const Td3& td3() const;
   /// \brief The dV predictor of an agsp run, null otherwise.
@@ -41,6 +76,8 @@ class Trainer {
  private:
   struct State;
   void checkpoint();
+  void finishStep(const sim::AntState& next, const double* next_dv, const sim::StepResult& r, EpisodeStats& ep,
+                  PredictorFeed* feed, std::ostream& metrics);
   void loadCheckpoint(const std::string& path);
   void evaluateAndExport();
   void exportPolicy();

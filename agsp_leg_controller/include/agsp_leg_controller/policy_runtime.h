@@ -28,8 +28,10 @@ PolicyInfo readPolicyInfo(const std::string& path);
 /// \brief Runs an exported actor: obs (rows x obs_dim) -> actions in [-1, 1] (rows x act_dim).
 ///
 /// Loads LibTorch weights written by agsp_learner (layers.K.weight [out, in], layers.K.bias),
-/// checks them against the sidecar, runs under c10::InferenceMode with one thread's worth of
-/// work and clamps the output. Non-finite input is rejected, never run.
+/// checks them against the sidecar, copies them into plain arrays and runs the MLP with
+/// preallocated scratch (no allocation per call once reserve() covers the rows; LibTorch is
+/// only used to read the file), clamping the output. Non-finite input is rejected, never run.
+/// act() uses internal scratch: one caller at a time (each controller owns its runtime).
 class PolicyRuntime {
  public:
   /// \brief Throws std::runtime_error on a missing file or mismatched dimensions.
@@ -41,6 +43,8 @@ class PolicyRuntime {
   const PolicyInfo& info() const { return info_; }
   /// \brief Throws std::invalid_argument when an input value is not finite.
   void act(const float* obs, int rows, float* out) const;
+  /// \brief Sizes the scratch for `rows` rows (16 at construction).
+  void reserve(int rows) const;
 
  private:
   struct Impl;

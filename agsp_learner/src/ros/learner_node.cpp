@@ -1,0 +1,213 @@
+// learner_node: TD3 (+ AGSP) from live Transitions or from a rosbag, with agsp_train's run directory.
+#include <agsp_msgs/PolicyUpdate.h>
+#include <agsp_msgs/TrainingStatus.h>
+#include <agsp_msgs/Transition.h>
+#include <agsp_msgs/TransitionAck.h>
+#include <agsp_msgs/params.h>
+#include <ros/ros.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "agsp_learner/global_predictor.h"
+#include "agsp_learner/ros_step.h"
+#include "agsp_learner/td3.h"
+#include "agsp_learner/trainer.h"
+
+namespace agsp::learner {
+namespace {
+
+// rosconsole as the trainer's log: one ROS_INFO per line.
+class RosLogBuf : public std::stringbuf {
+  int sync() override {
+    std::string s = str();
+    std::size_t start = 0, nl;
+    while ((nl = s.find('\n', start)) != std::string::npos) {
+      ROS_INFO_STREAM(s.substr(start, nl - start));
+      start = nl + 1;
+    }
+    str(s.substr(start));
+    return 0;
+  }
+};
+
+class LearnerNode {
+ public:
+  LearnerNode() : pnh_("~"), log_(&buf_) {
+    namespace P = agsp::params;
+    run_dir_ = P::require<std::string>(pnh_, "run_dir", "a directory path");
+    TrainConfig cfg;
+    const bool resume = P::get<bool>(pnh_, "resume", true, "true | false");
+    if (resume && std::ifstream(run_dir_ + "/config.yaml").good()) cfg = loadRunConfig(run_dir_);
+    const std::string config = P::get<std::string>(pnh_, "config", "", "a YAML file of agsp_train keys");
+    if (!config.empty()) applyYamlFile(config, &cfg);
+    cfg.legs = P::get<int>(pnh_, "legs", cfg.legs, "an even integer >= 4", [](const int& v) { return v >= 4 && v % 2 == 0; });
+    cfg.method = P::get<std::string>(pnh_, "method", cfg.method, "baseline | agsp (leg modules; centralized runs only in agsp_train)",
+                                     [](const std::string& m) { return m == "baseline" || m == "agsp"; });
+    cfg.seed = static_cast<std::uint64_t>(P::get<int>(pnh_, "seed", static_cast<int>(cfg.seed), "an integer >= 0", [](const int& v) { return v >= 0; }));
+    cfg.steps = P::get<int>(pnh_, "steps", static_cast<int>(cfg.steps), "an integer >= 1", [](const int& v) { return v >= 1; });
+    policy_every_ = P::get<int>(pnh_, "policy_every", 1000, "an integer >= 1 (env steps between PolicyUpdates)", [](const int& v) { return v >= 1; });
+    status_every_ = P::get<int>(pnh_, "status_every", 1000, "an integer >= 1 (env steps between TrainingStatus)", [](const int& v) { return v >= 1; });
+    bag_ = P::get<std::string>(pnh_, "bag", "", "a rosbag file with agsp_msgs/Transition messages");
+    validate(cfg);
+    useSingleThread();
+    trainer_ = std::make_unique<Trainer>(cfg, run_dir_, resume, &log_);
+    legs_ = cfg.legs;
+    warmup_ = cfg.warmup_steps;
+    status_pub_ = nh_.advertise<agsp_msgs::TrainingStatus>("learner/status", 10, true);
+    policy_pub_ = nh_.advertise<agsp_msgs::PolicyUpdate>("learner/policy_update", 2, true);
+    ack_pub_ = nh_.advertise<agsp_msgs::TransitionAck>("learner/ack", 64);
+    start_ = std::chrono::steady_clock::now();
+    steps_at_start_ = trainer_->envSteps();
+    updates_at_start_ = trainer_->updates();
+    ROS_INFO("learner: %s, %d legs, seed %lu, %ld/%ld env steps in %s (%s)", cfg.method.c_str(), cfg.legs,
+             static_cast<unsigned long>(cfg.seed), trainer_->envSteps(), cfg.steps, run_dir_.c_str(),
+             bag_.empty() ? "live transitions" : ("bag " + bag_).c_str());
+    // A resumed learner past warm-up hands its policy to the controllers at once.
+    if (trainer_->envSteps() >= warmup_) publishPolicy();
+  }
+
+  int runBag() {
+    rosbag::Bag bag;
+    try {
+      bag.open(bag_, rosbag::bagmode::Read);
+    } catch (const rosbag::BagException& e) {
+      ROS_ERROR("learner: cannot read bag '%s': %s", bag_.c_str(), e.what());
+      return 1;
+    }
+    long used = 0, skipped = 0;
+    try {
+      rosbag::View view(bag, rosbag::TypeQuery("agsp_msgs/Transition"));
+      if (view.size() == 0) ROS_WARN("learner: bag '%s' has no agsp_msgs/Transition messages", bag_.c_str());
+      for (const rosbag::MessageInstance& m : view) {
+        if (!ros::ok() || trainer_->finished()) break;
+        const auto t = m.instantiate<agsp_msgs::Transition>();
+        if (!t || !consume(*t)) {
+          ++skipped;
+          continue;
+        }
+        ++used;
+      }
+    } catch (const rosbag::BagException& e) {
+      ROS_ERROR("learner: bag '%s' is corrupt after %ld transitions: %s (learned from those, checkpoint written)", bag_.c_str(), used, e.what());
+      finish();
+      return 1;
+    }
+    ROS_INFO("learner: bag done: %ld transitions learned from, %ld skipped", used, skipped);
+    finish();
+    return 0;
+  }
+
+  void runLive() {
+    if (trainer_->finished()) {
+      ROS_INFO("learner: %s already has its %ld steps", run_dir_.c_str(), trainer_->envSteps());
+      finish();
+      return;
+    }
+    sub_ = nh_.subscribe("transitions", 256, &LearnerNode::onTransition, this, ros::TransportHints().tcpNoDelay());
+    timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { publishStatus(); });
+    ros::spin();
+  }
+
+ private:
+  void onTransition(const agsp_msgs::Transition::ConstPtr& t) {
+    if (trainer_->finished()) return;
+    consume(*t);
+    agsp_msgs::TransitionAck a;  // acknowledged even when rejected: the sim must not stall on it
+    a.env_id = t->env_id;
+    a.seq = t->seq;
+    ack_pub_.publish(a);
+    if (trainer_->finished()) {
+      finish();
+      ros::shutdown();
+    }
+  }
+
+  bool consume(const agsp_msgs::Transition& t) {
+    const std::string err = validateTransition(t, legs_);
+    if (!err.empty()) {
+      ROS_ERROR_THROTTLE(1.0, "learner: transition rejected: %s", err.c_str());
+      return false;
+    }
+    feeder_.feed(t, trainer_.get());
+    const long n = trainer_->envSteps();
+    if (n == warmup_ || (n > warmup_ && n % policy_every_ == 0)) publishPolicy();
+    if (n % status_every_ == 0) publishStatus();
+    return true;
+  }
+
+  void publishPolicy() {
+    trainer_->exportNow();
+    agsp_msgs::PolicyUpdate u;
+    u.header.stamp = ros::Time::now();
+    u.version = ++version_;
+    u.env_steps = static_cast<std::uint64_t>(trainer_->envSteps());
+    u.policy_dir = std::filesystem::absolute(run_dir_).string();
+    policy_pub_.publish(u);
+  }
+
+  void publishStatus() {
+    agsp_msgs::TrainingStatus s;
+    s.header.stamp = ros::Time::now();
+    s.env_steps = static_cast<std::uint64_t>(trainer_->envSteps());
+    s.episodes = static_cast<std::uint64_t>(trainer_->episodes());
+    s.last_return = trainer_->lastReturn();
+    s.last_eval_return = trainer_->lastEvalReturn();
+    s.critic_loss = trainer_->lastCriticLoss();
+    s.actor_loss = trainer_->lastActorLoss();
+    s.predictor_loss = trainer_->predictor() ? trainer_->predictor()->lastLoss() : std::nan("");
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    s.updates_per_s = wall > 0 ? (trainer_->updates() - updates_at_start_) / wall : 0.0;
+    s.env_steps_per_s = wall > 0 ? (trainer_->envSteps() - steps_at_start_) / wall : 0.0;
+    s.policy_version = version_;
+    status_pub_.publish(s);
+  }
+
+  void finish() {
+    trainer_->checkpointNow();
+    trainer_->exportNow();
+    publishPolicy();
+    publishStatus();
+    ROS_INFO("learner: done at %ld env steps; run in %s", trainer_->envSteps(), run_dir_.c_str());
+  }
+
+ public:
+  bool bagMode() const { return !bag_.empty(); }
+
+ private:
+  ros::NodeHandle nh_, pnh_;
+  RosLogBuf buf_;
+  std::ostream log_;
+  std::string run_dir_, bag_;
+  std::unique_ptr<Trainer> trainer_;
+  TransitionFeeder feeder_;
+  int legs_ = 4, policy_every_ = 1000, status_every_ = 1000;
+  long warmup_ = 0, steps_at_start_ = 0;
+  std::int64_t updates_at_start_ = 0;
+  std::uint32_t version_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  ros::Publisher status_pub_, policy_pub_, ack_pub_;
+  ros::Subscriber sub_;
+  ros::WallTimer timer_;
+};
+
+}  // namespace
+}  // namespace agsp::learner
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "agsp_learner");
+  try {
+    agsp::learner::LearnerNode node;
+    if (node.bagMode()) return node.runBag();
+    node.runLive();
+    return 0;
+  } catch (const std::exception& e) {
+    ROS_FATAL("learner: %s", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,149 @@
+// The AGSP predictor's ROS shell: AntState -> token window -> PredictedDv, weights hot-swapped.
+#include <agsp_msgs/AntState.h>
+#include <agsp_msgs/LoadPolicy.h>
+#include <agsp_msgs/PolicyUpdate.h>
+#include <agsp_msgs/PredictedDv.h>
+#include <agsp_msgs/params.h>
+#include <agsp_msgs/validate.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+
+#include <atomic>
+#include <fstream>
+#include <mutex>
+
+#include "agsp_learner/env_adapter.h"
+#include "agsp_learner/global_predictor.h"
+#include "agsp_learner/predictor_feed.h"
+#include "agsp_learner/trainer.h"
+#include "agsp_sim/ant_model.h"
+#include "agsp_sim/ros/conversions.h"
+
+namespace agsp::learner {
+
+/// \brief Keeps the last seq_len tokens of the state stream and publishes one PredictedDv per
+/// AntState (valid = false and zeros until trained weights are loaded).
+///
+/// Parameters: `~legs` (even >= 4), `~policy` (a run directory with policy.json + predictor,
+/// optional), `~seq_len` (5; the loaded run's own value wins). Topics: `state` in,
+/// `predicted_dv` out, `policy_update` (loads on the multi-threaded queue and swaps a pointer;
+/// the prediction path never waits), service `~load_policy`. The token of a state needs the
+/// previous actions: AntState.last_action.
+/// (It lives in agsp_learner because the token feed and the exported-predictor loader do.)
+class PredictorNodelet : public nodelet::Nodelet {
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    namespace P = agsp::params;
+    legs_ = P::require<int>(pnh, "legs", "an even integer >= 4", [](const int& v) { return v >= 4 && v % 2 == 0; });
+    seq_len_ = P::get<int>(pnh, "seq_len", 5, "an integer >= 1", [](const int& v) { return v >= 1; });
+    sim::AntModelSpec spec;
+    spec.legs = legs_;
+    view_ = std::make_unique<leg_controller::ModuleView>(makeModuleView(sim::legLayout(spec)));
+    const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory of an agsp run");
+    if (!policy.empty()) {
+      std::string why;
+      if (!load(policy, &why)) throw std::runtime_error("~policy: " + why);
+    }
+    if (!feed_) feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_);
+    pub_ = nh.advertise<agsp_msgs::PredictedDv>("predicted_dv", 4);
+    sub_ = nh.subscribe("state", 4, &PredictorNodelet::onState, this, ros::TransportHints().tcpNoDelay());
+    update_sub_ = getMTNodeHandle().subscribe("policy_update", 2, &PredictorNodelet::onPolicyUpdate, this);
+    load_srv_ = getMTPrivateNodeHandle().advertiseService("load_policy", &PredictorNodelet::onLoadPolicy, this);
+    actions_.assign(2 * legs_, 0.0f);
+  }
+
+  bool load(const std::string& dir, std::string* why) {
+    try {
+      const TrainConfig cfg = loadRunConfig(dir);
+      if (cfg.method != "agsp") throw std::runtime_error(dir + " is a '" + cfg.method + "' run: no predictor");
+      if (cfg.legs != legs_) throw std::runtime_error(dir + " has " + std::to_string(cfg.legs) + " legs, ~legs is " + std::to_string(legs_));
+      PredictorFeed probe(*view_, cfg.agsp_seq_len);
+      std::shared_ptr<const GlobalPredictor> p = GlobalPredictor::fromRun(dir, cfg, probe.tokenDim());
+      std::lock_guard<std::mutex> lock(swap_mutex_);
+      if (cfg.agsp_seq_len != seq_len_ || !feed_) {
+        seq_len_ = cfg.agsp_seq_len;
+        next_feed_ = true;
+      }
+      std::atomic_store(&predictor_, p);
+      return true;
+    } catch (const std::exception& e) {
+      *why = e.what();
+      return false;
+    }
+  }
+
+  void onState(const agsp_msgs::AntState::ConstPtr& m) {
+    const std::string err = agsp::msgs::validate(*m, legs_);
+    if (!err.empty()) {
+      NODELET_ERROR_THROTTLE(1.0, "predictor: state rejected (%s)", err.c_str());
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(swap_mutex_);
+      if (next_feed_) {
+        feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_);
+        next_feed_ = false;
+        running_ = false;
+      }
+    }
+    sim::fromMsg(*m, &state_);
+    const bool continues = running_ && m->episode == episode_ && m->step == step_ + 1;
+    if (!continues) {
+      feed_->start(state_);
+    } else {
+      if (!m->last_action.empty()) view_->envToLegActions(m->last_action.data(), actions_.data());
+      feed_->advance(actions_.data(), state_);
+    }
+    running_ = true;
+    episode_ = m->episode;
+    step_ = m->step;
+    auto out = boost::make_shared<agsp_msgs::PredictedDv>();
+    out->header = m->header;
+    out->episode = m->episode;
+    out->step = m->step;
+    const auto p = std::atomic_load(&predictor_);
+    if (p && p->ready()) {
+      float dv[3];
+      p->predictWorld(*feed_, dv);
+      out->valid = std::isfinite(dv[0]) && std::isfinite(dv[1]) && std::isfinite(dv[2]);
+      if (out->valid) {
+        out->dv.x = dv[0];
+        out->dv.y = dv[1];
+        out->dv.z = dv[2];
+      }
+    }
+    pub_.publish(out);
+  }
+
+  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) {
+    std::string why;
+    if (!load(u->policy_dir, &why)) NODELET_ERROR("predictor: policy update %u refused: %s", u->version, why.c_str());
+  }
+
+  bool onLoadPolicy(agsp_msgs::LoadPolicy::Request& req, agsp_msgs::LoadPolicy::Response& res) {
+    std::string why;
+    res.success = load(req.path, &why);
+    res.message = res.success ? "loaded " + req.path : why;
+    return true;
+  }
+
+  int legs_ = 8, seq_len_ = 5;
+  std::unique_ptr<leg_controller::ModuleView> view_;
+  std::unique_ptr<PredictorFeed> feed_;
+  std::shared_ptr<const GlobalPredictor> predictor_;  // std::atomic_load / store
+  std::mutex swap_mutex_;
+  bool next_feed_ = false, running_ = false;
+  std::uint32_t episode_ = 0, step_ = 0;
+  sim::AntState state_;
+  std::vector<float> actions_;
+  ros::Publisher pub_;
+  ros::Subscriber sub_, update_sub_;
+  ros::ServiceServer load_srv_;
+};
+
+}  // namespace agsp::learner
+
+PLUGINLIB_EXPORT_CLASS(agsp::learner::PredictorNodelet, nodelet::Nodelet)

@@ -1,0 +1,61 @@
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "agsp_leg_controller/module_view.h"
+#include "agsp_leg_controller/policy_runtime.h"
+
+namespace agsp::leg_controller {
+
+/// \brief A loaded policy and the module view of its robot (swapped together).
+struct LoadedPolicy {
+  std::unique_ptr<PolicyRuntime> runtime;
+  std::unique_ptr<ModuleView> view;
+  /// \brief Loads and checks a policy for leg `leg` of a decentralized controller: throws
+  /// std::runtime_error for a centralized policy, a leg index outside the policy's legs, or
+  /// an observation size other than the module view's (11 + 4N + 3).
+  static std::shared_ptr<const LoadedPolicy> load(const std::string& path, int leg);
+};
+
+/// \brief One leg module's control law, without ROS: observation -> shared actor -> command.
+///
+/// Before a policy is set, training mode explores uniformly in [-1, 1] (the trainer's warm-up)
+/// and deployment mode commands zero torque. With a policy: the module view's observation of
+/// this leg, the actor, Gaussian exploration noise in training mode, clamp to [-1, 1], and the
+/// knee sign back to MuJoCo's. A non-finite state or prediction is rejected (zero torque).
+/// setPolicy() may be called from another thread: compute() takes the pointer atomically and
+/// never waits for a load.
+class LegController {
+ public:
+  struct Options {
+    int leg = 0;
+    bool training = false;
+    double exploration_noise = 0.1;
+    std::uint64_t seed = 0;
+  };
+  /// \brief The outcome of compute(): efforts in MuJoCo's joint sign, in [-1, 1].
+  struct Command {
+    double hip = 0.0, knee = 0.0;
+    bool accepted = false;  ///< false: input rejected, zero torque
+    bool from_policy = false;
+    std::string error;      ///< why the input was rejected
+  };
+  explicit LegController(const Options& o);
+  void setPolicy(std::shared_ptr<const LoadedPolicy> p);
+  std::shared_ptr<const LoadedPolicy> policy() const;
+  /// \brief dv: the 3 predicted dV values (world frame) or null for zeros.
+  Command compute(const RobotState& s, const double* dv);
+  const Options& options() const { return options_; }
+
+ private:
+  Options options_;
+  std::shared_ptr<const LoadedPolicy> policy_;  // accessed with std::atomic_load/store
+  std::mt19937_64 rng_;
+  std::vector<float> obs_;
+  float out_[2] = {0, 0};
+};
+
+}  // namespace agsp::leg_controller

@@ -1,0 +1,80 @@
+#include "agsp_leg_controller/leg_controller.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+
+namespace agsp::leg_controller {
+
+std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, int leg) {
+  auto p = std::make_shared<LoadedPolicy>();
+  p->runtime = std::make_unique<PolicyRuntime>(path);
+  const PolicyInfo& info = p->runtime->info();
+  if (info.centralized()) {
+    throw std::runtime_error(path + ": a centralized policy cannot run in a leg module (method " + info.method + ")");
+  }
+  if (leg < 0 || leg >= info.legs) {
+    throw std::runtime_error(path + ": leg_index " + std::to_string(leg) + " but the policy has " + std::to_string(info.legs) + " legs");
+  }
+  std::vector<LegGeometry> g(info.legs);
+  for (int i = 0; i < info.legs; ++i) {
+    g[i].angle_rad = info.leg_angles_deg[i] * 3.14159265358979323846 / 180.0;
+    g[i].knee_sign = info.knee_sign[i];
+  }
+  p->view = std::make_unique<ModuleView>(g);
+  if (info.obs_dim != p->view->obsDim() || info.act_dim != ModuleView::kActionDimPerLeg) {
+    throw std::runtime_error(path + ": obs_dim " + std::to_string(info.obs_dim) + " / act_dim " + std::to_string(info.act_dim) +
+                             " do not fit a " + std::to_string(info.legs) + "-leg module (" + std::to_string(p->view->obsDim()) + " / 2)");
+  }
+  return p;
+}
+
+LegController::LegController(const Options& o) : options_(o), rng_(o.seed) {
+  if (o.leg < 0) throw std::invalid_argument("LegController: leg index must be >= 0");
+  if (!(o.exploration_noise >= 0.0)) throw std::invalid_argument("LegController: exploration noise must be >= 0");
+}
+
+void LegController::setPolicy(std::shared_ptr<const LoadedPolicy> p) { std::atomic_store(&policy_, std::move(p)); }
+
+std::shared_ptr<const LoadedPolicy> LegController::policy() const { return std::atomic_load(&policy_); }
+
+LegController::Command LegController::compute(const RobotState& s, const double* dv) {
+  Command c;
+  const auto p = std::atomic_load(&policy_);
+  if (!p) {
+    if (options_.training) {
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      c.hip = u(rng_);
+      c.knee = u(rng_);
+    }
+    c.accepted = true;
+    return c;
+  }
+  if (dv && !(std::isfinite(dv[0]) && std::isfinite(dv[1]) && std::isfinite(dv[2]))) {
+    c.error = "predicted dV is not finite";
+    return c;
+  }
+  const ModuleView& view = *p->view;
+  if (obs_.size() != static_cast<std::size_t>(view.obsDim())) obs_.resize(view.obsDim());  // once per policy shape
+  try {
+    view.legObservation(s, options_.leg, dv, obs_.data());
+    p->runtime->act(obs_.data(), 1, out_);
+  } catch (const std::exception& e) {
+    c.error = e.what();
+    return c;
+  }
+  double a[2] = {out_[0], out_[1]};
+  if (options_.training && options_.exploration_noise > 0.0) {
+    std::normal_distribution<double> n(0.0, options_.exploration_noise);
+    for (double& v : a) v = std::clamp(v + n(rng_), -1.0, 1.0);
+  }
+  // Normalized knee sign -> MuJoCo's (ModuleView::legActionToEnv for one leg).
+  c.hip = a[0];
+  c.knee = view.geometry()[options_.leg].knee_sign * a[1];
+  c.accepted = true;
+  c.from_policy = true;
+  return c;
+}
+
+}  // namespace agsp::leg_controller

@@ -1,0 +1,220 @@
+// ROS shell of one leg module: AntState (+ predicted dV) -> shared actor -> LegCommand.
+#include <agsp_msgs/AntState.h>
+#include <agsp_msgs/LegCommand.h>
+#include <agsp_msgs/LoadPolicy.h>
+#include <agsp_msgs/PolicyUpdate.h>
+#include <agsp_msgs/PredictedDv.h>
+#include <agsp_msgs/params.h>
+#include <agsp_msgs/validate.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <std_msgs/Float64MultiArray.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <vector>
+
+#include "agsp_leg_controller/leg_controller.h"
+#include "agsp_leg_controller/ros/conversions.h"
+
+namespace agsp::leg_controller {
+
+/// \brief The same class is loaded once per leg with `~leg_index`.
+///
+/// Subscribes `state` (agsp_msgs/AntState) and, with `~use_prediction`, `predicted_dv`
+/// (waits up to `~prediction_timeout` for the prediction of the same step, then uses zeros);
+/// publishes `leg_commands` (agsp_msgs/LegCommand). `policy_update` (agsp_msgs/PolicyUpdate)
+/// and the `~load_policy` service load new weights on the multi-threaded queue and swap a
+/// pointer: the control callback never waits for a load. Watchdog: no state for
+/// `~watchdog_timeout` wall seconds -> zero-torque commands and a throttled warning.
+/// `~latency` (std_msgs/Float64MultiArray: p50, p99, max in microseconds, count) every 5 s.
+class LegControllerNodelet : public nodelet::Nodelet {
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    namespace P = agsp::params;
+    LegController::Options o;
+    o.leg = P::require<int>(pnh, "leg_index", "an integer >= 0", [](const int& v) { return v >= 0; });
+    o.training = P::get<bool>(pnh, "training", false, "true | false");
+    o.exploration_noise = P::get<double>(pnh, "exploration_noise", 0.1, "a number >= 0", [](const double& v) { return v >= 0; });
+    o.seed = static_cast<std::uint64_t>(P::get<int>(pnh, "seed", 0, "an integer >= 0", [](const int& v) { return v >= 0; })) * 1000 + o.leg;
+    legs_ = P::get<int>(pnh, "legs", 0, "an even integer >= 4 (0: from the policy)", [](const int& v) { return v == 0 || (v >= 4 && v % 2 == 0); });
+    use_prediction_ = P::get<bool>(pnh, "use_prediction", false, "true | false");
+    prediction_timeout_ = P::get<double>(pnh, "prediction_timeout", 0.05, "seconds > 0", [](const double& v) { return v > 0; });
+    watchdog_timeout_ = P::get<double>(pnh, "watchdog_timeout", 0.5, "seconds > 0", [](const double& v) { return v > 0; });
+    const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory or policy.json");
+    controller_ = std::make_unique<LegController>(o);
+    if (!policy.empty()) {
+      controller_->setPolicy(LoadedPolicy::load(policy, o.leg));  // refused at start-up: the nodelet fails to load
+      NODELET_INFO("leg %d: policy %s (%d legs)", o.leg, policy.c_str(), controller_->policy()->runtime->info().legs);
+    } else if (!o.training) {
+      NODELET_WARN("leg %d: no ~policy and not training: commanding zero torque until one is loaded", o.leg);
+    }
+    command_pub_ = nh.advertise<agsp_msgs::LegCommand>("leg_commands", 8);
+    latency_pub_ = pnh.advertise<std_msgs::Float64MultiArray>("latency", 2);
+    state_sub_ = nh.subscribe("state", 2, &LegControllerNodelet::onState, this, ros::TransportHints().tcpNoDelay());
+    if (use_prediction_) {
+      dv_sub_ = nh.subscribe("predicted_dv", 2, &LegControllerNodelet::onDv, this, ros::TransportHints().tcpNoDelay());
+    }
+    // Loads run on the multi-threaded queue, off the control path.
+    ros::NodeHandle& mt = getMTNodeHandle();
+    ros::NodeHandle& mtp = getMTPrivateNodeHandle();
+    update_sub_ = mt.subscribe("policy_update", 2, &LegControllerNodelet::onPolicyUpdate, this);
+    load_srv_ = mtp.advertiseService("load_policy", &LegControllerNodelet::onLoadPolicy, this);
+    timer_ = nh.createWallTimer(ros::WallDuration(std::min(0.01, prediction_timeout_ / 2)), &LegControllerNodelet::onTimer, this);
+    report_timer_ = nh.createWallTimer(ros::WallDuration(5.0), &LegControllerNodelet::onReport, this);
+    last_state_wall_ = ros::WallTime::now().toSec();
+    latencies_.reserve(4096);
+  }
+
+  void onState(const agsp_msgs::AntState::ConstPtr& s) {
+    last_state_wall_ = ros::WallTime::now().toSec();
+    watchdog_tripped_ = false;
+    const int expected = legs_ > 0 ? legs_ : (controller_->policy() ? controller_->policy()->runtime->info().legs : 0);
+    const std::string err = agsp::msgs::validate(*s, expected);
+    if (!err.empty()) {
+      NODELET_ERROR_THROTTLE(1.0, "leg %d: rejected state (%s): zero torque", controller_->options().leg, err.c_str());
+      publish(*s, 0.0, 0.0);
+      return;
+    }
+    if (controller_->options().leg >= s->legs) {
+      NODELET_ERROR_THROTTLE(1.0, "leg %d: the state has only %u legs", controller_->options().leg, s->legs);
+      return;
+    }
+    pending_ = s;
+    pending_since_ = last_state_wall_;
+    if (!use_prediction_) {
+      act(nullptr);
+    } else if (dv_ && dv_->step == s->step && dv_->episode == s->episode) {
+      act(dv_.get());
+    }
+  }
+
+  void onDv(const agsp_msgs::PredictedDv::ConstPtr& d) {
+    dv_ = d;
+    if (pending_ && d->step == pending_->step && d->episode == pending_->episode) act(d.get());
+  }
+
+  void onTimer(const ros::WallTimerEvent&) {
+    const double now = ros::WallTime::now().toSec();
+    if (pending_ && now - pending_since_ > prediction_timeout_) {
+      NODELET_WARN_THROTTLE(5.0, "leg %d: no prediction for step %u within %.3f s: acting with zeros",
+                            controller_->options().leg, pending_->step, prediction_timeout_);
+      act(nullptr);
+    }
+    if (now - last_state_wall_ > watchdog_timeout_) {
+      if (!watchdog_tripped_) {
+        NODELET_WARN("leg %d: no state for %.3f s: zero torque", controller_->options().leg, watchdog_timeout_);
+      }
+      NODELET_WARN_THROTTLE(10.0, "leg %d: still no state: zero torque", controller_->options().leg);
+      watchdog_tripped_ = true;
+      auto c = boost::make_shared<agsp_msgs::LegCommand>();
+      c->header.stamp = ros::Time::now();
+      c->leg_index = static_cast<std::uint16_t>(controller_->options().leg);
+      c->step = last_step_;
+      command_pub_.publish(c);
+    }
+  }
+
+  void act(const agsp_msgs::PredictedDv* d) {
+    const agsp_msgs::AntState& s = *pending_;
+    const auto t0 = std::chrono::steady_clock::now();
+    fromMsg(s, &robot_);
+    double dv[3] = {0, 0, 0};
+    if (d && d->valid) {
+      dv[0] = d->dv.x;
+      dv[1] = d->dv.y;
+      dv[2] = d->dv.z;
+    }
+    const LegController::Command c = controller_->compute(robot_, use_prediction_ ? dv : nullptr);
+    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    if (latencies_.size() < latencies_.capacity()) latencies_.push_back(us);
+    if (!c.accepted) NODELET_ERROR_THROTTLE(1.0, "leg %d: rejected input (%s): zero torque", controller_->options().leg, c.error.c_str());
+    publish(s, c.accepted ? c.hip : 0.0, c.accepted ? c.knee : 0.0);
+    pending_.reset();
+  }
+
+  void publish(const agsp_msgs::AntState& s, double hip, double knee) {
+    auto c = boost::make_shared<agsp_msgs::LegCommand>();
+    c->header.stamp = s.header.stamp;
+    c->header.frame_id = s.header.frame_id;
+    c->leg_index = static_cast<std::uint16_t>(controller_->options().leg);
+    c->step = s.step;
+    c->hip_effort = std::clamp(hip, -1.0, 1.0);
+    c->knee_effort = std::clamp(knee, -1.0, 1.0);
+    last_step_ = s.step;
+    command_pub_.publish(c);
+  }
+
+  bool load(const std::string& path, std::string* why) {
+    try {
+      auto p = LoadedPolicy::load(path, controller_->options().leg);
+      if (legs_ > 0 && p->runtime->info().legs != legs_) {
+        throw std::runtime_error(path + " is a " + std::to_string(p->runtime->info().legs) + "-leg policy, this controller has ~legs " + std::to_string(legs_));
+      }
+      controller_->setPolicy(std::move(p));
+      return true;
+    } catch (const std::exception& e) {
+      *why = e.what();
+      return false;
+    }
+  }
+
+  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) {
+    std::lock_guard<std::mutex> lock(load_mutex_);
+    if (u->version <= loaded_version_ && loaded_version_ != 0) return;
+    std::string why;
+    if (load(u->policy_dir, &why)) {
+      loaded_version_ = u->version;
+      NODELET_DEBUG("leg %d: policy version %u loaded", controller_->options().leg, u->version);
+    } else {
+      NODELET_ERROR("leg %d: policy update %u refused: %s", controller_->options().leg, u->version, why.c_str());
+    }
+  }
+
+  bool onLoadPolicy(agsp_msgs::LoadPolicy::Request& req, agsp_msgs::LoadPolicy::Response& res) {
+    std::lock_guard<std::mutex> lock(load_mutex_);
+    std::string why;
+    res.success = load(req.path, &why);
+    res.message = res.success ? "loaded " + req.path : why;
+    if (!res.success) NODELET_ERROR("leg %d: load_policy refused: %s", controller_->options().leg, why.c_str());
+    return true;
+  }
+
+  void onReport(const ros::WallTimerEvent&) {
+    if (latencies_.empty()) return;
+    std::vector<double>& v = latencies_;
+    std::sort(v.begin(), v.end());
+    std_msgs::Float64MultiArray m;
+    m.data = {v[v.size() / 2], v[std::min(v.size() - 1, v.size() * 99 / 100)], v.back(), static_cast<double>(v.size())};
+    latency_pub_.publish(m);
+    NODELET_DEBUG("leg %d: inference p50 %.1f us, p99 %.1f us over %zu steps", controller_->options().leg, m.data[0], m.data[1], v.size());
+    v.clear();
+  }
+
+  std::unique_ptr<LegController> controller_;
+  int legs_ = 0;
+  bool use_prediction_ = false;
+  double prediction_timeout_ = 0.05, watchdog_timeout_ = 0.5;
+  double last_state_wall_ = 0.0, pending_since_ = 0.0;
+  bool watchdog_tripped_ = false;
+  std::uint32_t last_step_ = 0;
+  agsp_msgs::AntState::ConstPtr pending_;
+  agsp_msgs::PredictedDv::ConstPtr dv_;
+  RobotState robot_;
+  std::vector<double> latencies_;
+  std::mutex load_mutex_;
+  std::uint32_t loaded_version_ = 0;
+  ros::Publisher command_pub_, latency_pub_;
+  ros::Subscriber state_sub_, dv_sub_, update_sub_;
+  ros::ServiceServer load_srv_;
+  ros::WallTimer timer_, report_timer_;
+};
+
+}  // namespace agsp::leg_controller
+
+PLUGINLIB_EXPORT_CLASS(agsp::leg_controller::LegControllerNodelet, nodelet::Nodelet)

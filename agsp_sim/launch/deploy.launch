@@ -1,0 +1,36 @@
+<!-- On the robot: state aggregator (JointState + Odometry -> AntState), the predictor (agsp) and
+     N controller nodelets with a trained policy; nothing simulated. Commands: leg_commands
+     (agsp_msgs/LegCommand, normalized efforts: scale by your actuators' torque limits).
+       roslaunch agsp_sim deploy.launch policy:=/path/to/run legs:=8 method:=agsp -->
+<launch>
+  <arg name="policy" doc="run directory (or policy.json) of a trained baseline or agsp run"/>
+  <arg name="legs" default="8" doc="number of legs"/>
+  <arg name="method" default="agsp" doc="baseline | agsp (agsp starts the predictor)"/>
+  <arg name="joint_states" default="/joint_states" doc="sensor_msgs/JointState topic of the robot"/>
+  <arg name="odom" default="/odom" doc="nav_msgs/Odometry topic of the torso (twist in the body frame)"/>
+  <arg name="joint_names" default="$(find agsp_sim)/config/joint_names_$(arg legs).yaml" doc="YAML with hip_joints, knee_joints, knee_sign_flip"/>
+  <arg name="watchdog_timeout" default="0.1" doc="seconds without state before the controllers command zero torque"/>
+  <arg name="use_prediction" value="$(eval arg('method') == 'agsp')"/>
+  <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen"/>
+  <node pkg="nodelet" type="nodelet" name="aggregator" args="load agsp_leg_controller/StateAggregatorNodelet manager" output="screen">
+    <param name="legs" value="$(arg legs)"/>
+    <rosparam command="load" file="$(arg joint_names)"/>
+    <remap from="joint_states" to="$(arg joint_states)"/>
+    <remap from="odom" to="$(arg odom)"/>
+  </node>
+  <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_learner/PredictorNodelet manager" output="screen">
+    <param name="legs" value="$(arg legs)"/>
+    <param name="policy" value="$(arg policy)"/>
+  </node>
+  <include file="$(dirname)/include/legs.launch.xml">
+    <arg name="index" value="0"/>
+    <arg name="legs" value="$(arg legs)"/>
+    <arg name="manager" value="manager"/>
+    <arg name="training" value="false"/>
+    <arg name="policy" value="$(arg policy)"/>
+    <arg name="use_prediction" value="$(arg use_prediction)"/>
+    <arg name="seed" value="0"/>
+    <arg name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
+    <arg name="policy_update_topic" value="policy_update"/>
+  </include>
+</launch>

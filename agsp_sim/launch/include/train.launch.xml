@@ -1,0 +1,42 @@
+<!-- Training through ROS: num_envs sims (lock-step, throttled by the learner) + the learner node. -->
+<launch>
+  <arg name="legs" doc="number of legs"/>
+  <arg name="method" doc="baseline | agsp"/>
+  <arg name="seed" doc="run seed (learner, sims, exploration)"/>
+  <arg name="steps" doc="env steps to train (all sims together)"/>
+  <arg name="run_dir" doc="run directory (agsp_train layout: config.yaml, metrics.csv, eval.csv, policy.*, checkpoint.bin)"/>
+  <arg name="config" doc="YAML file of agsp_train keys"/>
+  <arg name="rviz" doc="start rviz with the suite's config (needs a display)"/>
+  <arg name="record" doc="rosbag-record the training topics into run_dir/train.bag"/>
+  <arg name="num_envs" doc="number of sims feeding the learner"/>
+  <arg name="learner_lag" doc="max unacknowledged transitions per sim: 1 = the in-process trainer's update-to-data ratio"/>
+  <arg name="resume" doc="continue from run_dir/checkpoint.bin if it exists"/>
+  <arg name="sim_machine" doc="machine tag to run the sims on ('' = local; see README)"/>
+
+  <param name="/use_sim_time" value="$(arg rviz)"/>
+  <node pkg="agsp_learner" type="learner_node" name="learner" output="screen" required="true" launch-prefix="stdbuf -oL">
+    <param name="run_dir" value="$(arg run_dir)"/>
+    <param name="config" value="$(arg config)"/>
+    <param name="legs" value="$(arg legs)"/>
+    <param name="method" value="$(arg method)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="steps" value="$(arg steps)"/>
+    <param name="resume" value="$(arg resume)"/>
+  </node>
+  <include file="$(dirname)/envs.launch.xml">
+    <arg name="env_id" value="0"/>
+    <arg name="num_envs" value="$(arg num_envs)"/>
+    <arg name="legs" value="$(arg legs)"/>
+    <arg name="method" value="$(arg method)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="learner_lag" value="$(arg learner_lag)"/>
+    <arg name="viz_every" value="$(eval 1 if arg('rviz') else 50)"/>
+    <arg name="machine" value="$(arg sim_machine)"/>
+  </include>
+  <include if="$(arg rviz)" file="$(dirname)/../view.launch">
+    <arg name="ns" value="env0"/>
+    <arg name="legs" value="$(arg legs)"/>
+    <arg name="publish_description" value="false"/>
+  </include>
+  <node if="$(arg record)" pkg="rosbag" type="record" name="record" args="-O $(arg run_dir)/train.bag /transitions /learner/status /learner/policy_update"/>
+</launch>

@@ -1,0 +1,383 @@
+// The simulator's ROS shell: AntEnv in lock-step or free-running mode (see README "ROS layer").
+#include <agsp_msgs/AntState.h>
+#include <agsp_msgs/LegCommand.h>
+#include <agsp_msgs/PredictedDv.h>
+#include <agsp_msgs/Reset.h>
+#include <agsp_msgs/Transition.h>
+#include <agsp_msgs/TransitionAck.h>
+#include <agsp_msgs/params.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
+#include <sensor_msgs/JointState.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <deque>
+#include <memory>
+#include <mutex>
+
+#include "agsp_sim/ant_env.h"
+#include "agsp_sim/ant_model.h"
+#include "agsp_sim/lockstep.h"
+#include "agsp_sim/ros/conversions.h"
+
+namespace agsp::sim {
+
+/// \brief Runs AntEnv for N legs and exchanges AntState / LegCommand / Transition with ROS.
+///
+/// lockstep: publishes the state of step t, waits until every leg's command for t has arrived
+/// (or command_timeout wall seconds have passed: missing legs get zero torque, logged), and --
+/// when learner_lag > 0 -- until the learner has acknowledged all but learner_lag - 1 of its
+/// transitions, then steps. free: steps every dt / real_time_factor wall seconds with the latest
+/// command of each leg (zero when older than command_timeout). Both publish /clock (sim time,
+/// continuous over episodes), joint_states, tf odom -> torso, transitions and markers.
+class SimNodelet : public nodelet::Nodelet {
+ public:
+  ~SimNodelet() override {
+    if (timer_.isValid()) timer_.stop();
+  }
+
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    namespace P = agsp::params;
+    AntEnvConfig cfg;
+    cfg.model.legs = P::get<int>(pnh, "legs", 8, "an even integer >= 4", [](const int& v) { return v >= 4 && v % 2 == 0; });
+    cfg.max_steps = P::get<int>(pnh, "max_episode_steps", 1000, "an integer >= 1", [](const int& v) { return v >= 1; });
+    const std::string ctrl = P::get<std::string>(pnh, "ctrl_cost_mode", "thesis", "thesis | sum | per_leg");
+    try {
+      cfg.ctrl_cost_mode = parseCtrlCostMode(ctrl);
+    } catch (const std::exception&) {
+      throw P::ParamError("parameter '" + pnh.resolveName("ctrl_cost_mode") + "' is malformed: expected thesis | sum | per_leg");
+    }
+    seed_ = static_cast<std::uint64_t>(P::get<int>(pnh, "seed", 0, "an integer >= 0", [](const int& v) { return v >= 0; }));
+    env_id_ = P::get<int>(pnh, "env_id", 0, "an integer in [0, 65535]", [](const int& v) { return v >= 0 && v < 65536; });
+    const std::string mode = P::get<std::string>(pnh, "mode", "lockstep", "lockstep | free",
+                                                 [](const std::string& m) { return m == "lockstep" || m == "free"; });
+    lockstep_ = mode == "lockstep";
+    rtf_ = P::get<double>(pnh, "real_time_factor", 1.0, "a number > 0 (free mode)", [](const double& v) { return v > 0; });
+    timeout_ = P::get<double>(pnh, "command_timeout", 0.5, "seconds > 0", [](const double& v) { return v > 0; });
+    learner_lag_ = P::get<int>(pnh, "learner_lag", 0, "an integer >= 0 (0: do not wait for the learner)",
+                               [](const int& v) { return v >= 0; });
+    ack_timeout_ = P::get<double>(pnh, "ack_timeout", 10.0, "seconds > 0", [](const double& v) { return v > 0; });
+    wait_dv_ = P::get<bool>(pnh, "wait_for_prediction", false, "true | false");
+    viz_every_ = P::get<int>(pnh, "viz_every", 1, "an integer >= 1 (publish joint_states, tf, markers every k steps)",
+                             [](const int& v) { return v >= 1; });
+    path_length_ = P::get<int>(pnh, "path_length", 300, "an integer >= 2", [](const int& v) { return v >= 2; });
+    publish_clock_ = P::get<bool>(pnh, "publish_clock", true, "true | false");
+    publish_tf_ = P::get<bool>(pnh, "publish_tf", true, "true | false (odom -> torso)");
+    frame_ = P::get<std::string>(pnh, "frame_id", "odom", "a tf frame name");
+    max_episodes_ = P::get<int>(pnh, "max_episodes", 0, "an integer >= 0 (0: run forever)", [](const int& v) { return v >= 0; });
+
+    env_ = std::make_unique<AntEnv>(cfg);
+    gate_ = std::make_unique<LockstepGate>(env_->numLegs(), timeout_);
+    latest_.assign(2 * env_->numLegs(), 0.0);
+    latest_time_.assign(env_->numLegs(), -1e9);
+    zero_action_.assign(2 * env_->numLegs(), 0.0);
+    if (!nh.hasParam("robot_description")) nh.setParam("robot_description", generateUrdf(cfg.model));
+
+    state_pub_ = nh.advertise<agsp_msgs::AntState>("state", 4);
+    transition_pub_ = nh.advertise<agsp_msgs::Transition>("transitions", 64);
+    joint_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 4);
+    marker_pub_ = nh.advertise<visualization_msgs::MarkerArray>("markers", 4);
+    if (publish_clock_) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 4);
+    command_sub_ = nh.subscribe("leg_commands", 4 * env_->numLegs(), &SimNodelet::onCommand, this,
+                                ros::TransportHints().tcpNoDelay());
+    dv_sub_ = nh.subscribe("predicted_dv", 4, &SimNodelet::onDv, this, ros::TransportHints().tcpNoDelay());
+    ack_sub_ = nh.subscribe("learner_ack", 64, &SimNodelet::onAck, this, ros::TransportHints().tcpNoDelay());
+    reset_srv_ = nh.advertiseService("reset", &SimNodelet::onReset, this);
+    joint_msg_.name = jointNames(cfg.model);
+    joint_msg_.position.resize(joint_msg_.name.size());
+    joint_msg_.velocity.resize(joint_msg_.name.size());
+
+    const double period = lockstep_ ? 0.002 : env_->dt() / rtf_;
+    timer_ = nh.createWallTimer(ros::WallDuration(period), &SimNodelet::onTimer, this);
+    NODELET_INFO("agsp sim: %d legs, %s mode%s, command timeout %.3f s, learner_lag %d, env_id %d, seed %lu",
+                 env_->numLegs(), mode.c_str(), lockstep_ ? "" : (" at real-time factor " + std::to_string(rtf_)).c_str(),
+                 timeout_, learner_lag_, env_id_, static_cast<unsigned long>(seed_));
+  }
+
+  double now() const { return ros::WallTime::now().toSec(); }
+
+  void startEpisode(const std::uint64_t* seed) {
+    env_->reset(seed ? *seed : episodeSeed(seed_ + 7919ULL * env_id_, episode_));
+    path_.clear();
+    have_dv_ = false;
+    publishState(nullptr);
+  }
+
+  void publishState(const double* last_action) {
+    auto msg = boost::make_shared<agsp_msgs::AntState>();
+    toMsg(env_->state(), episode_, last_action, msg.get());
+    msg->header.stamp = simTime();
+    msg->header.frame_id = frame_;
+    current_ = msg;
+    gate_->begin(msg->step, now());
+    dv_ = {0, 0, 0};
+    have_dv_ = false;
+    if (publish_clock_) {
+      rosgraph_msgs::Clock c;
+      c.clock = msg->header.stamp;
+      clock_pub_.publish(c);
+    }
+    state_pub_.publish(msg);  // never modified after this point
+    if (total_steps_ % viz_every_ == 0) publishViz(*msg);
+  }
+
+  ros::Time simTime() const { return ros::Time(1.0 + total_steps_ * env_->dt()); }
+
+  void onCommand(const agsp_msgs::LegCommand::ConstPtr& c) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!current_) return;
+    if (!std::isfinite(c->hip_effort) || !std::isfinite(c->knee_effort)) {
+      NODELET_ERROR_THROTTLE(1.0, "leg %u sent a non-finite command: treated as zero torque", c->leg_index);
+      return;
+    }
+    if (c->leg_index < env_->numLegs()) {
+      latest_[2 * c->leg_index] = std::clamp(c->hip_effort, -1.0, 1.0);
+      latest_[2 * c->leg_index + 1] = std::clamp(c->knee_effort, -1.0, 1.0);
+      latest_time_[c->leg_index] = now();
+    }
+    if (!lockstep_) return;
+    const auto v = gate_->command(c->leg_index, c->step, c->hip_effort, c->knee_effort);
+    if (v == LockstepGate::Verdict::kBadLeg) {
+      NODELET_ERROR_THROTTLE(1.0, "LegCommand for leg %u, but the sim has %d legs", c->leg_index, env_->numLegs());
+    } else if (v == LockstepGate::Verdict::kAccepted) {
+      tryStep();
+    }
+  }
+
+  void onDv(const agsp_msgs::PredictedDv::ConstPtr& d) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!current_ || d->step != current_->step || d->episode != current_->episode) return;
+    if (!std::isfinite(d->dv.x) || !std::isfinite(d->dv.y) || !std::isfinite(d->dv.z)) return;
+    dv_ = {d->dv.x, d->dv.y, d->dv.z};
+    have_dv_ = true;
+    if (lockstep_) tryStep();
+  }
+
+  void onAck(const agsp_msgs::TransitionAck::ConstPtr& a) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (a->env_id != env_id_) return;
+    if (a->seq + 1 > acked_) acked_ = a->seq + 1;
+    last_ack_wall_ = now();
+    if (lockstep_) tryStep();
+  }
+
+  bool onReset(agsp_msgs::Reset::Request& req, agsp_msgs::Reset::Response& res) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_.reset();  // the interrupted step is not a transition
+    ++episode_;
+    startEpisode(req.use_seed ? &req.seed : nullptr);
+    res.success = true;
+    res.message = "episode " + std::to_string(episode_) + " started";
+    res.state = *current_;
+    return true;
+  }
+
+  void onTimer(const ros::WallTimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stopped_) return;
+    if (!current_) {
+      // Lock-step training waits for the controllers (and the learner) before the first state.
+      if (lockstep_ && command_sub_.getNumPublishers() == 0) return;
+      if (learner_lag_ > 0 && ack_sub_.getNumPublishers() == 0) return;
+      last_ack_wall_ = now();
+      startEpisode(nullptr);
+      return;
+    }
+    if (lockstep_) {
+      tryStep();
+    } else {
+      const double t = now();
+      std::vector<double>& a = free_action_;
+      a.assign(latest_.begin(), latest_.end());
+      for (int i = 0; i < env_->numLegs(); ++i) {
+        if (t - latest_time_[i] > timeout_) a[2 * i] = a[2 * i + 1] = 0.0;
+      }
+      publishPending();
+      doStep(a);
+    }
+  }
+
+  // Lock-step: step once the commands (and prediction) for the current state are in.
+  void tryStep() {
+    const double t = now();
+    if (!gate_->ready(t)) return;
+    if (wait_dv_ && !have_dv_ && !gate_->timedOut(t)) return;
+    if (!gate_->complete() && !warned_step_) {
+      NODELET_WARN_THROTTLE(2.0, "step %u: no command from leg(s) %s within %.3f s: zero torque for them",
+                            gate_->step(), gate_->missing().c_str(), timeout_);
+      warned_step_ = true;
+    }
+    publishPending();
+    if (learner_lag_ > 0 && published_ - acked_ >= static_cast<std::uint64_t>(learner_lag_)) {
+      if (t - last_ack_wall_ < ack_timeout_) return;  // the learner is behind: wait for its ack
+      NODELET_WARN("no acknowledgement from the learner for %.1f s: continuing (was it restarted?)", ack_timeout_);
+      acked_ = published_;
+      last_ack_wall_ = t;
+    }
+    warned_step_ = false;
+    doStep(gate_->action());
+  }
+
+  // The transition of the previous step gets the prediction the modules saw at its next state.
+  void publishPending() {
+    if (!pending_) return;
+    for (int k = 0; k < 3; ++k) pending_->next_predicted_dv[k] = dv_[k];
+    pending_->seq = published_++;
+    transition_pub_.publish(pending_);
+    pending_.reset();
+  }
+
+  void doStep(const std::vector<double>& action) {
+    auto tr = boost::make_shared<agsp_msgs::Transition>();
+    tr->env_id = static_cast<std::uint16_t>(env_id_);
+    tr->state = *current_;
+    tr->action = action;
+    for (int k = 0; k < 3; ++k) tr->predicted_dv[k] = dv_[k];
+    const double v0[3] = {current_->linear_velocity.x, current_->linear_velocity.y, current_->linear_velocity.z};
+    StepResult r;
+    try {
+      r = env_->step(action.data(), action.size());
+    } catch (const std::exception& e) {
+      NODELET_ERROR("step failed (%s): resetting", e.what());
+      ++episode_;
+      startEpisode(nullptr);
+      return;
+    }
+    ++total_steps_;
+    last_true_dv_ = {env_->state().linear_velocity[0] - v0[0], env_->state().linear_velocity[1] - v0[1],
+                     env_->state().linear_velocity[2] - v0[2]};
+    for (int k = 0; k < 3; ++k) tr->true_dv[k] = last_true_dv_[k];
+    tr->reward = r.reward;
+    tr->forward = r.forward;
+    tr->healthy = r.healthy;
+    tr->ctrl = r.ctrl;
+    tr->contact = r.contact;
+    tr->terminated = r.terminated;
+    tr->truncated = r.truncated;
+    toMsg(env_->state(), episode_, action.data(), &tr->next_state);
+    tr->next_state.header.stamp = simTime();
+    tr->next_state.header.frame_id = frame_;
+    tr->header.stamp = simTime();
+    pending_ = tr;
+    if (env_->done()) {
+      dv_ = {0, 0, 0};
+      publishPending();  // an episode's last transition does not wait for a next prediction
+      ++episode_;
+      if (max_episodes_ > 0 && episode_ >= static_cast<std::uint32_t>(max_episodes_)) {
+        NODELET_INFO("agsp sim: %d episodes done, stopping", max_episodes_);
+        stopped_ = true;
+        return;
+      }
+      startEpisode(nullptr);
+    } else {
+      publishState(action.data());
+    }
+  }
+
+  void publishViz(const agsp_msgs::AntState& s) {
+    const int n = env_->numLegs();
+    if (joint_pub_.getNumSubscribers() > 0) {
+      joint_msg_.header.stamp = s.header.stamp;
+      for (int i = 0; i < n; ++i) {
+        joint_msg_.position[2 * i] = s.hip_position[i];
+        joint_msg_.position[2 * i + 1] = s.knee_position[i];
+        joint_msg_.velocity[2 * i] = s.hip_velocity[i];
+        joint_msg_.velocity[2 * i + 1] = s.knee_velocity[i];
+      }
+      joint_pub_.publish(joint_msg_);
+    }
+    geometry_msgs::TransformStamped tf;
+    tf.header.stamp = s.header.stamp;
+    tf.header.frame_id = frame_;
+    tf.child_frame_id = "torso";
+    tf.transform.translation.x = s.torso_pose.position.x;
+    tf.transform.translation.y = s.torso_pose.position.y;
+    tf.transform.translation.z = s.torso_pose.position.z;
+    tf.transform.rotation = s.torso_pose.orientation;
+    if (publish_tf_) tf_.sendTransform(tf);
+    geometry_msgs::Point p;
+    p.x = s.torso_pose.position.x;
+    p.y = s.torso_pose.position.y;
+    p.z = s.torso_pose.position.z;
+    path_.push_back(p);
+    while (static_cast<int>(path_.size()) > path_length_) path_.pop_front();
+    if (marker_pub_.getNumSubscribers() == 0) return;
+    visualization_msgs::MarkerArray m;
+    auto arrow = [&](int id, const char* ns, const std::array<double, 3>& dv, float r, float g) {
+      visualization_msgs::Marker a;
+      a.header = s.header;
+      a.ns = ns;
+      a.id = id;
+      a.type = visualization_msgs::Marker::ARROW;
+      a.action = visualization_msgs::Marker::ADD;
+      a.pose.orientation.w = 1.0;
+      geometry_msgs::Point tip = p;
+      const double scale = 2.0;  // m per m/s: dV per step is small
+      tip.x += scale * dv[0];
+      tip.y += scale * dv[1];
+      tip.z += scale * dv[2];
+      a.points = {p, tip};
+      a.scale.x = 0.03;
+      a.scale.y = 0.06;
+      a.scale.z = 0.08;
+      a.color.r = r;
+      a.color.g = g;
+      a.color.a = 1.0;
+      m.markers.push_back(a);
+    };
+    arrow(0, "true_dv", last_true_dv_, 0.1f, 0.9f);
+    arrow(1, "predicted_dv", dv_, 0.9f, 0.1f);
+    visualization_msgs::Marker line;
+    line.header = s.header;
+    line.ns = "torso_path";
+    line.id = 2;
+    line.type = visualization_msgs::Marker::LINE_STRIP;
+    line.action = visualization_msgs::Marker::ADD;
+    line.pose.orientation.w = 1.0;
+    line.scale.x = 0.02;
+    line.color.b = 1.0;
+    line.color.g = 0.6f;
+    line.color.a = 1.0;
+    line.points.assign(path_.begin(), path_.end());
+    m.markers.push_back(line);
+    marker_pub_.publish(m);
+  }
+
+  std::mutex mutex_;  // timer and subscriber callbacks may come from different threads
+  std::unique_ptr<AntEnv> env_;
+  std::unique_ptr<LockstepGate> gate_;
+  std::uint64_t seed_ = 0;
+  int env_id_ = 0;
+  bool lockstep_ = true;
+  double rtf_ = 1.0, timeout_ = 0.5, ack_timeout_ = 10.0;
+  int learner_lag_ = 0, viz_every_ = 1, path_length_ = 300, max_episodes_ = 0;
+  bool wait_dv_ = false, publish_clock_ = true, publish_tf_ = true, stopped_ = false, warned_step_ = false;
+  std::string frame_;
+  std::uint32_t episode_ = 0;
+  long total_steps_ = 0;
+  std::uint64_t published_ = 0, acked_ = 0;
+  double last_ack_wall_ = 0.0;
+  agsp_msgs::AntState::Ptr current_;
+  agsp_msgs::Transition::Ptr pending_;
+  std::array<double, 3> dv_{}, last_true_dv_{};
+  bool have_dv_ = false;
+  std::vector<double> latest_, latest_time_, zero_action_, free_action_;
+  std::deque<geometry_msgs::Point> path_;
+  sensor_msgs::JointState joint_msg_;
+  ros::Publisher state_pub_, transition_pub_, joint_pub_, marker_pub_, clock_pub_;
+  ros::Subscriber command_sub_, dv_sub_, ack_sub_;
+  ros::ServiceServer reset_srv_;
+  ros::WallTimer timer_;
+  tf2_ros::TransformBroadcaster tf_;
+};
+
+}  // namespace agsp::sim
+
+PLUGINLIB_EXPORT_CLASS(agsp::sim::SimNodelet, nodelet::Nodelet)
