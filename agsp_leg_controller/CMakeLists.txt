@@ -49,4 +49,7 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_module_view test/test_module_view.cpp)
   target_link_libraries(test_module_view GTest::gtest_main agsp_leg_controller_core)
+  catkin_add_gtest(test_leg_controller test/test_leg_controller.cpp)
+  target_compile_definitions(test_leg_controller PRIVATE AGSP_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/..")
+  target_link_libraries(test_leg_controller GTest::gtest_main agsp_leg_control pthread)
 endif()

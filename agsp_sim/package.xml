@@ -21,6 +21,8 @@
   <exec_depend>libmujoco-dev</exec_depend>
   <test_depend>liburdfdom-dev</test_depend>
   <test_depend>rosunit</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>rosbag</test_depend>
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
   </export>

@@ -46,7 +46,6 @@ sim::AntEnvConfig envConfig(const TrainConfig& c) {
   return e;
 }
 
-std::uint64_t episodeSeed(std::uint64_t seed, long episode) { return seed * 1000003ULL + static_cast<std::uint64_t>(episode); }
 std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000ULL; }
 
 template <typename T>
@@ -138,6 +137,7 @@ struct Trainer::State {
   double last_return = std::nan(""), last_eval_return = std::nan("");
   Td3Losses last_losses{std::nan(""), std::nan(""), false};
   double last_actor_loss = std::nan("");
+  double critic_loss_avg = std::nan("");
   long stop_at = -1;
   double wall_before = 0;  // wall time of earlier sittings
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
@@ -238,7 +238,7 @@ void Trainer::run() {
 
   while (s.env_steps < c.steps && s.env_steps < stop_at) {
     if (!s.running) {
-      s.env.reset(episodeSeed(c.seed, s.episode));
+      s.env.reset(sim::episodeSeed(c.seed, s.episode));
       if (s.feed) {
         s.feed->start(s.env.state());
         s.predictor->observeToken(s.feed->currentToken());
@@ -283,6 +283,9 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
     for (int u = 0; u < c.updates_per_step; ++u) {
       s.last_losses = s.td3.update(s.replay, s.rng);
       if (s.last_losses.actor_updated) s.last_actor_loss = s.last_losses.actor;
+      // ~100-update moving average: one minibatch's loss is too noisy to watch.
+      s.critic_loss_avg = std::isnan(s.critic_loss_avg) ? s.last_losses.critic
+                                                        : 0.99 * s.critic_loss_avg + 0.01 * s.last_losses.critic;
     }
     ep.updates += c.updates_per_step;
     if (s.predictor && s.predictor->learningStep() && log_) {
@@ -357,6 +360,7 @@ long Trainer::episodes() const { return s_->episode; }
 double Trainer::lastReturn() const { return s_->last_return; }
 double Trainer::lastEvalReturn() const { return s_->last_eval_return; }
 double Trainer::lastCriticLoss() const { return s_->last_losses.critic; }
+double Trainer::criticLossAverage() const { return s_->critic_loss_avg; }
 double Trainer::lastActorLoss() const { return s_->last_actor_loss; }
 std::int64_t Trainer::updates() const { return s_->td3.criticUpdates(); }
 void Trainer::exportNow() { exportPolicy(); }

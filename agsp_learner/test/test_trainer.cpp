@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "agsp_learner/evaluator.h"
+#include "agsp_sim/ant_env.h"
 #include "agsp_learner/global_predictor.h"
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/td3.h"
@@ -312,4 +313,96 @@ TEST(PolicyRuntime, RejectsMissingAndMismatchedFiles) {
   json.replace(pos, 13, "\"obs_dim\": 46");
   std::ofstream(run + "/policy.json", std::ios::trunc) << json;
   EXPECT_THROW(agsp::leg_controller::PolicyRuntime p(run), std::runtime_error);
+}
+
+// Steps simulated elsewhere (the ROS learner's path): storage, episodes, gaps and resume.
+namespace {
+
+struct ExternalRun {
+  agsp::sim::AntEnv env;
+  std::mt19937_64 rng{11};
+  std::vector<double> a;
+  explicit ExternalRun(const TrainConfig& c) : env([&] {
+      agsp::sim::AntEnvConfig e;
+      e.model.legs = c.legs;
+      e.max_steps = c.max_episode_steps;
+      return e;
+    }()), a(env.actionDim()) {}
+  // One random step fed to the trainer; returns the reward.
+  double step(Trainer* t, int env_id = 0) {
+    if (env.done() || env.state().step == 0) env.reset(rng());
+    const agsp::sim::AntState before = env.state();
+    std::uniform_real_distribution<double> u(-0.3, 0.3);  // gentle: episodes do not end by falling
+    for (double& v : a) v = u(rng);
+    const agsp::sim::StepResult r = env.step(a);
+    const double dv[3] = {0.01, 0.0, -0.01};
+    t->addStep(env_id, before, dv, a.data(), env.state(), dv, r);
+    return r.reward;
+  }
+};
+
+}  // namespace
+
+TEST(TrainerExternal, LearnsFromFedStepsAndCountsEpisodes) {
+  TrainConfig c = small();
+  c.steps = 400;
+  c.max_episode_steps = 100;
+  const std::string dir = freshDir("external");
+  Trainer t(c, dir, false, nullptr);
+  ExternalRun run(c);
+  run.env.reset(5);
+  double first_return = 0;
+  for (int k = 0; k < 400; ++k) {
+    const bool in_first = k < 100;
+    const double r = run.step(&t);
+    if (in_first) first_return += r;
+  }
+  EXPECT_TRUE(t.finished());
+  EXPECT_EQ(t.envSteps(), 400);
+  EXPECT_GT(t.updates(), 0);
+  EXPECT_TRUE(std::isfinite(t.lastCriticLoss()));
+  const auto rows = lines(dir + "/metrics.csv");
+  ASSERT_GE(rows.size(), 2u);
+  // First episode: 100 steps unless it fell earlier; its return is the sum of the fed rewards.
+  std::stringstream first(rows[1]);
+  std::string ep, steps, ret;
+  std::getline(first, ep, ',');
+  std::getline(first, steps, ',');
+  std::getline(first, ret, ',');
+  if (std::stol(steps) == 100) EXPECT_NEAR(std::stod(ret), first_return, 1e-4);
+  EXPECT_TRUE(fs::exists(dir + "/policy.json"));  // exported at the last step
+  EXPECT_TRUE(fs::exists(dir + "/checkpoint.bin"));
+  EXPECT_THROW(run.step(&t), std::logic_error);
+}
+
+TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 300;
+  c.max_episode_steps = 1000;
+  c.predictor_interval = 50;
+  const std::string dir = freshDir("external_gap");
+  {
+    std::ostringstream log;
+    Trainer t(c, dir, false, &log);
+    ExternalRun run(c);
+    run.env.reset(5);
+    for (int k = 0; k < 50; ++k) run.step(&t);
+    // Skip ten steps of the episode (lost messages): the trainer must not glue the windows.
+    std::vector<double> zero(run.env.actionDim(), 0.0);
+    for (int k = 0; k < 10; ++k) run.env.step(zero);
+    for (int k = 0; k < 100; ++k) run.step(&t);
+    EXPECT_EQ(t.envSteps(), 150);
+    EXPECT_NE(log.str().find("expected step 50, got 60"), std::string::npos) << log.str();
+    t.checkpointNow();
+  }
+  c.steps = 300;
+  Trainer resumed(c, dir, true, nullptr);
+  EXPECT_EQ(resumed.envSteps(), 150);
+  ExternalRun run(c);
+  run.env.reset(9);
+  for (int k = 0; k < 150; ++k) run.step(&resumed);
+  EXPECT_TRUE(resumed.finished());
+  ASSERT_NE(resumed.predictor(), nullptr);
+  EXPECT_GT(resumed.predictor()->updates(), 0);
 }

@@ -64,6 +64,7 @@ class Trainer {
   double lastReturn() const;        ///< NaN before the first finished episode
   double lastEvalReturn() const;    ///< NaN before the first evaluation
   double lastCriticLoss() const;    ///< NaN before the first update
+  double criticLossAverage() const; ///< moving average (weight 0.01 per update); NaN before the first
   double lastActorLoss() const;     ///< NaN before the first actor update
   std::int64_t updates() const;     ///< TD3 critic updates so far
 

@@ -54,6 +54,9 @@ class LearnerNode {
     policy_every_ = P::get<int>(pnh_, "policy_every", 1000, "an integer >= 1 (env steps between PolicyUpdates)", [](const int& v) { return v >= 1; });
     status_every_ = P::get<int>(pnh_, "status_every", 1000, "an integer >= 1 (env steps between TrainingStatus)", [](const int& v) { return v >= 1; });
     bag_ = P::get<std::string>(pnh_, "bag", "", "a rosbag file with agsp_msgs/Transition messages");
+    wait_subscribers_ = P::get<double>(pnh_, "wait_for_subscribers", 0.0,
+                                       "seconds >= 0 (bag mode: wait this long for a learner/status subscriber)",
+                                       [](const double& v) { return v >= 0; });
     validate(cfg);
     useSingleThread();
     trainer_ = std::make_unique<Trainer>(cfg, run_dir_, resume, &log_);
@@ -80,12 +83,24 @@ class LearnerNode {
       ROS_ERROR("learner: cannot read bag '%s': %s", bag_.c_str(), e.what());
       return 1;
     }
+    // Offline learning is fast: give a recorder or test a chance to subscribe first.
+    for (const auto until = ros::WallTime::now() + ros::WallDuration(wait_subscribers_);
+         status_pub_.getNumSubscribers() == 0 && ros::WallTime::now() < until && ros::ok();) {
+      ros::WallDuration(0.05).sleep();
+    }
     long used = 0, skipped = 0;
+    // A resumed run already holds the bag's first envSteps() transitions: skip them.
+    long skip = trainer_->envSteps();
+    if (skip > 0) ROS_INFO("learner: resumed at %ld env steps: skipping the bag's first %ld transitions", skip, skip);
     try {
       rosbag::View view(bag, rosbag::TypeQuery("agsp_msgs/Transition"));
       if (view.size() == 0) ROS_WARN("learner: bag '%s' has no agsp_msgs/Transition messages", bag_.c_str());
       for (const rosbag::MessageInstance& m : view) {
         if (!ros::ok() || trainer_->finished()) break;
+        if (skip > 0) {
+          --skip;
+          continue;
+        }
         const auto t = m.instantiate<agsp_msgs::Transition>();
         if (!t || !consume(*t)) {
           ++skipped;
@@ -158,7 +173,7 @@ class LearnerNode {
     s.episodes = static_cast<std::uint64_t>(trainer_->episodes());
     s.last_return = trainer_->lastReturn();
     s.last_eval_return = trainer_->lastEvalReturn();
-    s.critic_loss = trainer_->lastCriticLoss();
+    s.critic_loss = trainer_->criticLossAverage();
     s.actor_loss = trainer_->lastActorLoss();
     s.predictor_loss = trainer_->predictor() ? trainer_->predictor()->lastLoss() : std::nan("");
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
@@ -187,6 +202,7 @@ class LearnerNode {
   std::unique_ptr<Trainer> trainer_;
   TransitionFeeder feeder_;
   int legs_ = 4, policy_every_ = 1000, status_every_ = 1000;
+  double wait_subscribers_ = 0.0;
   long warmup_ = 0, steps_at_start_ = 0;
   std::int64_t updates_at_start_ = 0;
   std::uint32_t version_ = 0;

@@ -17,6 +17,7 @@
 #include "agsp_learner/global_predictor.h"
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/trainer.h"
+#include "agsp_leg_controller/background_loader.h"
 #include "agsp_sim/ant_model.h"
 #include "agsp_sim/ros/conversions.h"
 
@@ -27,7 +28,7 @@ namespace agsp::learner {
 ///
 /// Parameters: `~legs` (even >= 4), `~policy` (a run directory with policy.json + predictor,
 /// optional), `~seq_len` (5; the loaded run's own value wins). Topics: `state` in,
-/// `predicted_dv` out, `policy_update` (loads on the multi-threaded queue and swaps a pointer;
+/// `predicted_dv` out, `policy_update` (loads on a thread of its own and swaps a pointer;
 /// the prediction path never waits), service `~load_policy`. The token of a state needs the
 /// previous actions: AntState.last_action.
 /// (It lives in agsp_learner because the token feed and the exported-predictor loader do.)
@@ -50,6 +51,10 @@ class PredictorNodelet : public nodelet::Nodelet {
     if (!feed_) feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_);
     pub_ = nh.advertise<agsp_msgs::PredictedDv>("predicted_dv", 4);
     sub_ = nh.subscribe("state", 4, &PredictorNodelet::onState, this, ros::TransportHints().tcpNoDelay());
+    loader_ = std::make_unique<leg_controller::BackgroundLoader>([this](const std::string& dir) {
+      std::string why;
+      if (!load(dir, &why)) NODELET_ERROR("predictor: policy update refused: %s", why.c_str());
+    });
     update_sub_ = getMTNodeHandle().subscribe("policy_update", 2, &PredictorNodelet::onPolicyUpdate, this);
     load_srv_ = getMTPrivateNodeHandle().advertiseService("load_policy", &PredictorNodelet::onLoadPolicy, this);
     actions_.assign(2 * legs_, 0.0f);
@@ -118,10 +123,7 @@ class PredictorNodelet : public nodelet::Nodelet {
     pub_.publish(out);
   }
 
-  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) {
-    std::string why;
-    if (!load(u->policy_dir, &why)) NODELET_ERROR("predictor: policy update %u refused: %s", u->version, why.c_str());
-  }
+  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) { loader_->request(u->policy_dir); }
 
   bool onLoadPolicy(agsp_msgs::LoadPolicy::Request& req, agsp_msgs::LoadPolicy::Response& res) {
     std::string why;
@@ -142,6 +144,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   ros::Publisher pub_;
   ros::Subscriber sub_, update_sub_;
   ros::ServiceServer load_srv_;
+  std::unique_ptr<leg_controller::BackgroundLoader> loader_;  // last: joined first
 };
 
 }  // namespace agsp::learner

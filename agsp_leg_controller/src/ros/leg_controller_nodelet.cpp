@@ -17,6 +17,7 @@
 #include <mutex>
 #include <vector>
 
+#include "agsp_leg_controller/background_loader.h"
 #include "agsp_leg_controller/leg_controller.h"
 #include "agsp_leg_controller/ros/conversions.h"
 
@@ -27,8 +28,9 @@ namespace agsp::leg_controller {
 /// Subscribes `state` (agsp_msgs/AntState) and, with `~use_prediction`, `predicted_dv`
 /// (waits up to `~prediction_timeout` for the prediction of the same step, then uses zeros);
 /// publishes `leg_commands` (agsp_msgs/LegCommand). `policy_update` (agsp_msgs/PolicyUpdate)
-/// and the `~load_policy` service load new weights on the multi-threaded queue and swap a
-/// pointer: the control callback never waits for a load. Watchdog: no state for
+/// loads new weights on a thread of its own and swaps a pointer (the control callback never
+/// waits for a load); the `~load_policy` service loads synchronously on the multi-threaded
+/// queue and answers whether the file was accepted. Watchdog: no state for
 /// `~watchdog_timeout` wall seconds -> zero-torque commands and a throttled warning.
 /// `~latency` (std_msgs/Float64MultiArray: p50, p99, max in microseconds, count) every 5 s.
 class LegControllerNodelet : public nodelet::Nodelet {
@@ -63,6 +65,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
     // Loads run on the multi-threaded queue, off the control path.
     ros::NodeHandle& mt = getMTNodeHandle();
     ros::NodeHandle& mtp = getMTPrivateNodeHandle();
+    loader_ = std::make_unique<BackgroundLoader>([this](const std::string& dir) { loadUpdate(dir); });
     update_sub_ = mt.subscribe("policy_update", 2, &LegControllerNodelet::onPolicyUpdate, this);
     load_srv_ = mtp.advertiseService("load_policy", &LegControllerNodelet::onLoadPolicy, this);
     timer_ = nh.createWallTimer(ros::WallDuration(std::min(0.01, prediction_timeout_ / 2)), &LegControllerNodelet::onTimer, this);
@@ -164,16 +167,12 @@ class LegControllerNodelet : public nodelet::Nodelet {
     }
   }
 
-  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) {
+  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) { loader_->request(u->policy_dir); }
+
+  void loadUpdate(const std::string& dir) {
     std::lock_guard<std::mutex> lock(load_mutex_);
-    if (u->version <= loaded_version_ && loaded_version_ != 0) return;
     std::string why;
-    if (load(u->policy_dir, &why)) {
-      loaded_version_ = u->version;
-      NODELET_DEBUG("leg %d: policy version %u loaded", controller_->options().leg, u->version);
-    } else {
-      NODELET_ERROR("leg %d: policy update %u refused: %s", controller_->options().leg, u->version, why.c_str());
-    }
+    if (!load(dir, &why)) NODELET_ERROR("leg %d: policy update refused: %s", controller_->options().leg, why.c_str());
   }
 
   bool onLoadPolicy(agsp_msgs::LoadPolicy::Request& req, agsp_msgs::LoadPolicy::Response& res) {
@@ -208,7 +207,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
   RobotState robot_;
   std::vector<double> latencies_;
   std::mutex load_mutex_;
-  std::uint32_t loaded_version_ = 0;
+  std::unique_ptr<BackgroundLoader> loader_;  // declared last: joined before the members it uses go
   ros::Publisher command_pub_, latency_pub_;
   ros::Subscriber state_sub_, dv_sub_, update_sub_;
   ros::ServiceServer load_srv_;

@@ -139,4 +139,10 @@ class AntEnv {
   int bad_warnings_ = 0;
 };
 
+/// \brief Reset seed of episode `episode` of a run with seed `seed` (agsp_train and the ROS sim
+/// use the same sequence, so runs with one seed meet the same initial states).
+inline std::uint64_t episodeSeed(std::uint64_t seed, long episode) {
+  return seed * 1000003ULL + static_cast<std::uint64_t>(episode);
+}
+
 }  // namespace agsp::sim

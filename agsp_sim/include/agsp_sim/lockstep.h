@@ -40,10 +40,4 @@ class LockstepGate {
   std::vector<double> action_;
 };
 
-/// \brief Episode seed of the in-process trainer (agsp_train), so a ROS run with the same seed
-/// meets the same initial states: seed * 1000003 + episode.
-inline std::uint64_t episodeSeed(std::uint64_t seed, long episode) {
-  return seed * 1000003ULL + static_cast<std::uint64_t>(episode);
-}
-
 }  // namespace agsp::sim

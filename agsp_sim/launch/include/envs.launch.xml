@@ -20,6 +20,8 @@
       <arg name="viz_every" value="$(arg viz_every)"/>
       <arg name="publish_clock" value="$(eval arg('env_id') == 0)"/>
       <arg name="watchdog_timeout" value="60.0"/>
+      <arg name="prediction_timeout" value="2.0"/>
+      <arg name="command_timeout" value="5.0"/>
       <arg name="machine" value="$(arg machine)"/>
     </include>
   </group>

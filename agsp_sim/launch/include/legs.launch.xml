@@ -8,6 +8,7 @@
   <arg name="use_prediction" doc="wait for the AGSP prediction of each state"/>
   <arg name="seed" doc="exploration seed"/>
   <arg name="watchdog_timeout" doc="seconds without state before zero torque"/>
+  <arg name="prediction_timeout" default="0.05" doc="seconds to wait for the prediction of a state before using zeros"/>
   <arg name="policy_update_topic" doc="where new weights are announced"/>
   <node pkg="nodelet" type="nodelet" name="leg_$(arg index)" args="load agsp_leg_controller/LegControllerNodelet $(arg manager)" output="screen">
     <param name="leg_index" value="$(arg index)"/>
@@ -17,6 +18,7 @@
     <param name="use_prediction" value="$(arg use_prediction)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
+    <param name="prediction_timeout" value="$(arg prediction_timeout)"/>
     <remap from="policy_update" to="$(arg policy_update_topic)"/>
   </node>
   <include if="$(eval arg('index') + 1 &lt; arg('legs'))" file="$(dirname)/legs.launch.xml">
@@ -28,6 +30,7 @@
     <arg name="use_prediction" value="$(arg use_prediction)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
+    <arg name="prediction_timeout" value="$(arg prediction_timeout)"/>
     <arg name="policy_update_topic" value="$(arg policy_update_topic)"/>
   </include>
 </launch>

@@ -14,12 +14,13 @@
   <arg name="publish_clock" default="true" doc="publish /clock and tf odom -> torso (one sim only)"/>
   <arg name="command_timeout" default="0.5" doc="seconds to wait for a leg's command before zero torque"/>
   <arg name="watchdog_timeout" default="0.5" doc="controllers: seconds without state before zero torque"/>
+  <arg name="prediction_timeout" default="0.05" doc="controllers: seconds to wait for the prediction of a state before using zeros"/>
   <arg name="max_episodes" default="0" doc="stop after this many episodes (0 = run forever)"/>
   <arg name="machine" default="" doc="name of a machine tag to run this sim on ('' = local)"/>
   <arg name="use_prediction" value="$(eval arg('method') == 'agsp')"/>
 
   <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen" machine="$(arg machine)">
-    <param name="num_worker_threads" value="2"/>
+    <param name="num_worker_threads" value="4"/>
   </node>
   <node pkg="nodelet" type="nodelet" name="sim" args="load agsp_sim/SimNodelet manager" output="screen" machine="$(arg machine)">
     <param name="legs" value="$(arg legs)"/>
@@ -51,6 +52,7 @@
     <arg name="use_prediction" value="$(arg use_prediction)"/>
     <arg name="seed" value="$(eval arg('seed') * 100 + arg('env_id'))"/>
     <arg name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
+    <arg name="prediction_timeout" value="$(arg prediction_timeout)"/>
     <arg name="policy_update_topic" value="/learner/policy_update"/>
   </include>
 </launch>

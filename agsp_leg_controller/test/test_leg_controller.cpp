@@ -1,0 +1,151 @@
+// One leg's control law without ROS, and the background loader.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <thread>
+
+#include "agsp_leg_controller/background_loader.h"
+#include "agsp_leg_controller/leg_controller.h"
+
+namespace fs = std::filesystem;
+using agsp::leg_controller::LegController;
+using agsp::leg_controller::LoadedPolicy;
+using agsp::leg_controller::RobotState;
+
+namespace {
+
+// A committed 4-leg module policy (results/ant4/baseline-joint/seed2).
+const std::string kPolicy = std::string(AGSP_REPO_DIR) + "/results/ant4/baseline-joint/seed2";
+
+RobotState standing() {
+  RobotState s;
+  s.z = 0.55;
+  s.quaternion = {0.99, 0.0, 0.05, 0.1};
+  s.linear_velocity = {0.3, -0.1, 0.02};
+  s.angular_velocity = {0.1, 0.2, -0.3};
+  s.hip_angle = {0.1, -0.2, 0.3, -0.4};
+  s.knee_angle = {0.7, -0.6, -0.8, 0.9};
+  s.hip_velocity = {1.0, -1.0, 0.5, 0.0};
+  s.knee_velocity = {0.0, 0.2, -0.3, 0.4};
+  return s;
+}
+
+TEST(LegController, BeforeAPolicyExploresWhenTrainingAndIsStillOtherwise) {
+  LegController::Options o;
+  o.leg = 2;
+  o.training = true;
+  LegController train(o);
+  double sum = 0;
+  for (int k = 0; k < 50; ++k) {
+    const auto c = train.compute(standing(), nullptr);
+    EXPECT_TRUE(c.accepted);
+    EXPECT_FALSE(c.from_policy);
+    EXPECT_LE(std::abs(c.hip), 1.0);
+    EXPECT_LE(std::abs(c.knee), 1.0);
+    sum += std::abs(c.hip) + std::abs(c.knee);
+  }
+  EXPECT_GT(sum, 10.0);  // uniform in [-1, 1]: mean |a| = 0.5
+  o.training = false;
+  LegController deploy(o);
+  const auto c = deploy.compute(standing(), nullptr);
+  EXPECT_EQ(c.hip, 0.0);
+  EXPECT_EQ(c.knee, 0.0);
+}
+
+TEST(LegController, RunsTheSharedActorOnItsOwnObservation) {
+  const auto p = LoadedPolicy::load(kPolicy, 1);
+  LegController::Options o;
+  o.leg = 1;
+  LegController leg(o);
+  leg.setPolicy(p);
+  const RobotState s = standing();
+  const auto c = leg.compute(s, nullptr);
+  ASSERT_TRUE(c.accepted) << c.error;
+  EXPECT_TRUE(c.from_policy);
+  std::vector<float> obs(p->view->obsDim());
+  p->view->legObservation(s, 1, nullptr, obs.data());
+  float a[2];
+  p->runtime->act(obs.data(), 1, a);
+  EXPECT_FLOAT_EQ(static_cast<float>(c.hip), a[0]);
+  EXPECT_FLOAT_EQ(static_cast<float>(c.knee), static_cast<float>(p->view->geometry()[1].knee_sign) * a[1]);
+  // Training adds bounded noise around the same action.
+  o.training = true;
+  o.exploration_noise = 0.1;
+  LegController noisy(o);
+  noisy.setPolicy(p);
+  const auto n = noisy.compute(s, nullptr);
+  EXPECT_NE(n.hip, c.hip);
+  EXPECT_LT(std::abs(n.hip - c.hip), 0.6);
+  EXPECT_LE(std::abs(n.hip), 1.0);
+}
+
+TEST(LegController, RejectsNonFiniteInputWithZeroTorque) {
+  LegController::Options o;
+  o.leg = 0;
+  LegController leg(o);
+  leg.setPolicy(LoadedPolicy::load(kPolicy, 0));
+  RobotState s = standing();
+  s.knee_velocity[3] = std::nan("");
+  auto c = leg.compute(s, nullptr);
+  EXPECT_FALSE(c.accepted);
+  EXPECT_EQ(c.hip, 0.0);
+  EXPECT_EQ(c.knee, 0.0);
+  EXPECT_FALSE(c.error.empty());
+  const double dv[3] = {0.0, INFINITY, 0.0};
+  c = leg.compute(standing(), dv);
+  EXPECT_FALSE(c.accepted);
+  s = standing();
+  s.hip_angle.pop_back();  // wrong size
+  c = leg.compute(s, nullptr);
+  EXPECT_FALSE(c.accepted);
+}
+
+TEST(LoadedPolicy, RefusesWrongLegsAndDimensions) {
+  EXPECT_THROW(LoadedPolicy::load(kPolicy, 4), std::runtime_error);   // a 4-leg policy has no leg 4
+  EXPECT_THROW(LoadedPolicy::load("/nonexistent", 0), std::runtime_error);
+  // The same weights described as an 8-leg policy: the observation size no longer fits.
+  const std::string d = testing::TempDir() + "agsp_wrong_dims";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  fs::copy_file(kPolicy + "/policy.pt", d + "/policy.pt");
+  std::ifstream in(kPolicy + "/policy.json");
+  std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  json = std::regex_replace(json, std::regex("\"obs_dim\": [0-9]+"), "\"obs_dim\": 46");
+  std::ofstream(d + "/policy.json") << json;
+  try {
+    LoadedPolicy::load(d, 0);
+    FAIL() << "a policy with the wrong dimensions was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("policy"), std::string::npos) << e.what();
+  }
+}
+
+TEST(BackgroundLoader, LoadsOffThreadAndTheNewestRequestWins) {
+  std::atomic<int> loads{0};
+  std::string last;
+  std::mutex m;
+  const auto caller = std::this_thread::get_id();
+  std::atomic<bool> other_thread{true};
+  {
+    agsp::leg_controller::BackgroundLoader loader([&](const std::string& p) {
+      if (std::this_thread::get_id() == caller) other_thread = false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      std::lock_guard<std::mutex> lock(m);
+      last = p;
+      ++loads;
+    });
+    for (int k = 0; k < 5; ++k) loader.request("v" + std::to_string(k));
+    for (int k = 0; k < 200 && last != "v4"; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(last, "v4");
+  EXPECT_GE(loads.load(), 1);
+  EXPECT_LE(loads.load(), 5);
+  EXPECT_TRUE(other_thread.load());
+}
+
+}  // namespace

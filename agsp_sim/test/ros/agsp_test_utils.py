@@ -1,0 +1,60 @@
+"""Helpers shared by the suite's rostest scripts."""
+import math
+import os
+import threading
+import time
+
+import rospy
+from rosgraph_msgs.msg import Log
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..', '..'))
+POLICY4 = os.path.join(REPO, 'results', 'ant4', 'baseline-joint', 'seed2')
+
+
+class Collector(object):
+    """Keeps every message of a topic (thread-safe)."""
+
+    def __init__(self, topic, msg_type, queue_size=1000):
+        self.lock = threading.Lock()
+        self.msgs = []
+        self.sub = rospy.Subscriber(topic, msg_type, self._cb, queue_size=queue_size, tcp_nodelay=True)
+
+    def _cb(self, m):
+        with self.lock:
+            self.msgs.append(m)
+
+    def snapshot(self):
+        with self.lock:
+            return list(self.msgs)
+
+    def wait_for(self, pred, timeout):
+        """Waits until pred(messages) is true; returns the messages then (or None on timeout)."""
+        end = time.time() + timeout
+        while time.time() < end and not rospy.is_shutdown():
+            msgs = self.snapshot()
+            if pred(msgs):
+                return msgs
+            time.sleep(0.02)
+        return None
+
+
+class RosoutWatcher(Collector):
+    """Collects /rosout_agg lines (level >= WARN)."""
+
+    def __init__(self):
+        Collector.__init__(self, '/rosout', Log)
+
+    def has(self, level, text):
+        return any(m.level >= level and text in m.msg for m in self.snapshot())
+
+
+def wait_for_subscribers(pub, n=1, timeout=20.0):
+    end = time.time() + timeout
+    while pub.get_num_connections() < n and time.time() < end:
+        time.sleep(0.05)
+    return pub.get_num_connections() >= n
+
+
+def horizontal_distance(a, b):
+    return math.hypot(a.torso_pose.position.x - b.torso_pose.position.x,
+                      a.torso_pose.position.y - b.torso_pose.position.y)

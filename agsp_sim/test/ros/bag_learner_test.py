@@ -1,0 +1,101 @@
+#!/usr/bin/env python3
+"""Record transitions of a live sim into a bag; the learner node learns from it (critic loss
+falls), refuses a corrupt bag, and resumes from its checkpoint after being killed."""
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+import rosbag
+import rospy
+import rostest
+from agsp_msgs.msg import TrainingStatus, Transition
+
+sys.path.insert(0, os.path.dirname(__file__))
+import agsp_test_utils as u  # noqa: E402
+
+TMP = tempfile.mkdtemp(prefix='agsp_bag_test_')
+BAG = os.path.join(TMP, 'ant4.bag')
+CONFIG = os.path.join(TMP, 'learner.yaml')
+N = 2000
+
+
+def learner_cmd(run_dir, steps, bag=BAG, name='learner_from_bag'):
+    return ['rosrun', 'agsp_learner', 'learner_node', '__name:=' + name, '_bag:=' + bag, '_run_dir:=' + run_dir,
+            '_config:=' + CONFIG, '_legs:=4', '_method:=baseline', '_steps:=%d' % steps, '_status_every:=100',
+            '_wait_for_subscribers:=10.0']
+
+
+class BagLearner(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        with open(CONFIG, 'w') as f:
+            # Most of the bag is in the buffer before learning starts and a short horizon lets the
+            # critic converge: on (almost) fixed data its TD loss must fall.
+            f.write('warmup_steps: 1000\nhidden: [64, 64]\nbatch: 64\neval_interval: 100000\n'
+                    'checkpoint_interval: 400\nreplay_capacity: 10000\ngamma: 0.5\nupdates_per_step: 4\n')
+        trans = u.Collector('/transitions', Transition, queue_size=10000)
+        got = trans.wait_for(lambda m: len(m) >= N, 120.0)
+        assert got is not None, 'the sim did not publish %d transitions' % N
+        trans.sub.unregister()
+        with rosbag.Bag(BAG, 'w') as bag:
+            for t in got[:N]:
+                bag.write('/transitions', t)
+
+    def test_1_learns_from_the_bag(self):
+        run_dir = os.path.join(TMP, 'from_bag')
+        status = u.Collector('/learner/status', TrainingStatus)
+        p = subprocess.run(learner_cmd(run_dir, N), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=240)
+        out = p.stdout.decode()
+        self.assertEqual(p.returncode, 0, out)
+        self.assertIn('bag done: %d transitions learned from' % N, out)
+        for f in ('config.yaml', 'metrics.csv', 'eval.csv', 'policy.json', 'policy.pt', 'checkpoint.bin'):
+            self.assertTrue(os.path.exists(os.path.join(run_dir, f)), f)
+        time.sleep(1.0)
+        losses = [s.critic_loss for s in status.snapshot() if s.env_steps > 1000 and math.isfinite(s.critic_loss)]
+        self.assertGreaterEqual(len(losses), 6, 'too few TrainingStatus messages: %r of %d; %s' % (
+            losses, len(status.snapshot()), out[-2000:]))
+        self.assertLess(losses[-1], losses[0], 'critic loss did not fall: %r' % losses)
+
+    def test_2_corrupt_bag_is_refused(self):
+        bad = os.path.join(TMP, 'corrupt.bag')
+        with open(bad, 'wb') as f:
+            f.write(b'#ROSBAG V2.0\n' + os.urandom(4096))
+        p = subprocess.run(learner_cmd(os.path.join(TMP, 'corrupt_run'), N, bag=bad, name='corrupt_learner'),
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=120)
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn('bag', p.stdout.decode())
+
+    def test_3_killed_learner_resumes_from_its_checkpoint(self):
+        run_dir = os.path.join(TMP, 'killed')
+        ckpt = os.path.join(run_dir, 'checkpoint.bin')
+        p = subprocess.Popen(learner_cmd(run_dir, N, name='killed_learner'), stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, preexec_fn=os.setsid)
+        end = time.time() + 120
+        while not os.path.exists(ckpt) and time.time() < end and p.poll() is None:
+            time.sleep(0.05)
+        self.assertTrue(os.path.exists(ckpt), 'no checkpoint was written')
+        os.killpg(p.pid, signal.SIGKILL)  # mid-run, no clean shutdown
+        p.wait()
+        r = subprocess.run(learner_cmd(run_dir, N, name='resumed_learner'), stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, timeout=240)
+        out = r.stdout.decode()
+        self.assertEqual(r.returncode, 0, out)
+        self.assertIn('resumed', out)
+        self.assertIn('done at %d env steps' % N, out)
+        # The resumed learner continues where its checkpoint was and learns from each bagged
+        # transition once: resumed-at + learned-after == the bag.
+        at = int(re.search(r'resumed at (\d+) env steps', out).group(1))
+        used = int(re.search(r'bag done: (\d+) transitions learned from', out).group(1))
+        self.assertGreater(at, 0)
+        self.assertEqual(at + used, N, out)
+
+
+if __name__ == '__main__':
+    rospy.init_node('bag_learner_test')
+    rostest.rosrun('agsp_sim', 'bag_learner', BagLearner)

@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""Controller safety: watchdog -> zero torque; bad input rejected with a logged error; bad policies refused."""
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+import unittest
+
+import rospy
+import rostest
+from agsp_msgs.msg import AntState, LegCommand
+from agsp_msgs.srv import LoadPolicy
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Log
+from sensor_msgs.msg import JointState
+
+sys.path.insert(0, os.path.dirname(__file__))
+import agsp_test_utils as u  # noqa: E402
+
+LEGS = 4
+
+
+def ant_state(step, nan=False):
+    s = AntState()
+    s.header.stamp = rospy.Time.now()
+    s.header.frame_id = 'odom'
+    s.step = step
+    s.legs = LEGS
+    s.torso_pose.position.z = 0.55
+    s.torso_pose.orientation.w = 1.0
+    s.linear_velocity.x = 0.2
+    s.hip_position = [0.1, -0.1, 0.2, -0.2]
+    s.knee_position = [0.6, -0.6, -0.6, 0.6]
+    s.hip_velocity = [0.0] * LEGS
+    s.knee_velocity = [0.0] * LEGS
+    s.foot_force = [0.0] * LEGS
+    s.last_action = [0.0] * (2 * LEGS)
+    if nan:
+        s.knee_velocity[2] = float('nan')
+    return s
+
+
+class Safety(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.rosout = u.RosoutWatcher()
+        cls.commands = u.Collector('/robot/leg_commands', LegCommand, queue_size=10000)
+        cls.aggregated = u.Collector('/robot/state', AntState)
+        cls.state_pub = rospy.Publisher('/robot/state', AntState, queue_size=10)
+        cls.joint_pub = rospy.Publisher('/robot/joint_states', JointState, queue_size=10)
+        cls.odom_pub = rospy.Publisher('/robot/odom', Odometry, queue_size=10)
+        for p in (cls.state_pub, cls.joint_pub, cls.odom_pub):
+            assert u.wait_for_subscribers(p), 'nodelets did not subscribe to %s' % p.name
+        time.sleep(0.5)
+
+    def test_1_runs_then_watchdog_commands_zero(self):
+        for k in range(25):
+            self.state_pub.publish(ant_state(k))
+            time.sleep(0.02)
+        got = self.commands.wait_for(lambda m: any(c.step == 24 and c.leg_index == 1 for c in m), 5.0)
+        self.assertIsNotNone(got, 'leg 1 did not answer the states')
+        answered = [c for c in got if c.step == 24 and c.leg_index == 1][0]
+        self.assertGreater(abs(answered.hip_effort) + abs(answered.knee_effort), 0.0)
+        stop = time.time()
+        # No more state: within its watchdog timeout (0.3 s) the controller commands zero torque.
+        zero = self.commands.wait_for(
+            lambda m: any(c.leg_index == 1 and c.hip_effort == 0.0 and c.knee_effort == 0.0 for c in m[len(got):]), 5.0)
+        self.assertIsNotNone(zero, 'no zero-torque command after the state stopped')
+        self.assertTrue(self.rosout.wait_for(lambda m: any('no state' in x.msg for x in m), 5.0) is not None)
+        self.assertLess(time.time() - stop, 5.0)
+
+    def test_2_nan_state_is_rejected_with_zero_torque(self):
+        n0 = len(self.commands.snapshot())
+        self.state_pub.publish(ant_state(500, nan=True))
+        got = self.commands.wait_for(lambda m: any(c.step == 500 and c.leg_index == 0 for c in m[n0:]), 5.0)
+        self.assertIsNotNone(got, 'no command for the NaN state')
+        for c in got[n0:]:
+            if c.step == 500:
+                self.assertEqual((c.hip_effort, c.knee_effort), (0.0, 0.0))
+        self.assertIsNotNone(self.rosout.wait_for(
+            lambda m: any(x.level >= Log.ERROR and 'rejected state' in x.msg for x in m), 5.0))
+
+    def _odom(self):
+        o = Odometry()
+        o.header.stamp = rospy.Time.now()
+        o.header.frame_id = 'odom'
+        o.pose.pose.position.z = 0.55
+        o.pose.pose.orientation.w = 1.0
+        return o
+
+    def _joints(self, names):
+        j = JointState()
+        j.header.stamp = rospy.Time.now()
+        j.name = names
+        j.position = [0.1] * len(names)
+        j.velocity = [0.0] * len(names)
+        return j
+
+    def test_3_aggregator_rejects_wrong_size_joint_states(self):
+        names = ['hip_%d' % i for i in range(LEGS)] + ['knee_%d' % i for i in range(LEGS)]
+        n0 = len(self.aggregated.snapshot())
+        self.odom_pub.publish(self._odom())
+        time.sleep(0.1)
+        bad = self._joints(names)
+        bad.position = bad.position[:-1]  # 7 positions for 8 names
+        self.joint_pub.publish(bad)
+        self.joint_pub.publish(self._joints(names[:-1]))  # a joint is missing
+        self.assertIsNotNone(self.rosout.wait_for(
+            lambda m: any(x.level >= Log.ERROR and 'JointState rejected' in x.msg for x in m), 5.0))
+        time.sleep(0.3)
+        own = [s for s in self.aggregated.snapshot()[n0:] if list(s.hip_position) == [0.1] * LEGS]
+        self.assertEqual(own, [], 'a rejected JointState produced an AntState')
+        # The aggregator is still alive: a good JointState gives an AntState.
+        self.odom_pub.publish(self._odom())
+        time.sleep(0.1)
+        self.joint_pub.publish(self._joints(names))
+        got = self.aggregated.wait_for(lambda m: any(list(s.hip_position) == [0.1] * LEGS for s in m[n0:]), 5.0)
+        self.assertIsNotNone(got, 'a valid JointState was not turned into an AntState')
+
+    def test_4_policy_with_wrong_dimensions_is_refused(self):
+        rospy.wait_for_service('/robot/leg_1/load_policy', 10.0)
+        load = rospy.ServiceProxy('/robot/leg_1/load_policy', LoadPolicy)
+        d = tempfile.mkdtemp()
+        try:
+            shutil.copy(os.path.join(u.POLICY4, 'policy.pt'), d)
+            info = json.load(open(os.path.join(u.POLICY4, 'policy.json')))
+            info['obs_dim'] = 46  # an 8-leg observation for 4-leg weights
+            json.dump(info, open(os.path.join(d, 'policy.json'), 'w'))
+            r = load(d)
+            self.assertFalse(r.success)
+            self.assertIn('policy', r.message)
+            self.assertFalse(load('/nonexistent/run').success)
+            r = load(u.POLICY4)
+            self.assertTrue(r.success, r.message)
+        finally:
+            shutil.rmtree(d)
+
+
+if __name__ == '__main__':
+    rospy.init_node('safety_test')
+    rostest.rosrun('agsp_sim', 'safety', Safety)
