@@ -32,8 +32,9 @@ target_link_libraries(agsp_eval agsp_learner_core)
 add_executable(agsp_predictor_study src/agsp_predictor_study_main.cpp)
 target_link_libraries(agsp_predictor_study agsp_learner_core)
 add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp src/bench/bench_td3.cpp
-  src/bench/bench_predictor.cpp)
-target_link_libraries(agsp_bench agsp_learner_core mujoco::mujoco ${TORCH_LIBRARIES})
+  src/bench/bench_predictor.cpp src/bench/bench_ros.cpp)
+target_include_directories(agsp_bench PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
+target_link_libraries(agsp_bench agsp_learner_core mujoco::mujoco ${TORCH_LIBRARIES} ${AGSP_ROS_LIBRARIES})
 
 # ROS shells: the learner node (live or from a bag) and the predictor nodelet.
 add_executable(learner_node src/ros/learner_node.cpp)

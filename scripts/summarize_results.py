@@ -81,6 +81,9 @@ def main(root):
                        ["legs", "method", "seed", "eval100_episodes", "eval100_mean_return", "eval100_std_return",
                         "eval100_failure_rate", "eval100_early_termination_rate", "eval100_mean_forward_velocity",
                         "eval100_mean_forward", "eval100_mean_healthy", "eval100_mean_ctrl", "eval100_mean_contact"])
+    pred_table = table([r for r in rows if "pred_r2_mean" in r],
+                       ["legs", "method", "seed", "pred_normalized_error", "pred_within_30", "pred_r2_mean",
+                        "zero_r2_mean", "last_r2_mean"])
     groups = {}
     for r in rows:
         groups.setdefault((r["legs"], r["method"]), []).append(r)
@@ -99,7 +102,9 @@ def main(root):
                             "seeds_reaching_1500", "eval100_failure_rate", "wall_min"])
     text = ("<!-- AUTO-TABLES: written by scripts/summarize_results.py from the runs' CSV/JSON; do not edit -->\n"
             "### Per method (mean +- std over seeds)\n\n" + agg_table + "\n\n### Per run (training)\n\n" + runs_table +
-            "\n\n### Per run (agsp_eval --episodes 100 --seed 0)\n\n" + eval_table + "\n<!-- END AUTO-TABLES -->")
+            "\n\n### Per run (agsp_eval --episodes 100 --seed 0)\n\n" + eval_table +
+            "\n\n### AGSP prediction in the 100-episode evaluations (R^2 mean over x, y, z; zero / last: naive "
+            "predictors on the same steps)\n\n" + pred_table + "\n<!-- END AUTO-TABLES -->")
     readme = root / "README.md"
     old = readme.read_text() if readme.exists() else "# Results\n\n<!-- AUTO-TABLES -->\n<!-- END AUTO-TABLES -->\n"
     start = old.find("<!-- AUTO-TABLES")

@@ -1,6 +1,7 @@
 // agsp_eval: evaluate an exported policy without exploration noise.
 //   agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--json]
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -14,9 +15,9 @@
 #include "cli_args.h"
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--json]";
+  const char* usage = "usage: agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv] [--json]";
   try {
-    agsp::learner::cli::Args args(argc, argv, {"run", "episodes", "seed", "legs"}, {"json", "help"});
+    agsp::learner::cli::Args args(argc, argv, {"run", "episodes", "seed", "legs", "dv-trace"}, {"json", "help"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
@@ -48,9 +49,16 @@ int main(int argc, char** argv) {
       const agsp::learner::PredictorFeed feed(agent.view(), seq_len);
       predictor = agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
     }
+    // --dv-trace: true vs predicted dV of the first episode (agsp runs), for plots.
+    std::unique_ptr<std::ofstream> trace;
+    if (args.has("dv-trace")) {
+      if (!predictor) throw std::invalid_argument("--dv-trace needs an agsp run (this one is " + info.method + ")");
+      trace = std::make_unique<std::ofstream>(args.str("dv-trace"));
+      if (!*trace) throw std::runtime_error("cannot write " + args.str("dv-trace"));
+    }
     const auto r = agsp::learner::evaluate(
         env, kind, [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); }, episodes,
-        static_cast<std::uint64_t>(seed), 1500.0, predictor.get(), seq_len);
+        static_cast<std::uint64_t>(seed), 1500.0, predictor.get(), seq_len, trace.get());
     std::string pred = "";
     if (r.has_prediction) {
       const auto& p = r.prediction;

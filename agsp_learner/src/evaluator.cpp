@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <ostream>
 #include <vector>
 
 #include "agsp_learner/global_predictor.h"
@@ -11,7 +12,8 @@
 namespace agsp::learner {
 
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act, int episodes,
-                    std::uint64_t seed, double success_threshold, const GlobalPredictor* predictor, int seq_len) {
+                    std::uint64_t seed, double success_threshold, const GlobalPredictor* predictor, int seq_len,
+                    std::ostream* trace) {
   sim::AntEnv env(env_config);
   AgentInterface agent(env.legs(), kind);
   std::vector<float> obs(agent.rows() * agent.obsDim()), a(agent.rows() * agent.actDim());
@@ -20,6 +22,7 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
   EvalResult r;
   std::unique_ptr<PredictorFeed> feed;
   if (predictor) feed = std::make_unique<PredictorFeed>(agent.view(), seq_len);
+  if (trace && predictor) *trace << "step,true_dvx,true_dvy,true_dvz,pred_dvx,pred_dvy,pred_dvz\n";
   r.has_prediction = predictor != nullptr;
   float dv[3] = {0, 0, 0}, last_dv[3] = {0, 0, 0};
   const float zero[3] = {0, 0, 0};
@@ -49,6 +52,11 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
         r.prediction.add(dv, feed->lastTargetWorld());
         r.zero_prediction.add(zero, feed->lastTargetWorld());
         r.last_prediction.add(last_dv, feed->lastTargetWorld());
+        if (trace && e == 0) {
+          const float* t = feed->lastTargetWorld();
+          *trace << env.state().step << ',' << t[0] << ',' << t[1] << ',' << t[2] << ',' << dv[0] << ',' << dv[1] << ','
+                 << dv[2] << '\n';
+        }
         std::copy_n(feed->lastTargetWorld(), 3, last_dv);
       }
       ret += step.reward;

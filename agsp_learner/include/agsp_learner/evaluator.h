@@ -1,4 +1,5 @@
 #pragma once
+#include <iosfwd>
 
 #include <cstdint>
 #include <functional>
@@ -31,8 +32,9 @@ class GlobalPredictor;
 /// \brief Runs `episodes` episodes from randomized starts (seeds seed, seed+1, ...) without
 /// exploration noise. Without a predictor the predicted-dV slots of module observations stay
 /// zero; with one (method agsp) they carry its prediction and its accuracy is measured.
+/// `trace` (agsp only): CSV of the first episode, true and predicted world-frame dV per step.
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act, int episodes,
                     std::uint64_t seed, double success_threshold = 1500.0, const GlobalPredictor* predictor = nullptr,
-                    int seq_len = 5);
+                    int seq_len = 5, std::ostream* trace = nullptr);
 
 }  // namespace agsp::learner

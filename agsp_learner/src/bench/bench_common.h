@@ -22,5 +22,6 @@ class Options {
 int runEnvBench(const Options& opt);
 int runTd3Bench(const Options& opt);
 int runPredictorBench(const Options& opt);
+int runRosBench(const Options& opt);
 
 }  // namespace agsp::learner::bench

@@ -1,7 +1,8 @@
 // agsp_bench: the suite's benchmarks, one JSON object per run on stdout.
 //   agsp_bench env [--steps K] [--rounds R] [--json]
 //   agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates U] [--json]
-//   agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--json]
+//   agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--critic local|joint] [--json]
+//   agsp_bench ros [--legs N] [--steps K] [--warmup W] [--critic local|joint] [--port P] [--json]
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -62,7 +63,8 @@ int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_bench env [--steps K] [--rounds R] [--json]\n"
       "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates U] [--json]\n"
-      "       agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--json]";
+      "       agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--critic local|joint] [--json]\n"
+      "       agsp_bench ros [--legs N] [--steps K] [--warmup W] [--critic local|joint] [--port P] [--json]";
   if (argc < 2) {
     std::cerr << usage << "\n";
     return 2;
@@ -73,6 +75,7 @@ int main(int argc, char** argv) {
     if (cmd == "env") return agsp::learner::bench::runEnvBench(opt);
     if (cmd == "td3") return agsp::learner::bench::runTd3Bench(opt);
     if (cmd == "predictor") return agsp::learner::bench::runPredictorBench(opt);
+    if (cmd == "ros") return agsp::learner::bench::runRosBench(opt);
     std::cerr << "agsp_bench: unknown benchmark '" << cmd << "'\n" << usage << "\n";
     return 2;
   } catch (const std::exception& e) {

@@ -2,6 +2,7 @@
 // training updates/s, and the wall-time ratio of --method agsp to --method baseline.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <vector>
@@ -18,14 +19,18 @@ using Clock = std::chrono::steady_clock;
 
 double seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-double trainWall(const TrainConfig& c, const std::string& dir) {
+// Wall and process CPU seconds of a training (one thread: CPU time is the work done, also on a
+// loaded machine where wall time is not).
+std::pair<double, double> trainTime(const TrainConfig& c, const std::string& dir) {
   std::filesystem::remove_all(dir);
   const auto t0 = Clock::now();
+  const std::clock_t c0 = std::clock();
   Trainer t(c, dir, false, nullptr);
   t.run();
+  const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double s = seconds(t0);
   std::filesystem::remove_all(dir);
-  return s;
+  return {s, cpu};
 }
 
 }  // namespace
@@ -42,6 +47,7 @@ int runPredictorBench(const Options& opt) {
   base.checkpoint_interval = base.steps * 10;
   base.replay_capacity = 200000;
   base.agsp_d_model = static_cast<int>(opt.getLong("d_model", base.agsp_d_model));
+  base.critic = opt.getString("critic", "local");
 
   predictor::AgspConfig a;
   a.token_dim = 11 + 6 * legs;
@@ -66,16 +72,18 @@ int runPredictorBench(const Options& opt) {
   const std::string tmp = std::filesystem::temp_directory_path().string() + "/agsp_bench_predictor";
   TrainConfig agsp = base;
   agsp.method = "agsp";
-  const double wall_base = trainWall(base, tmp + "_baseline");
-  const double wall_agsp = trainWall(agsp, tmp + "_agsp");
+  const auto [wall_base, cpu_base] = trainTime(base, tmp + "_baseline");
+  const auto [wall_agsp, cpu_agsp] = trainTime(agsp, tmp + "_agsp");
   const long learning = base.steps - base.warmup_steps;
   std::printf(
       "{\"bench\": \"predictor\", \"legs\": %d, \"token_dim\": %d, \"d_model\": %d, \"layers\": %d, \"heads\": %d, "
       "\"latency_ms_p50\": %.4f, \"latency_ms_p99\": %.4f, \"batch\": %d, \"updates_per_s\": %.2f, "
       "\"train_steps\": %ld, \"learning_steps\": %ld, \"predictor_trainings\": %ld, \"wall_s_baseline\": %.2f, "
-      "\"wall_s_agsp\": %.2f, \"agsp_overhead\": %.4f}\n",
+      "\"wall_s_agsp\": %.2f, \"agsp_overhead\": %.4f, \"critic\": \"%s\", \"cpu_s_baseline\": %.2f, \"cpu_s_agsp\": %.2f, "
+      "\"agsp_cpu_overhead\": %.4f}\n",
       legs, a.token_dim, a.d_model, a.layers, a.heads, lat[lat.size() / 2], lat[lat.size() * 99 / 100], a.batch, ups,
-      base.steps, learning, learning / base.predictor_interval, wall_base, wall_agsp, wall_agsp / wall_base - 1.0);
+      base.steps, learning, learning / base.predictor_interval, wall_base, wall_agsp, wall_agsp / wall_base - 1.0,
+      base.critic.c_str(), cpu_base, cpu_agsp, cpu_agsp / cpu_base - 1.0);
   return 0;
 }
 

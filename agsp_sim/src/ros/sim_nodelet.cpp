@@ -207,6 +207,20 @@ class SimNodelet : public nodelet::Nodelet {
   // Lock-step: step once the commands (and prediction) for the current state are in.
   void tryStep() {
     const double t = now();
+    if (!all_seen_) {
+      // Until every controller has answered once (nodelets load one after the other), an
+      // unanswered first state is re-sent instead of timing out into zero torque.
+      if (gate_->complete()) {
+        all_seen_ = true;
+      } else {
+        if (gate_->timedOut(t)) {
+          NODELET_INFO_THROTTLE(5.0, "waiting for the controllers of leg(s) %s", gate_->missing().c_str());
+          state_pub_.publish(current_);
+          gate_->begin(current_->step, t);
+        }
+        return;
+      }
+    }
     if (!gate_->ready(t)) return;
     if (wait_dv_ && !have_dv_ && !gate_->timedOut(t)) return;
     if (!gate_->complete() && !warned_step_) {
@@ -319,7 +333,7 @@ class SimNodelet : public nodelet::Nodelet {
       a.action = visualization_msgs::Marker::ADD;
       a.pose.orientation.w = 1.0;
       geometry_msgs::Point tip = p;
-      const double scale = 2.0;  // m per m/s: dV per step is small
+      const double scale = 0.5;  // m per m/s
       tip.x += scale * dv[0];
       tip.y += scale * dv[1];
       tip.z += scale * dv[2];
@@ -358,6 +372,7 @@ class SimNodelet : public nodelet::Nodelet {
   bool lockstep_ = true;
   double rtf_ = 1.0, timeout_ = 0.5, ack_timeout_ = 10.0;
   int learner_lag_ = 0, viz_every_ = 1, path_length_ = 300, max_episodes_ = 0;
+  bool all_seen_ = false;  // every leg has answered once
   bool wait_dv_ = false, publish_clock_ = true, publish_tf_ = true, stopped_ = false, warned_step_ = false;
   std::string frame_;
   std::uint32_t episode_ = 0;

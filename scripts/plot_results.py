@@ -1,0 +1,141 @@
+#!/usr/bin/env python3
+"""Plots of the committed runs (results/ant<N>/<method>/seed<S>/) into results/plots/:
+
+  training_ant<N>.png    evaluation return vs env steps, mean over seeds and min-max band, per method
+  failure_rate.png       100-episode failure rate per leg count and method (mean over seeds, seeds as dots)
+  reward_components.png  mean per-episode forward, healthy, ctrl, contact of the 100-episode evaluations
+  dv_trace_ant<N>.png    true vs AGSP-predicted torso dV over one evaluation episode (agsp runs with dv_trace.csv)
+
+Every value comes from the runs' CSV/JSON files (eval.csv, eval_100.json, dv_trace.csv).
+usage: scripts/plot_results.py [results_dir]
+"""
+import collections
+import csv
+import json
+import pathlib
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+THESIS_FAILURE = {(4, "baseline"): 0.06, (4, "agsp"): 0.03, (8, "baseline"): 0.84, (8, "agsp"): 0.35}
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def runs(root):
+    out = collections.defaultdict(list)  # (legs, method) -> [run dirs]
+    for run in sorted(root.glob("ant*/*/seed*")):
+        if (run / "eval.csv").exists():
+            out[(int(run.parts[-3][3:]), run.parts[-2])].append(run)
+    return out
+
+
+def training_curves(groups, legs, out):
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for (l, method), dirs in sorted(groups.items()):
+        if l != legs:
+            continue
+        curves = [{int(r["env_steps"]): float(r["mean_return"]) for r in read_csv(d / "eval.csv")} for d in dirs]
+        steps = sorted(set.intersection(*[set(c) for c in curves]))
+        if not steps:
+            continue
+        vals = [[c[s] for c in curves] for s in steps]
+        mean = [sum(v) / len(v) for v in vals]
+        ax.plot(steps, mean, label="%s (%d seed%s)" % (method, len(dirs), "s" if len(dirs) > 1 else ""))
+        if len(dirs) > 1:
+            ax.fill_between(steps, [min(v) for v in vals], [max(v) for v in vals], alpha=0.2)
+    ax.axhline(1500, color="grey", ls="--", lw=0.8, label="success (1500)")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("evaluation return (5 episodes)")
+    ax.set_title("ant%d: training curves (mean, min-max over seeds)" % legs)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def failure_bars(groups, out):
+    cells = [(k, [json.load(open(d / "eval_100.json")) for d in v if (d / "eval_100.json").exists()])
+             for k, v in sorted(groups.items())]
+    cells = [(k, e) for k, e in cells if e]
+    fig, ax = plt.subplots(figsize=(max(5, 1.1 * len(cells)), 4))
+    for i, ((legs, method), evals) in enumerate(cells):
+        rates = [e["failure_rate"] for e in evals]
+        ax.bar(i, sum(rates) / len(rates), color="C%d" % (legs // 4))
+        ax.plot([i] * len(rates), rates, "k.", ms=5)
+        ref = THESIS_FAILURE.get((legs, method.split("-")[0]))
+        if ref is not None:
+            ax.plot([i - 0.4, i + 0.4], [ref, ref], "r-", lw=2)
+    ax.set_xticks(range(len(cells)))
+    ax.set_xticklabels(["ant%d\n%s" % k for k, _ in cells], fontsize=8)
+    ax.set_ylabel("failure rate (100 episodes)")
+    ax.set_ylim(0, 1.05)
+    ax.set_title("failure rate: bars mean over seeds, dots seeds, red: thesis")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def reward_components(groups, out):
+    names = ["mean_forward", "mean_healthy", "mean_ctrl", "mean_contact"]
+    cells = []
+    for k, dirs in sorted(groups.items()):
+        evals = [json.load(open(d / "eval_100.json")) for d in dirs if (d / "eval_100.json").exists()]
+        if evals:
+            cells.append((k, [sum(e[n] for e in evals) / len(evals) for n in names]))
+    fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(cells)), 4))
+    width = 0.8 / len(names)
+    for j, n in enumerate(names):
+        ax.bar([i + j * width for i in range(len(cells))], [c[1][j] for c in cells], width,
+               label=n.replace("mean_", "") + (" (cost)" if n in ("mean_ctrl", "mean_contact") else ""))
+    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(cells))])
+    ax.set_xticklabels(["ant%d\n%s" % c[0] for c in cells], fontsize=8)
+    ax.set_ylabel("per-episode sum (100-episode mean)")
+    ax.set_title("reward components")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def dv_trace(path, out, title):
+    rows = read_csv(path)[:300]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
+    steps = [int(r["step"]) for r in rows]
+    for ax, c in zip(axes, "xyz"):
+        ax.plot(steps, [float(r["true_dv" + c]) for r in rows], "k-", lw=1, label="true")
+        ax.plot(steps, [float(r["pred_dv" + c]) for r in rows], "r-", lw=1, label="AGSP")
+        ax.set_ylabel("dv%s [m/s]" % c)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("control step")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def main(root):
+    root = pathlib.Path(root)
+    plots = root / "plots"
+    plots.mkdir(exist_ok=True)
+    groups = runs(root)
+    for legs in sorted({k[0] for k in groups}):
+        training_curves(groups, legs, plots / ("training_ant%d.png" % legs))
+    failure_bars(groups, plots / "failure_rate.png")
+    reward_components(groups, plots / "reward_components.png")
+    for (legs, method), dirs in sorted(groups.items()):
+        for d in dirs:
+            if (d / "dv_trace.csv").exists():
+                dv_trace(d / "dv_trace.csv", plots / ("dv_trace_ant%d_%s_%s.png" % (legs, method, d.name)),
+                         "ant%d %s %s: torso dV over the first evaluation episode" % (legs, method, d.name))
+    print("plots in %s" % plots)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "results")
