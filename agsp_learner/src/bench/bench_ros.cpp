@@ -3,12 +3,14 @@
 // controllers' inference latency as they report it.
 #include <ros/ros.h>
 #include <std_msgs/Float64MultiArray.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -65,10 +67,12 @@ int runRosBench(const Options& opt) {
   c.method = "baseline";
   c.steps = steps;
   useSingleThread();
+  const std::clock_t c0 = std::clock();
   {
     Trainer t(c, tmp + "/inproc", false, nullptr);
     t.run();
   }
+  const double cpu_inproc = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double inproc = rateFromMetrics(tmp + "/inproc/metrics.csv");
 
   // The ROS path, on its own master so that it cannot meet another session's nodes.
@@ -108,12 +112,22 @@ int runRosBench(const Options& opt) {
   launcher.join();
   if (rc != 0) throw std::runtime_error("roslaunch failed (exit " + std::to_string(rc) + "), see " + tmp + "/roslaunch.log");
   const double ros_rate = rateFromMetrics(tmp + "/ros/metrics.csv");
+  // CPU seconds of everything roslaunch started (master, sim, nodelets, learner): waited-for
+  // descendants. On a loaded machine CPU per step is the fair comparison; wall rates are not.
+  rusage ru{};
+  ::getrusage(RUSAGE_CHILDREN, &ru);
+  const double cpu_ros = ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  double load[3] = {0, 0, 0};
+  ::getloadavg(load, 3);
   std::printf(
       "{\"bench\": \"ros\", \"legs\": %d, \"steps\": %ld, \"warmup\": %ld, \"critic\": \"%s\", "
       "\"inproc_steps_per_s\": %.1f, \"ros_steps_per_s\": %.1f, \"ros_over_inproc\": %.3f, "
-      "\"controller_latency_p50_us\": %.1f, \"controller_latency_p99_us\": %.1f, \"latency_reports\": %zu, \"dir\": \"%s\"}\n",
+      "\"controller_latency_p50_us\": %.1f, \"controller_latency_p99_us\": %.1f, \"latency_reports\": %zu, "
+      "\"inproc_cpu_ms_per_step\": %.3f, \"ros_cpu_ms_per_step\": %.3f, \"inproc_over_ros_cpu\": %.3f, "
+      "\"loadavg_1min_at_end\": %.2f, \"dir\": \"%s\"}\n",
       legs, steps, warmup, critic.c_str(), inproc, ros_rate, ros_rate / inproc, percentile(p50, 0.5),
-      percentile(p99, 0.99), p50.size(), tmp.c_str());
+      percentile(p99, 0.99), p50.size(), 1e3 * cpu_inproc / steps, 1e3 * cpu_ros / steps, cpu_inproc / cpu_ros, load[0],
+      tmp.c_str());
   return 0;
 }
 
