@@ -12,6 +12,7 @@
   <arg name="learner_lag" doc="max unacknowledged transitions per sim: 1 = the in-process trainer's update-to-data ratio"/>
   <arg name="resume" doc="continue from run_dir/checkpoint.bin if it exists"/>
   <arg name="sim_machine" doc="machine tag to run the sims on ('' = local; see README)"/>
+  <arg name="policy_every" doc="env steps between PolicyUpdates (the controllers act with weights at most this old)"/>
 
   <param name="/use_sim_time" value="$(arg rviz)"/>
   <node pkg="agsp_learner" type="learner_node" name="learner" output="screen" required="true" launch-prefix="stdbuf -oL">
@@ -22,6 +23,7 @@
     <param name="seed" value="$(arg seed)"/>
     <param name="steps" value="$(arg steps)"/>
     <param name="resume" value="$(arg resume)"/>
+    <param name="policy_every" value="$(arg policy_every)"/>
   </node>
   <include file="$(dirname)/envs.launch.xml">
     <arg name="env_id" value="0"/>
