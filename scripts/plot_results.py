@@ -39,7 +39,8 @@ def runs(root):
 def training_curves(groups, legs, out):
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for (l, method), dirs in sorted(groups.items()):
-        if l != legs:
+        dirs = [d for d in dirs if (d / "eval_100.json").exists()]  # finished runs only
+        if l != legs or not dirs:
             continue
         curves = [{int(r["env_steps"]): float(r["mean_return"]) for r in read_csv(d / "eval.csv")} for d in dirs]
         steps = sorted(set.intersection(*[set(c) for c in curves]))
@@ -47,9 +48,9 @@ def training_curves(groups, legs, out):
             continue
         vals = [[c[s] for c in curves] for s in steps]
         mean = [sum(v) / len(v) for v in vals]
-        ax.plot(steps, mean, label="%s (%d seed%s)" % (method, len(dirs), "s" if len(dirs) > 1 else ""))
+        line, = ax.plot(steps, mean, label="%s (%d seed%s)" % (method, len(dirs), "s" if len(dirs) > 1 else ""))
         if len(dirs) > 1:
-            ax.fill_between(steps, [min(v) for v in vals], [max(v) for v in vals], alpha=0.2)
+            ax.fill_between(steps, [min(v) for v in vals], [max(v) for v in vals], alpha=0.15, color=line.get_color())
     ax.axhline(1500, color="grey", ls="--", lw=0.8, label="success (1500)")
     ax.set_xlabel("env steps")
     ax.set_ylabel("evaluation return (5 episodes)")
@@ -125,7 +126,7 @@ def main(root):
     plots = root / "plots"
     plots.mkdir(exist_ok=True)
     groups = runs(root)
-    for legs in sorted({k[0] for k in groups}):
+    for legs in sorted({k[0] for k, v in groups.items() if any((d / "eval_100.json").exists() for d in v)}):
         training_curves(groups, legs, plots / ("training_ant%d.png" % legs))
     failure_bars(groups, plots / "failure_rate.png")
     reward_components(groups, plots / "reward_components.png")

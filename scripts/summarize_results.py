@@ -89,6 +89,9 @@ def main(root):
         groups.setdefault((r["legs"], r["method"]), []).append(r)
     agg = []
     for (legs, method), rs in sorted(groups.items()):
+        rs = [r for r in rs if "eval100_mean_return" in r]  # finished runs only (evaluated)
+        if not rs:
+            continue
         def ms(key):
             v = [float(r[key]) for r in rs if r.get(key, "") != ""]
             if not v:
@@ -101,7 +104,7 @@ def main(root):
     agg_table = table(agg, ["legs", "method", "seeds", "best_eval_return", "final_eval_return",
                             "seeds_reaching_1500", "eval100_failure_rate", "wall_min"])
     text = ("<!-- AUTO-TABLES: written by scripts/summarize_results.py from the runs' CSV/JSON; do not edit -->\n"
-            "### Per method (mean +- std over seeds)\n\n" + agg_table + "\n\n### Per run (training)\n\n" + runs_table +
+            "### Per method (mean +- std over the finished, evaluated seeds)\n\n" + agg_table + "\n\n### Per run (training; a run with fewer env steps than its budget is still running)\n\n" + runs_table +
             "\n\n### Per run (agsp_eval --episodes 100 --seed 0)\n\n" + eval_table +
             "\n\n### AGSP prediction in the 100-episode evaluations (R^2 mean over x, y, z; zero / last: naive "
             "predictors on the same steps)\n\n" + pred_table + "\n<!-- END AUTO-TABLES -->")
