@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <ostream>
 #include <random>
@@ -138,6 +139,7 @@ struct Trainer::State {
   Td3Losses last_losses{std::nan(""), std::nan(""), false};
   double last_actor_loss = std::nan("");
   double critic_loss_avg = std::nan("");
+  double best_eval_return = -std::numeric_limits<double>::infinity();  // of best/
   long stop_at = -1;
   double wall_before = 0;  // wall time of earlier sittings
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
@@ -363,7 +365,7 @@ double Trainer::lastCriticLoss() const { return s_->last_losses.critic; }
 double Trainer::criticLossAverage() const { return s_->critic_loss_avg; }
 double Trainer::lastActorLoss() const { return s_->last_actor_loss; }
 std::int64_t Trainer::updates() const { return s_->td3.criticUpdates(); }
-void Trainer::exportNow() { exportPolicy(); }
+void Trainer::exportNow() { exportPolicy(dir_); }
 void Trainer::checkpointNow() { checkpoint(); }
 
 void Trainer::evaluateAndExport() {
@@ -397,12 +399,19 @@ void Trainer::evaluateAndExport() {
           << std::setprecision(3) << e.mean_forward_velocity << " m/s\n"
           << std::defaultfloat << std::flush;
   }
-  exportPolicy();
+  exportPolicy(dir_);
+  // TD3 can fall off late in a run: keep the best-evaluated policy too (run_dir/best/).
+  if (e.mean_return > s.best_eval_return) {
+    s.best_eval_return = e.mean_return;
+    fs::create_directories(dir_ + "/best");
+    exportPolicy(dir_ + "/best");
+    writeAtomically(dir_ + "/best/config.yaml", toYaml(config_));
+  }
 }
 
-void Trainer::exportPolicy() {
+void Trainer::exportPolicy(const std::string& dir) {
   State& s = *s_;
-  s.td3.exportActor(dir_ + "/policy.pt");
+  s.td3.exportActor(dir + "/policy.pt");
   std::vector<double> angles, signs;
   for (const auto& leg : s.env.legs()) {
     angles.push_back(leg.angle_deg);
@@ -422,9 +431,9 @@ void Trainer::exportPolicy() {
     << "\"},\n  \"leg_angles_deg\": " << jsonList(angles) << ",\n  \"knee_sign\": " << jsonList(signs)
     << ",\n  \"ctrl_cost_mode\": \"" << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
     << ",\n  \"seed\": " << config_.seed;
-  if (s.predictor) j << ",\n  \"predictor\": " << s.predictor->exportTo(dir_);
+  if (s.predictor) j << ",\n  \"predictor\": " << s.predictor->exportTo(dir);
   j << "\n}\n";
-  writeAtomically(dir_ + "/policy.json", j.str());
+  writeAtomically(dir + "/policy.json", j.str());
 }
 
 void Trainer::checkpoint() {
@@ -527,6 +536,16 @@ void Trainer::loadCheckpoint(const std::string& path) {
       throw std::runtime_error(dir_ + file + " is shorter than at the checkpoint; cannot resume consistently");
     }
     fs::resize_file(dir_ + file, size);
+  }
+  // The best evaluation so far (what best/ holds) follows from the kept eval.csv rows.
+  std::ifstream evals(dir_ + "/eval.csv");
+  std::string line;
+  std::getline(evals, line);
+  while (std::getline(evals, line)) {
+    const auto a = line.find(','), b = line.find(',', a + 1);
+    if (a != std::string::npos && b != std::string::npos) {
+      s.best_eval_return = std::max(s.best_eval_return, std::stod(line.substr(b + 1)));
+    }
   }
   s.t0 = std::chrono::steady_clock::now();
   if (log_) *log_ << "[agsp_train] resumed " << dir_ << " at " << s.env_steps << " env steps (episode " << s.episode << ")\n";

@@ -105,6 +105,26 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     ASSERT_EQ(ea.size(), 4u);  // header + evaluations at 400, 800, 1200
     ASSERT_EQ(ea.size(), eb.size());
     for (std::size_t i = 1; i < ea.size(); ++i) EXPECT_EQ(withoutTimes(ea[i], 1), withoutTimes(eb[i], 1));
+    // best/ holds the policy of the best evaluation, also across the resume.
+    std::string best_steps;
+    double best = -1e300;
+    for (std::size_t i = 1; i < ea.size(); ++i) {
+      std::stringstream row(ea[i]);
+      std::string steps, episodes, ret;
+      std::getline(row, steps, ',');
+      std::getline(row, episodes, ',');
+      std::getline(row, ret, ',');
+      if (std::stod(ret) > best) {
+        best = std::stod(ret);
+        best_steps = steps;
+      }
+    }
+    const auto ja = lines(a + "/best/policy.json"), jb = lines(b + "/best/policy.json");
+    EXPECT_EQ(ja, jb) << method;
+    bool found = false;
+    for (const auto& l : ja) found = found || l.find("\"env_steps\": " + best_steps + ",") != std::string::npos;
+    EXPECT_TRUE(found) << method << ": best/ is not the policy of the best evaluation (" << best_steps << ")";
+    EXPECT_NO_THROW(agsp::leg_controller::PolicyRuntime(a + "/best")) << method;
   }
 }
 

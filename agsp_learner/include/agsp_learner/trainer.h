@@ -25,7 +25,8 @@ namespace agsp::learner {
 ///
 /// Writes into the run directory: config.yaml (resolved), metrics.csv (one row per episode),
 /// eval.csv (one row per evaluation), policy.pt + policy.json (exported actor, refreshed at
-/// every evaluation and at the end) and checkpoint.bin (the whole learning state: networks,
+/// every evaluation and at the end), best/ (the same files and config.yaml for the policy of
+/// the best evaluation so far) and checkpoint.bin (the whole learning state: networks,
 /// Adam moments, replay buffer, RNGs and the simulation mid-episode), replaced atomically
 /// (write to a temporary file, fsync, rename), so a kill at any moment leaves the last good
 /// one and a resumed run reproduces the uninterrupted run exactly.
@@ -81,7 +82,7 @@ class Trainer {
                   PredictorFeed* feed, std::ostream& metrics);
   void loadCheckpoint(const std::string& path);
   void evaluateAndExport();
-  void exportPolicy();
+  void exportPolicy(const std::string& dir);
 
   TrainConfig config_;
   std::string dir_;
