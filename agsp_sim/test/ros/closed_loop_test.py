@@ -2,6 +2,7 @@
 """Sim + N leg nodelets in lock-step: K steps, every leg answers every step, the torso moves."""
 import collections
 import sys
+import time
 import unittest
 
 import rospy
@@ -18,19 +19,34 @@ class ClosedLoop(unittest.TestCase):
         steps = rospy.get_param('~steps', 150)
         states = u.Collector('/env0/state', AntState)
         commands = u.Collector('/env0/leg_commands', LegCommand, queue_size=10000)
-        got = states.wait_for(lambda m: any(s.step >= steps for s in m), timeout=90.0)
-        self.assertIsNotNone(got, 'the lock-step sim did not reach %d steps' % steps)
-        first = [s for s in got if s.episode == got[-1].episode][0]
-        last = got[-1]
+        # Judge a whole episode that starts after both subscriptions are live (the lock-step sim
+        # runs as fast as its controllers answer, so early messages may be missed).
+        self.assertIsNotNone(commands.wait_for(lambda m: len(m) > 0, 60.0), 'no LegCommand at all')
+        start = len(states.snapshot())
+
+        def episode_reaching(msgs):
+            later = msgs[start:]
+            for k, s0 in enumerate(later):
+                if s0.step == 0:
+                    ep = [x for x in later[k:] if x.episode == s0.episode]
+                    if any(x.step >= steps for x in ep):
+                        return ep
+            return None
+
+        got = states.wait_for(lambda m: episode_reaching(m) is not None, timeout=90.0)
+        self.assertIsNotNone(got, 'no episode reached %d lock-step steps' % steps)
+        ep = episode_reaching(got)
+        first, last = ep[0], [x for x in ep if x.step >= steps][0]
         self.assertEqual(last.legs, legs)
         self.assertGreater(u.horizontal_distance(first, last), 0.02, 'the torso did not move')
-        # Every leg answered every step the sim took (no zero-torque timeouts).
-        by_step = collections.defaultdict(set)
+        # Every leg answered every step of that episode (no zero-torque timeouts): commands carry
+        # the stamp of the state they answer, and sim time is unique across episodes.
+        time.sleep(0.5)
+        by_stamp = collections.defaultdict(set)
         for c in commands.snapshot():
-            if c.step < steps:
-                by_step[c.step].add(c.leg_index)
-        complete = [k for k in range(1, steps) if by_step[k] == set(range(legs))]
-        self.assertGreaterEqual(len(complete), steps - 2, 'steps without all %d commands' % legs)
+            by_stamp[c.header.stamp].add(c.leg_index)
+        answered = [x for x in ep if 0 < x.step < steps and by_stamp[x.header.stamp] == set(range(legs))]
+        self.assertGreaterEqual(len(answered), steps - 2, 'steps without all %d commands' % legs)
         efforts = [abs(c.hip_effort) + abs(c.knee_effort) for c in commands.snapshot()]
         self.assertGreater(max(efforts), 0.05, 'the policy commanded zero torque')
         self.assertLessEqual(max(abs(c.hip_effort) for c in commands.snapshot()), 1.0)
