@@ -77,7 +77,6 @@ class SimNodelet : public nodelet::Nodelet {
     gate_ = std::make_unique<LockstepGate>(env_->numLegs(), timeout_);
     latest_.assign(2 * env_->numLegs(), 0.0);
     latest_time_.assign(env_->numLegs(), -1e9);
-    zero_action_.assign(2 * env_->numLegs(), 0.0);
     if (!nh.hasParam("robot_description")) nh.setParam("robot_description", generateUrdf(cfg.model));
 
     state_pub_ = nh.advertise<agsp_msgs::AntState>("state", 4);
@@ -383,7 +382,7 @@ class SimNodelet : public nodelet::Nodelet {
   agsp_msgs::Transition::Ptr pending_;
   std::array<double, 3> dv_{}, last_true_dv_{};
   bool have_dv_ = false;
-  std::vector<double> latest_, latest_time_, zero_action_, free_action_;
+  std::vector<double> latest_, latest_time_, free_action_;
   std::deque<geometry_msgs::Point> path_;
   sensor_msgs::JointState joint_msg_;
   ros::Publisher state_pub_, transition_pub_, joint_pub_, marker_pub_, clock_pub_;
