@@ -3,7 +3,7 @@ project(agsp_sim)
 include(cmake/agsp_mujoco.cmake)
 agsp_default_settings()
 
-set(AGSP_ROS_DEPS roscpp nodelet pluginlib agsp_msgs geometry_msgs sensor_msgs visualization_msgs rosgraph_msgs tf2_ros)
+set(AGSP_ROS_DEPS roscpp nodelet pluginlib agsp_msgs geometry_msgs sensor_msgs visualization_msgs rosgraph_msgs tf2_ros diagnostic_msgs)
 find_package(catkin REQUIRED COMPONENTS ${AGSP_ROS_DEPS})
 agsp_find_mujoco()
 
@@ -62,7 +62,7 @@ if(CATKIN_ENABLE_TESTING)
   # Behaviour through ROS (rostest; Python test nodes, each .test has a time-limit). They need
   # the nodelets and nodes of every package, so run them after the whole workspace is built.
   find_package(rostest REQUIRED)
-  foreach(t closed_loop_4 closed_loop_8 safety bag_learner rviz_config)
+  foreach(t closed_loop_4 closed_loop_8 safety bag_learner rviz_config sim_diagnostics)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

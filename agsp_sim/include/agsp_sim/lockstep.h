@@ -20,6 +20,8 @@ class LockstepGate {
   enum class Verdict { kAccepted, kWrongStep, kBadLeg, kNotFinite, kDuplicate };
   Verdict command(int leg, std::uint32_t step, double hip, double knee);
   bool complete() const { return received_ == legs_; }
+  /// \brief Number of legs without a command for the open step.
+  int missingCount() const { return legs_ - received_; }
   bool timedOut(double now) const { return now - opened_ >= timeout_; }
   /// \brief complete() or timedOut(now).
   bool ready(double now) const { return complete() || timedOut(now); }

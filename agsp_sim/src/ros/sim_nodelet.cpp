@@ -6,6 +6,7 @@
 #include <agsp_msgs/Transition.h>
 #include <agsp_msgs/TransitionAck.h>
 #include <agsp_msgs/params.h>
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
@@ -15,6 +16,8 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -33,11 +36,13 @@ namespace agsp::sim {
 /// when learner_lag > 0 -- until the learner has acknowledged all but learner_lag - 1 of its
 /// transitions, then steps. free: steps every dt / real_time_factor wall seconds with the latest
 /// command of each leg (zero when older than command_timeout). Both publish /clock (sim time,
-/// continuous over episodes), joint_states, tf odom -> torso, transitions and markers.
+/// continuous over episodes), joint_states, tf odom -> torso, transitions and markers, and a
+/// diagnostic_msgs status on /diagnostics (step rate, zero-torque commands, rejected commands).
 class SimNodelet : public nodelet::Nodelet {
  public:
   ~SimNodelet() override {
     if (timer_.isValid()) timer_.stop();
+    if (diag_timer_.isValid()) diag_timer_.stop();
   }
 
  private:
@@ -71,6 +76,8 @@ class SimNodelet : public nodelet::Nodelet {
     publish_clock_ = P::get<bool>(pnh, "publish_clock", true, "true | false");
     publish_tf_ = P::get<bool>(pnh, "publish_tf", true, "true | false (odom -> torso)");
     frame_ = P::get<std::string>(pnh, "frame_id", "odom", "a tf frame name");
+    const double diag_period = P::get<double>(pnh, "diagnostics_period", 1.0, "seconds > 0 (/diagnostics status period)",
+                                              [](const double& v) { return v > 0; });
     max_episodes_ = P::get<int>(pnh, "max_episodes", 0, "an integer >= 0 (0: run forever)", [](const int& v) { return v >= 0; });
 
     env_ = std::make_unique<AntEnv>(cfg);
@@ -89,12 +96,16 @@ class SimNodelet : public nodelet::Nodelet {
     dv_sub_ = nh.subscribe("predicted_dv", 4, &SimNodelet::onDv, this, ros::TransportHints().tcpNoDelay());
     ack_sub_ = nh.subscribe("learner_ack", 64, &SimNodelet::onAck, this, ros::TransportHints().tcpNoDelay());
     reset_srv_ = nh.advertiseService("reset", &SimNodelet::onReset, this);
+    diag_pub_ = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 4);
+    hardware_id_ = "mujoco ant" + std::to_string(cfg.model.legs) + " env " + std::to_string(env_id_);
     joint_msg_.name = jointNames(cfg.model);
     joint_msg_.position.resize(joint_msg_.name.size());
     joint_msg_.velocity.resize(joint_msg_.name.size());
 
     const double period = lockstep_ ? 0.002 : env_->dt() / rtf_;
     timer_ = nh.createWallTimer(ros::WallDuration(period), &SimNodelet::onTimer, this);
+    last_diag_wall_ = now();
+    diag_timer_ = nh.createWallTimer(ros::WallDuration(diag_period), &SimNodelet::onDiagnostics, this);
     NODELET_INFO("agsp sim: %d legs, %s mode%s, command timeout %.3f s, learner_lag %d, env_id %d, seed %lu",
                  env_->numLegs(), mode.c_str(), lockstep_ ? "" : (" at real-time factor " + std::to_string(rtf_)).c_str(),
                  timeout_, learner_lag_, env_id_, static_cast<unsigned long>(seed_));
@@ -134,6 +145,7 @@ class SimNodelet : public nodelet::Nodelet {
     if (!current_) return;
     if (!std::isfinite(c->hip_effort) || !std::isfinite(c->knee_effort)) {
       NODELET_ERROR_THROTTLE(1.0, "leg %u sent a non-finite command: treated as zero torque", c->leg_index);
+      ++rejected_commands_;
       return;
     }
     if (c->leg_index < env_->numLegs()) {
@@ -145,6 +157,7 @@ class SimNodelet : public nodelet::Nodelet {
     const auto v = gate_->command(c->leg_index, c->step, c->hip_effort, c->knee_effort);
     if (v == LockstepGate::Verdict::kBadLeg) {
       NODELET_ERROR_THROTTLE(1.0, "LegCommand for leg %u, but the sim has %d legs", c->leg_index, env_->numLegs());
+      ++rejected_commands_;
     } else if (v == LockstepGate::Verdict::kAccepted) {
       tryStep();
     }
@@ -195,9 +208,14 @@ class SimNodelet : public nodelet::Nodelet {
       const double t = now();
       std::vector<double>& a = free_action_;
       a.assign(latest_.begin(), latest_.end());
+      int stale = 0;
       for (int i = 0; i < env_->numLegs(); ++i) {
-        if (t - latest_time_[i] > timeout_) a[2 * i] = a[2 * i + 1] = 0.0;
+        if (t - latest_time_[i] > timeout_) {
+          a[2 * i] = a[2 * i + 1] = 0.0;
+          ++stale;
+        }
       }
+      countZeroTorque(stale);
       publishPending();
       doStep(a);
     }
@@ -223,6 +241,7 @@ class SimNodelet : public nodelet::Nodelet {
     if (!gate_->ready(t)) return;
     if (wait_dv_ && !have_dv_ && !gate_->timedOut(t)) return;
     if (!gate_->complete() && !warned_step_) {
+      countZeroTorque(gate_->missingCount());
       NODELET_WARN_THROTTLE(2.0, "step %u: no command from leg(s) %s within %.3f s: zero torque for them",
                             gate_->step(), gate_->missing().c_str(), timeout_);
       warned_step_ = true;
@@ -231,11 +250,69 @@ class SimNodelet : public nodelet::Nodelet {
     if (learner_lag_ > 0 && published_ - acked_ >= static_cast<std::uint64_t>(learner_lag_)) {
       if (t - last_ack_wall_ < ack_timeout_) return;  // the learner is behind: wait for its ack
       NODELET_WARN("no acknowledgement from the learner for %.1f s: continuing (was it restarted?)", ack_timeout_);
+      ++ack_timeouts_;
       acked_ = published_;
       last_ack_wall_ = t;
     }
     warned_step_ = false;
     doStep(gate_->action());
+  }
+
+  void countZeroTorque(int legs) {
+    if (legs <= 0) return;
+    zero_torque_commands_ += static_cast<std::uint64_t>(legs);
+    ++zero_torque_steps_;
+  }
+
+  // One status per period: counters since start plus what changed in the period; WARN when a
+  // command timed out (zero torque) or was rejected in the period.
+  void onDiagnostics(const ros::WallTimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double t = now();
+    const double rate = (total_steps_ - last_diag_steps_) / std::max(1e-9, t - last_diag_wall_);
+    const std::uint64_t new_zero = zero_torque_commands_ - last_diag_zero_;
+    const std::uint64_t new_rejected = rejected_commands_ - last_diag_rejected_;
+    diagnostic_msgs::DiagnosticStatus st;
+    st.name = getName();
+    st.hardware_id = hardware_id_;
+    st.level = diagnostic_msgs::DiagnosticStatus::OK;
+    char buf[160];
+    if (stopped_) {
+      std::snprintf(buf, sizeof(buf), "stopped after %u episodes", episode_);
+    } else if (!current_ || (lockstep_ && !all_seen_)) {
+      std::snprintf(buf, sizeof(buf), "waiting for the controllers%s", learner_lag_ > 0 ? " and the learner" : "");
+    } else if (new_zero > 0 || new_rejected > 0) {
+      st.level = diagnostic_msgs::DiagnosticStatus::WARN;
+      std::snprintf(buf, sizeof(buf), "%lu leg command(s) missing (zero torque), %lu rejected in the last %.1f s",
+                    static_cast<unsigned long>(new_zero), static_cast<unsigned long>(new_rejected), t - last_diag_wall_);
+    } else {
+      std::snprintf(buf, sizeof(buf), "stepping at %.1f steps/s", rate);
+    }
+    st.message = buf;
+    auto kv = [&st](const std::string& k, const std::string& v) {
+      diagnostic_msgs::KeyValue x;
+      x.key = k;
+      x.value = v;
+      st.values.push_back(x);
+    };
+    kv("mode", lockstep_ ? "lockstep" : "free");
+    kv("legs", std::to_string(env_->numLegs()));
+    kv("episodes", std::to_string(episode_));
+    kv("steps", std::to_string(total_steps_));
+    kv("steps_per_s", std::to_string(rate));
+    kv("zero_torque_commands", std::to_string(zero_torque_commands_));
+    kv("zero_torque_steps", std::to_string(zero_torque_steps_));
+    kv("rejected_commands", std::to_string(rejected_commands_));
+    kv("learner_ack_timeouts", std::to_string(ack_timeouts_));
+    kv("transitions_published", std::to_string(published_));
+    diagnostic_msgs::DiagnosticArray a;
+    a.header.stamp = ros::Time::now();
+    a.status.push_back(st);
+    diag_pub_.publish(a);
+    last_diag_wall_ = t;
+    last_diag_steps_ = total_steps_;
+    last_diag_zero_ = zero_torque_commands_;
+    last_diag_rejected_ = rejected_commands_;
   }
 
   // The transition of the previous step gets the prediction the modules saw at its next state.
@@ -378,6 +455,12 @@ class SimNodelet : public nodelet::Nodelet {
   long total_steps_ = 0;
   std::uint64_t published_ = 0, acked_ = 0;
   double last_ack_wall_ = 0.0;
+  // Diagnostics counters since start, and their values at the last report.
+  std::uint64_t zero_torque_commands_ = 0, zero_torque_steps_ = 0, rejected_commands_ = 0, ack_timeouts_ = 0;
+  std::uint64_t last_diag_zero_ = 0, last_diag_rejected_ = 0;
+  long last_diag_steps_ = 0;
+  double last_diag_wall_ = 0.0;
+  std::string hardware_id_;
   agsp_msgs::AntState::Ptr current_;
   agsp_msgs::Transition::Ptr pending_;
   std::array<double, 3> dv_{}, last_true_dv_{};
@@ -385,10 +468,10 @@ class SimNodelet : public nodelet::Nodelet {
   std::vector<double> latest_, latest_time_, free_action_;
   std::deque<geometry_msgs::Point> path_;
   sensor_msgs::JointState joint_msg_;
-  ros::Publisher state_pub_, transition_pub_, joint_pub_, marker_pub_, clock_pub_;
+  ros::Publisher state_pub_, transition_pub_, joint_pub_, marker_pub_, clock_pub_, diag_pub_;
   ros::Subscriber command_sub_, dv_sub_, ack_sub_;
   ros::ServiceServer reset_srv_;
-  ros::WallTimer timer_;
+  ros::WallTimer timer_, diag_timer_;
   tf2_ros::TransformBroadcaster tf_;
 };
 

@@ -48,6 +48,19 @@ class RosoutWatcher(Collector):
         return any(m.level >= level and text in m.msg for m in self.snapshot())
 
 
+def sim_diagnostics(msgs, name):
+    """The key/value dicts of every /diagnostics status named name, in arrival order."""
+    out = []
+    for a in msgs:
+        for st in a.status:
+            if st.name == name:
+                d = {kv.key: kv.value for kv in st.values}
+                d['level'] = st.level
+                d['message'] = st.message
+                out.append(d)
+    return out
+
+
 def wait_for_subscribers(pub, n=1, timeout=20.0):
     end = time.time() + timeout
     while pub.get_num_connections() < n and time.time() < end:
