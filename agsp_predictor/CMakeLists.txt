@@ -15,7 +15,7 @@ catkin_package(
   LIBRARIES agsp_predictor_core agsp_predictor_model)
 
 # ROS-free core: prediction targets and predictors.
-add_library(agsp_predictor_core src/naive_predictors.cpp src/sequence.cpp src/metrics.cpp src/rls_predictor.cpp)
+add_library(agsp_predictor_core src/naive_predictors.cpp src/sequence.cpp src/metrics.cpp src/kalman_predictor.cpp)
 target_include_directories(agsp_predictor_core PUBLIC include)
 
 # ROS-free core: the AGSP transformer (LibTorch stays inside agsp_model.cpp).

@@ -56,6 +56,41 @@ def summarize(run):
     return row
 
 
+# The thesis's figures and this suite's goals (issue 6), by leg count and method family.
+THESIS_FAILURE = {(4, "baseline"): 0.06, (4, "agsp"): 0.03, (8, "baseline"): 0.84, (8, "agsp"): 0.35}
+GOAL_FAILURE = {(4, "agsp"): 0.03, (8, "agsp"): 0.10}
+THESIS_EPISODES = {4: 80}
+
+
+def goals_rows(rows):
+    """One row per (legs, method): the thesis's figure next to what the runs measured."""
+    groups = {}
+    for r in rows:
+        if "eval100_failure_rate" in r:
+            groups.setdefault((r["legs"], r["method"]), []).append(r)
+    out = []
+    for (legs, method), rs in sorted(groups.items()):
+        family = method[4:].split("-")[0] if method.startswith("ros-") else method.split("-")[0]
+        eps = [r["first_success_episodes"] for r in sorted(rs, key=lambda r: r["seed"])]
+        fails = [float(r["eval100_failure_rate"]) for r in sorted(rs, key=lambda r: r["seed"])]
+        mean_fail = statistics.mean(fails)
+        goal_fail = GOAL_FAILURE.get((legs, family))
+        goal_eps = THESIS_EPISODES.get(legs)
+        eps_met = all(e != "" and int(e) <= goal_eps for e in eps) if goal_eps else None
+        out.append({
+            "legs": legs, "method": method, "seeds": len(rs),
+            "episodes_to_1500 (per seed)": ", ".join(str(e) if e != "" else "never" for e in eps),
+            "thesis_episodes": f"~{goal_eps}" if goal_eps else "",
+            "goal <= thesis episodes": "" if eps_met is None else ("met" if eps_met else "not met"),
+            "failure_rate (per seed)": ", ".join(f"{f:.2f}" for f in fails),
+            "failure_rate mean": f"{mean_fail:.2f}",
+            "thesis_failure_rate": THESIS_FAILURE.get((legs, family), ""),
+            "goal_failure_rate": goal_fail if goal_fail is not None else "",
+            "failure goal": "" if goal_fail is None else ("met" if mean_fail <= goal_fail else "not met"),
+        })
+    return out
+
+
 def table(rows, cols):
     out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
@@ -103,7 +138,11 @@ def main(root):
                     "eval100_failure_rate": ms("eval100_failure_rate"), "wall_min": ms("wall_min")})
     agg_table = table(agg, ["legs", "method", "seeds", "best_eval_return", "final_eval_return",
                             "seeds_reaching_1500", "eval100_failure_rate", "wall_min"])
+    g = goals_rows(rows)
+    goals_table = table(g, list(g[0].keys())) if g else "(no evaluated runs)"
     text = ("<!-- AUTO-TABLES: written by scripts/summarize_results.py from the runs' CSV/JSON; do not edit -->\n"
+            "### Against the thesis and the goals (finished, evaluated runs; failure rate over 100 "
+            "randomized-start episodes: terminated early or return < 1500)\n\n" + goals_table + "\n\n"
             "### Per method (mean +- std over the finished, evaluated seeds)\n\n" + agg_table + "\n\n### Per run (training; a run with fewer env steps than its budget is still running)\n\n" + runs_table +
             "\n\n### Per run (agsp_eval --episodes 100 --seed 0)\n\n" + eval_table +
             "\n\n### AGSP prediction in the 100-episode evaluations (R^2 mean over x, y, z; zero / last: naive "
@@ -117,18 +156,18 @@ def main(root):
         start, end = old.find("<!-- AUTO-TABLES"), old.find("<!-- END AUTO-TABLES -->")
     new = old[:start] + text + old[end + len("<!-- END AUTO-TABLES -->"):]
     # Predictor study tables, one per JSON in results/predictor_study/.
-    ps, pe = new.find("<!-- PREDICTOR-TABLE -->"), new.find("<!-- END PREDICTOR-TABLE -->")
+    ps, pe = new.find("<!-- PREDICTOR-TABLE"), new.find("<!-- END PREDICTOR-TABLE -->")
     if ps >= 0 and pe >= 0:
         parts = []
         for f in sorted((root / "predictor_study").glob("*.json")):
             study = json.loads(f.read_text())
-            rows = [r for r in study["results"] if "predictor" in r]
-            for r in rows:
+            srows = [r for r in study["results"] if "predictor" in r]
+            for r in srows:
                 r["r2 x / y / z"] = " / ".join(f"{v:.3f}" for v in r["r2"])
                 r["mae x / y / z"] = " / ".join(f"{v:.3f}" for v in r["mae"])
             parts.append(f"`{f.name}` ({study['train_steps']} training, {study['test_steps']} held-out steps; "
                          f"`*_train_set` rows are in-sample):\n\n" +
-                         table(rows, ["predictor", "steps", "normalized_error", "within_30", "r2 x / y / z",
+                         table(srows, ["predictor", "steps", "normalized_error", "within_30", "r2 x / y / z",
                                       "r2_mean", "mae x / y / z"]))
         new = new[:ps] + "<!-- PREDICTOR-TABLE: written by scripts/summarize_results.py -->\n" + "\n\n".join(parts) + \
             "\n" + new[pe:]

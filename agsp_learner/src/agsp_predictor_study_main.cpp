@@ -20,7 +20,7 @@
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/metrics.h"
-#include "agsp_predictor/rls_predictor.h"
+#include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
 #include "cli_args.h"
 
@@ -123,10 +123,32 @@ int main(int argc, char** argv) {
       tokens.add(&train.windows[static_cast<std::size_t>(i) * ws + 4 * td]);  // each step's own token once
       targets.add(&train.targets[i * 3]);
     }
-    // Naive and classical predictors.
+    // Naive and classical predictors. The Kalman baseline's prior is chosen on a validation
+    // split of the training episodes (the last 20%), then refit on all of them.
+    const int val_start = train.episode_start[static_cast<std::size_t>(train_eps - std::max(1, train_eps / 5))];
+    const double ridges[] = {1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0};
+    double best_ridge = ridges[0], best_r2 = -1e300;
+    std::string validation;
+    for (double ridge : ridges) {
+      agsp::predictor::KalmanPredictor k(ws, 1.0, ridge);
+      for (int i = 0; i < val_start; ++i) k.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
+      k.fit();
+      PredictionMetrics v;
+      for (int i = val_start; i < train.rows(); ++i) {
+        float h[3], w[3];
+        k.predict(&train.windows[static_cast<std::size_t>(i) * ws], h);
+        toWorld(train, i, h, w);
+        v.add(w, &train.world[i * 3]);
+      }
+      char buf[96];
+      std::snprintf(buf, sizeof(buf), "%s{\"ridge\": %g, \"r2_mean\": %.4f}", validation.empty() ? "" : ", ", ridge, v.meanR2());
+      validation += buf;
+      if (v.meanR2() > best_r2) best_r2 = v.meanR2(), best_ridge = ridge;
+    }
     PredictionMetrics zero, last, kalman, kalman_train;
-    agsp::predictor::RlsPredictor rls(ws, 1.0, agsp::learner::TrainConfig().kalman_ridge);  // trainer's default
+    agsp::predictor::KalmanPredictor rls(ws, 1.0, best_ridge);
     for (int i = 0; i < train.rows(); ++i) rls.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
+    rls.fit();
     for (int i = 0; i < train.rows(); ++i) {  // in-sample fit, to tell over-fitting from no signal
       float k[3], kw[3];
       rls.predict(&train.windows[static_cast<std::size_t>(i) * ws], k);
@@ -147,9 +169,10 @@ int main(int argc, char** argv) {
     }
     const auto tstd = targets.stddev();
     std::printf("{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
-                "\"d_model\": %d, \"noise\": %.3f, \"target_std\": [%.4f, %.4f, %.4f], \"results\": [\n",
+                "\"d_model\": %d, \"noise\": %.3f, \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
+                "\"kalman_validation\": [%s], \"results\": [\n",
                 args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model, noise,
-                tstd[0], tstd[1], tstd[2]);
+                tstd[0], tstd[1], tstd[2], best_ridge, validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
     report("kalman", kalman, false);

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "agsp_predictor/agsp_model.h"
-#include "agsp_predictor/rls_predictor.h"
+#include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
 #include "agsp_learner/predictor_feed.h"
 
@@ -20,7 +20,7 @@ namespace agsp::learner {
 struct GlobalPredictor::Impl {
   int token_dim, window;
   std::unique_ptr<predictor::AgspModel> model;
-  std::unique_ptr<predictor::RlsPredictor> rls;
+  std::unique_ptr<predictor::KalmanPredictor> rls;
   predictor::SequenceBuffer pairs;
   predictor::RunningStats tokens, targets;
   std::uint64_t sample_state;
@@ -49,7 +49,7 @@ struct GlobalPredictor::Impl {
       a.seed = c.seed;
       model = std::make_unique<predictor::AgspModel>(a);
     } else {
-      rls = std::make_unique<predictor::RlsPredictor>(window, c.kalman_forgetting, c.kalman_ridge);
+      rls = std::make_unique<predictor::KalmanPredictor>(window, c.kalman_forgetting, c.kalman_ridge);
     }
   }
 };
@@ -96,6 +96,8 @@ bool GlobalPredictor::learningStep() {
       m.pairs.sample(config_.agsp_batch, &m.sample_state, m.batch_windows.data(), m.batch_targets.data());
       last_loss_ = m.model->update(m.batch_windows.data(), m.batch_targets.data(), config_.agsp_batch).loss;
     }
+  } else if (m.rls) {
+    m.rls->fit();  // the Kalman baseline refits on the same schedule as the transformer trains
   }
   ready_ = true;
   return true;

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "agsp_predictor/metrics.h"
-#include "agsp_predictor/rls_predictor.h"
+#include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
 
 using namespace agsp::predictor;  // NOLINT: test file
@@ -81,9 +81,9 @@ TEST(PredictionMetrics, PerfectZeroAndHandCase) {
   EXPECT_NEAR(hand.mae()[0], 0.1, 1e-6);
 }
 
-TEST(RlsPredictor, ExactOnALinearSystem) {
+TEST(KalmanPredictor, ExactOnALinearSystem) {
   const int f = 10;
-  RlsPredictor rls(f);
+  KalmanPredictor kf(f, 1.0, 1e-9);
   std::mt19937 rng(2);
   std::normal_distribution<float> g;
   std::vector<float> a(3 * f), b(3);
@@ -96,25 +96,67 @@ TEST(RlsPredictor, ExactOnALinearSystem) {
     }
   };
   std::vector<float> x(f);
-  float y[3];
+  float y[3], p[3];
+  kf.predict(x.data(), p);  // before any fit: zeros
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(p[k], 0.0f);
+  EXPECT_FALSE(kf.fit());
   for (int n = 0; n < 100; ++n) {
     for (auto& v : x) v = g(rng);
     truth(x, y);
-    rls.update(x.data(), y);
+    kf.update(x.data(), y);
   }
+  EXPECT_TRUE(kf.fit());
   for (int n = 0; n < 20; ++n) {
     for (auto& v : x) v = g(rng);
     truth(x, y);
-    float p[3];
-    rls.predict(x.data(), p);
+    kf.predict(x.data(), p);
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(p[k], y[k], 1e-3);
   }
   std::stringstream s;
-  rls.save(s);
-  RlsPredictor copy(f);
+  kf.save(s);
+  KalmanPredictor copy(f, 1.0, 1e-9);
   copy.load(s);
   float p1[3], p2[3];
-  rls.predict(x.data(), p1);
+  kf.predict(x.data(), p1);
   copy.predict(x.data(), p2);
   for (int k = 0; k < 3; ++k) EXPECT_EQ(p1[k], p2[k]);
+  KalmanPredictor other(f + 1);
+  std::stringstream s2;
+  kf.save(s2);
+  EXPECT_THROW(other.load(s2), std::runtime_error);
+}
+
+// The prior acts on standardized features: rescaling an input (radians vs. milliradians) or
+// adding a constant one changes nothing, and a constant feature gets no weight.
+TEST(KalmanPredictor, ScaleFreeAndIgnoresConstantFeatures) {
+  const int f = 4;
+  KalmanPredictor plain(f, 1.0, 0.5), scaled(f + 1, 1.0, 0.5);
+  std::mt19937 rng(5);
+  std::normal_distribution<float> g;
+  for (int n = 0; n < 200; ++n) {
+    const float x[f] = {g(rng), g(rng), g(rng), g(rng)};
+    const float y[3] = {x[0] - 2 * x[1] + 0.1f * g(rng), x[2] + x[3], 0.5f * x[0] + 3.0f};
+    const float xs[f + 1] = {1000 * x[0], x[1], 0.001f * x[2], x[3], 7.0f};
+    plain.update(x, y);
+    scaled.update(xs, y);
+  }
+  ASSERT_TRUE(plain.fit());
+  ASSERT_TRUE(scaled.fit());
+  for (int n = 0; n < 10; ++n) {
+    const float x[f] = {g(rng), g(rng), g(rng), g(rng)};
+    const float xs[f + 1] = {1000 * x[0], x[1], 0.001f * x[2], x[3], 7.0f};
+    float p[3], q[3];
+    plain.predict(x, p);
+    scaled.predict(xs, q);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(p[k], q[k], 1e-3 * (1 + std::fabs(p[k])));
+  }
+  // The ridge shrinks: a strong prior pulls the prediction towards the mean of the targets.
+  KalmanPredictor strong(f, 1.0, 1e6);
+  const float x0[f] = {1, 1, 1, 1}, y0[3] = {5, 5, 5}, x1[f] = {-1, -1, -1, -1}, y1[3] = {-3, -3, -3};
+  strong.update(x0, y0);
+  strong.update(x1, y1);
+  ASSERT_TRUE(strong.fit());
+  float p[3];
+  strong.predict(x0, p);
+  EXPECT_NEAR(p[0], 1.0, 1e-3);  // the mean of 5 and -3
 }

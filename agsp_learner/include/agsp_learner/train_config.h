@@ -42,7 +42,7 @@ struct TrainConfig {
   long checkpoint_interval = 50000; ///< env steps between checkpoints (and at the end)
   double success_threshold = 1500.0;
   // Global state predictor (method agsp)
-  std::string predictor = "agsp";        ///< agsp (transformer) | kalman (RLS linear baseline)
+  std::string predictor = "agsp";        ///< agsp (transformer) | kalman (linear baseline, KalmanPredictor)
   std::string agsp_objective = "supervised";  ///< supervised | rl (the thesis's)
   int agsp_seq_len = 5;
   int agsp_d_model = 32;
@@ -54,8 +54,8 @@ struct TrainConfig {
   long predictor_interval = 5000;        ///< policy learning steps between predictor trainings
   int predictor_updates = 500;           ///< predictor updates per training
   long predictor_buffer = 200000;        ///< (window, dV) pairs kept for predictor training
-  double kalman_forgetting = 1.0;        ///< RLS forgetting factor (1: least squares)
-  double kalman_ridge = 1.0;             ///< RLS prior: P0 = I / ridge (ridge regression weight)
+  double kalman_forgetting = 1.0;        ///< forgetting factor of the statistics (1: all data alike)
+  double kalman_ridge = 1e-3;            ///< prior precision on standardized features, per sample
 };
 
 /// \brief Throws std::invalid_argument naming the field and the expected form.
