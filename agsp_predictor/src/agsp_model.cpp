@@ -2,8 +2,10 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -75,6 +77,138 @@ void readArchive(std::istream& in, torch::serialize::InputArchive& a) {
   a.load_from(s);
 }
 
+// Batch-1 inference (one prediction per control step) in plain C++ on weights copied out of
+// the LibTorch modules: the same post-norm encoder math as torch::nn::TransformerEncoderLayer
+// (ReLU, LayerNorm eps 1e-5, q scaled by 1/sqrt(head_dim)), without ~400 op dispatches and
+// allocations per call. Weights are stored transposed ([in][out]) so every product is a chain
+// of contiguous axpy's the compiler vectorizes.
+struct FastForward {
+  struct Layer {
+    std::vector<float> in_t, in_b, out_t, out_b, l1_t, l1_b, l2_t, l2_b, n1_w, n1_b, n2_w, n2_b;
+  };
+  int F = 0, S = 0, D = 0, H = 0, FF = 0;
+  float bound = 3.0f;
+  std::vector<float> in_mean, in_std, out_mean, out_std, emb_t, emb_b, pos, head_t, head_b;
+  std::vector<Layer> layers;
+  std::vector<float> x, h, qkv, att, tmp, ff;  // activations
+
+  static std::vector<float> flat(const Tensor& t) {
+    Tensor c = t.detach().contiguous().to(torch::kFloat32);
+    return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  }
+  static std::vector<float> transposed(const Tensor& w) { return flat(w.detach().t()); }  // [out, in] -> [in][out]
+
+  void extract(torch::nn::Module& net, const AgspConfig& c, const Tensor& im, const Tensor& is, const Tensor& om,
+               const Tensor& os) {
+    F = c.token_dim, S = c.seq_len, D = c.d_model, H = c.heads, FF = c.expansion * c.d_model;
+    bound = static_cast<float>(c.bound);
+    const auto p = net.named_parameters(true);
+    auto get = [&p](const std::string& n) {
+      const Tensor* t = p.find(n);
+      if (!t) throw std::logic_error("AGSP fast path: no parameter " + n);
+      return *t;
+    };
+    in_mean = flat(im), in_std = flat(is), out_mean = flat(om), out_std = flat(os);
+    emb_t = transposed(get("embed.weight")), emb_b = flat(get("embed.bias"));
+    pos = flat(get("position"));
+    head_t = transposed(get("head.weight")), head_b = flat(get("head.bias"));
+    layers.resize(static_cast<std::size_t>(c.layers));
+    for (int l = 0; l < c.layers; ++l) {
+      const std::string q = "encoder.layers." + std::to_string(l) + ".";
+      Layer& L = layers[static_cast<std::size_t>(l)];
+      L.in_t = transposed(get(q + "self_attn.in_proj_weight")), L.in_b = flat(get(q + "self_attn.in_proj_bias"));
+      L.out_t = transposed(get(q + "self_attn.out_proj.weight")), L.out_b = flat(get(q + "self_attn.out_proj.bias"));
+      L.l1_t = transposed(get(q + "linear1.weight")), L.l1_b = flat(get(q + "linear1.bias"));
+      L.l2_t = transposed(get(q + "linear2.weight")), L.l2_b = flat(get(q + "linear2.bias"));
+      L.n1_w = flat(get(q + "norm1.weight")), L.n1_b = flat(get(q + "norm1.bias"));
+      L.n2_w = flat(get(q + "norm2.weight")), L.n2_b = flat(get(q + "norm2.bias"));
+    }
+    x.resize(static_cast<std::size_t>(S) * F);
+    h.resize(static_cast<std::size_t>(S) * D);
+    qkv.resize(static_cast<std::size_t>(S) * 3 * D);
+    att.resize(static_cast<std::size_t>(S) * D);
+    tmp.resize(static_cast<std::size_t>(S) * D);
+    ff.resize(static_cast<std::size_t>(S) * FF);
+  }
+
+  // y[r][0..out) = b + sum_i x[r][i] * wt[i][0..out), rows r in [0, rows).
+  static void affine(const float* xin, int rows, int in, const float* wt, const float* b, int out, float* y) {
+    for (int r = 0; r < rows; ++r) {
+      float* yr = y + static_cast<std::size_t>(r) * out;
+      std::copy_n(b, out, yr);
+      const float* xr = xin + static_cast<std::size_t>(r) * in;
+      for (int i = 0; i < in; ++i) {
+        const float xi = xr[i];
+        const float* w = wt + static_cast<std::size_t>(i) * out;
+        for (int o = 0; o < out; ++o) yr[o] += xi * w[o];
+      }
+    }
+  }
+
+  // h = LayerNorm(h + a) per row.
+  void addNorm(float* hh, const float* a, const std::vector<float>& w, const std::vector<float>& b) const {
+    for (int t = 0; t < S; ++t) {
+      float* r = hh + static_cast<std::size_t>(t) * D;
+      const float* ar = a + static_cast<std::size_t>(t) * D;
+      double mean = 0.0, var = 0.0;
+      for (int k = 0; k < D; ++k) r[k] += ar[k], mean += r[k];
+      mean /= D;
+      for (int k = 0; k < D; ++k) var += (r[k] - mean) * (r[k] - mean);
+      const float inv = static_cast<float>(1.0 / std::sqrt(var / D + 1e-5));
+      const float m = static_cast<float>(mean);
+      for (int k = 0; k < D; ++k) r[k] = (r[k] - m) * inv * w[k] + b[k];
+    }
+  }
+
+  void run(const float* window, float* out) {
+    for (int t = 0; t < S; ++t) {
+      for (int i = 0; i < F; ++i) x[t * F + i] = (window[t * F + i] - in_mean[i]) / in_std[i];
+    }
+    affine(x.data(), S, F, emb_t.data(), emb_b.data(), D, h.data());
+    for (int k = 0; k < S * D; ++k) h[k] += pos[k];  // position is [S, 1, D]
+    const int hd = D / H;
+    const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
+    float score[64];
+    for (const Layer& L : layers) {
+      affine(h.data(), S, D, L.in_t.data(), L.in_b.data(), 3 * D, qkv.data());
+      for (int head = 0; head < H; ++head) {
+        for (int t = 0; t < S; ++t) {
+          const float* q = &qkv[static_cast<std::size_t>(t) * 3 * D + head * hd];
+          float mx = -1e30f;
+          for (int s2 = 0; s2 < S; ++s2) {
+            const float* k = &qkv[static_cast<std::size_t>(s2) * 3 * D + D + head * hd];
+            float dot = 0.0f;
+            for (int j = 0; j < hd; ++j) dot += q[j] * scale * k[j];
+            score[s2] = dot;
+            mx = std::max(mx, dot);
+          }
+          float sum = 0.0f;
+          for (int s2 = 0; s2 < S; ++s2) sum += (score[s2] = std::exp(score[s2] - mx));
+          float* o = &att[static_cast<std::size_t>(t) * D + head * hd];
+          std::fill_n(o, hd, 0.0f);
+          for (int s2 = 0; s2 < S; ++s2) {
+            const float pr = score[s2] / sum;
+            const float* v = &qkv[static_cast<std::size_t>(s2) * 3 * D + 2 * D + head * hd];
+            for (int j = 0; j < hd; ++j) o[j] += pr * v[j];
+          }
+        }
+      }
+      affine(att.data(), S, D, L.out_t.data(), L.out_b.data(), D, tmp.data());
+      addNorm(h.data(), tmp.data(), L.n1_w, L.n1_b);
+      affine(h.data(), S, D, L.l1_t.data(), L.l1_b.data(), FF, ff.data());
+      for (auto& v : ff) v = std::max(v, 0.0f);
+      affine(ff.data(), S, FF, L.l2_t.data(), L.l2_b.data(), D, tmp.data());
+      addNorm(h.data(), tmp.data(), L.n2_w, L.n2_b);
+    }
+    float y[3];
+    affine(&h[static_cast<std::size_t>(S - 1) * D], 1, D, head_t.data(), head_b.data(), 3, y);
+    for (int k = 0; k < 3; ++k) {
+      const float v = std::tanh(y[k]) * bound * out_std[k] + out_mean[k];
+      out[k] = std::clamp(v, -bound, bound);
+    }
+  }
+};
+
 }  // namespace
 
 struct AgspModel::Impl {
@@ -85,6 +219,10 @@ struct AgspModel::Impl {
   Tensor in_mean, in_std, out_mean, out_std;  // normalization buffers
   std::int64_t updates = 0;
   torch::Generator gen;
+  // Batch-1 inference copy of the weights, refreshed on the first prediction after a change.
+  mutable std::mutex fast_mutex;
+  mutable FastForward fast;
+  mutable bool fast_stale = true;
 
   explicit Impl(const AgspConfig& c) : cfg(c) {
     if (c.token_dim < 1 || c.seq_len < 1 || c.layers < 1 || c.heads < 1 || c.d_model % c.heads != 0 ||
@@ -125,10 +263,22 @@ void AgspModel::setNormalization(const RunningStats& tokens, const RunningStats&
   copy(tokens.stddev(), m.in_std);
   copy(targets.mean(), m.out_mean);
   copy(targets.stddev(), m.out_std);
+  std::lock_guard<std::mutex> lock(m.fast_mutex);
+  m.fast_stale = true;
 }
 
 void AgspModel::predict(const float* windows, int rows, float* out) const {
   auto& m = *impl_;
+  if (rows == 1 && m.cfg.seq_len <= 64) {
+    std::lock_guard<std::mutex> lock(m.fast_mutex);
+    if (m.fast_stale) {
+      c10::InferenceMode guard;
+      m.fast.extract(*m.net, m.cfg, m.in_mean, m.in_std, m.out_mean, m.out_std);
+      m.fast_stale = false;
+    }
+    m.fast.run(windows, out);
+    return;
+  }
   c10::InferenceMode guard;
   Tensor p = (m.net->forward(m.normalize(windows, rows)) * m.out_std + m.out_mean).clamp(-m.cfg.bound, m.cfg.bound);
   p = p.contiguous();
@@ -172,6 +322,8 @@ AgspLosses AgspModel::update(const float* windows, const float* targets, int row
     l.critic_loss = closs.item<double>();
   }
   ++m.updates;
+  std::lock_guard<std::mutex> lock(m.fast_mutex);
+  m.fast_stale = true;
   return l;
 }
 
@@ -217,6 +369,8 @@ void AgspModel::load(std::istream& in) {
   in.read(reinterpret_cast<char*>(g.data_ptr<std::uint8_t>()), static_cast<std::streamsize>(n));
   if (!in) throw std::runtime_error("AGSP state is truncated");
   m.gen.set_state(g);
+  std::lock_guard<std::mutex> lock(m.fast_mutex);
+  m.fast_stale = true;
 }
 
 void AgspModel::exportTo(const std::string& path) const {
@@ -248,6 +402,8 @@ void AgspModel::importFrom(const std::string& path) {
     if (!a.try_read(name, v) || v.numel() != t->numel()) throw std::runtime_error("AGSP weights '" + path + "' lack " + name);
     t->copy_(v);
   }
+  std::lock_guard<std::mutex> lock(m.fast_mutex);
+  m.fast_stale = true;
 }
 
 }  // namespace agsp::predictor

@@ -161,3 +161,45 @@ TEST(AgspModel, SaveLoadAndExportRoundTrip) {
   AgspModel wrong(small(5));
   EXPECT_THROW(wrong.importFrom(path), std::runtime_error);
 }
+
+// Batch-1 predictions run a plain C++ copy of the network; they must equal the LibTorch forward
+// (used for rows > 1) for the thesis architecture, after training changes the weights and the
+// normalization, and after a load.
+TEST(AgspModel, BatchOneFastPathMatchesTheLibTorchForward) {
+  AgspConfig c;  // 8 layers, 8 heads, expansion 4, seq 5
+  c.token_dim = 11;
+  c.d_model = 32;
+  c.batch = 16;
+  AgspModel m(c);
+  std::mt19937 rng(4);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  const int w = c.seq_len * c.token_dim;
+  std::vector<float> windows(static_cast<std::size_t>(c.batch) * w), targets(3 * c.batch);
+  for (auto& v : windows) v = 2.0f * g(rng) + 0.5f;
+  for (auto& v : targets) v = 0.3f * g(rng);
+  auto compare = [&](const char* when) {
+    std::vector<float> batch(3 * c.batch);
+    m.predict(windows.data(), c.batch, batch.data());  // LibTorch path
+    for (int r = 0; r < c.batch; ++r) {
+      float one[3];
+      m.predict(&windows[static_cast<std::size_t>(r) * w], 1, one);
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(one[k], batch[r * 3 + k], 2e-5) << when << " row " << r;
+    }
+  };
+  compare("fresh");
+  RunningStats tokens(c.token_dim), dv(3);
+  for (int r = 0; r < c.batch * c.seq_len; ++r) tokens.add(&windows[static_cast<std::size_t>(r) * c.token_dim]);
+  for (int r = 0; r < c.batch; ++r) dv.add(&targets[r * 3]);
+  m.setNormalization(tokens, dv);
+  compare("normalized");
+  for (int u = 0; u < 20; ++u) m.update(windows.data(), targets.data(), c.batch);
+  compare("trained");
+  std::stringstream s;
+  m.save(s);
+  AgspModel copy(c);
+  copy.load(s);
+  float a[3], b[3];
+  m.predict(windows.data(), 1, a);
+  copy.predict(windows.data(), 1, b);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(a[k], b[k]);
+}

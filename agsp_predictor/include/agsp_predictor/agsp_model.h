@@ -55,6 +55,10 @@ class AgspModel {
   /// \brief Freezes the current input/target statistics into the normalization.
   void setNormalization(const RunningStats& tokens, const RunningStats& targets);
   /// \brief windows: rows x seq_len x token_dim -> rows x 3 predicted dV [m/s], in [-bound, bound].
+  ///
+  /// rows == 1 (a control step) runs a plain C++ copy of the weights, refreshed after every
+  /// change (update, normalization, load); it equals the LibTorch forward used for rows > 1 to
+  /// float rounding (tested) at a fraction of its cost. Thread-safe.
   void predict(const float* windows, int rows, float* out) const;
   /// \brief One update on a batch (rows x seq_len x token_dim windows, rows x 3 true dV).
   AgspLosses update(const float* windows, const float* targets, int rows);
