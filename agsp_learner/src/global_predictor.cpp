@@ -20,7 +20,7 @@ namespace agsp::learner {
 struct GlobalPredictor::Impl {
   int token_dim, window;
   std::unique_ptr<predictor::AgspModel> model;
-  std::unique_ptr<predictor::KalmanPredictor> rls;
+  std::unique_ptr<predictor::KalmanPredictor> kalman;
   predictor::SequenceBuffer pairs;
   predictor::RunningStats tokens, targets;
   std::uint64_t sample_state;
@@ -49,7 +49,7 @@ struct GlobalPredictor::Impl {
       a.seed = c.seed;
       model = std::make_unique<predictor::AgspModel>(a);
     } else {
-      rls = std::make_unique<predictor::KalmanPredictor>(window, c.kalman_forgetting, c.kalman_ridge);
+      kalman = std::make_unique<predictor::KalmanPredictor>(window, c.kalman_forgetting, c.kalman_ridge);
     }
   }
 };
@@ -65,7 +65,7 @@ void GlobalPredictor::predict(const float* window, float* dv) const {
   } else if (impl_->model) {
     impl_->model->predict(window, 1, dv);
   } else {
-    impl_->rls->predict(window, dv);
+    impl_->kalman->predict(window, dv);
   }
 }
 
@@ -76,7 +76,7 @@ void GlobalPredictor::addPair(const float* window, const float* target) {
   if (impl_->model) {
     impl_->pairs.add(window, target);
   } else {
-    impl_->rls->update(window, target);
+    impl_->kalman->update(window, target);
   }
 }
 
@@ -96,8 +96,8 @@ bool GlobalPredictor::learningStep() {
       m.pairs.sample(config_.agsp_batch, &m.sample_state, m.batch_windows.data(), m.batch_targets.data());
       last_loss_ = m.model->update(m.batch_windows.data(), m.batch_targets.data(), config_.agsp_batch).loss;
     }
-  } else if (m.rls) {
-    m.rls->fit();  // the Kalman baseline refits on the same schedule as the transformer trains
+  } else if (m.kalman) {
+    m.kalman->fit();  // the Kalman baseline refits on the same schedule as the transformer trains
   }
   ready_ = true;
   return true;
@@ -117,7 +117,7 @@ void GlobalPredictor::save(std::ostream& out) const {
     impl_->pairs.save(out);
     impl_->model->save(out);
   } else {
-    impl_->rls->save(out);
+    impl_->kalman->save(out);
   }
 }
 
@@ -135,7 +135,7 @@ void GlobalPredictor::load(std::istream& in) {
     impl_->pairs.load(in);
     impl_->model->load(in);
   } else {
-    impl_->rls->load(in);
+    impl_->kalman->load(in);
   }
 }
 
@@ -148,7 +148,7 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
     const std::string tmp = dir + "/" + file + ".tmp";
     {
       std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-      impl_->rls->save(o);
+      impl_->kalman->save(o);
       if (!o) throw std::runtime_error("cannot write " + tmp);
     }
     if (std::rename(tmp.c_str(), (dir + "/" + file).c_str()) != 0) throw std::runtime_error("cannot write " + file);
@@ -186,7 +186,7 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
   } else {
     std::ifstream in(file, std::ios::binary);
     if (!in) throw std::runtime_error("predictor file '" + file + "' is missing");
-    g->impl_->rls->load(in);
+    g->impl_->kalman->load(in);
   }
   g->ready_ = p["ready"] && p["ready"].as<bool>();
   return g;

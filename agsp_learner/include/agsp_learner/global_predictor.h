@@ -9,13 +9,14 @@
 
 namespace agsp::learner {
 
-/// \brief The run's dV predictor (method agsp): the AGSP transformer or the RLS/Kalman
-/// baseline, fed with (window, true dV) pairs and trained on the thesis's schedule.
+/// \brief The run's dV predictor (method agsp): the AGSP transformer or the Kalman
+/// (linear) baseline, fed with (window, true dV) pairs and trained on the thesis's schedule.
 ///
 /// Until its first training (after predictor_interval policy learning steps) it is not ready
 /// and predicts zeros, so modules see zeros early in training. The transformer then gets
 /// predictor_updates updates every predictor_interval learning steps, with input and target
-/// statistics refreshed before each training; the RLS baseline learns from every pair online.
+/// statistics refreshed before each training; the Kalman baseline adds every pair to its
+/// statistics and re-solves its weights on the same schedule.
 class PredictorFeed;
 
 class GlobalPredictor {
