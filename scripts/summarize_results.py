@@ -46,6 +46,12 @@ def summarize(run):
         for k in ("episodes", "mean_return", "std_return", "failure_rate", "early_termination_rate",
                   "mean_forward_velocity", "mean_forward", "mean_healthy", "mean_ctrl", "mean_contact"):
             row["eval100_" + k] = e[k]
+        eb = run / "eval_100_best.json"
+        if eb.exists():
+            b = json.loads(eb.read_text())
+            row["best100_policy_env_steps"] = b["policy_env_steps"]
+            for k in ("mean_return", "failure_rate", "early_termination_rate", "mean_forward_velocity"):
+                row["best100_" + k] = b[k]
         p = e.get("prediction")
         if p:
             row["pred_normalized_error"] = p["normalized_error"]
@@ -84,6 +90,9 @@ def goals_rows(rows):
             "goal <= thesis episodes": "" if eps_met is None else ("met" if eps_met else "not met"),
             "failure_rate (per seed)": ", ".join(f"{f:.2f}" for f in fails),
             "failure_rate mean": f"{mean_fail:.2f}",
+            "best policy failure_rate (per seed)": ", ".join(
+                f"{float(r['best100_failure_rate']):.2f}" if "best100_failure_rate" in r else "-"
+                for r in sorted(rs, key=lambda r: r["seed"])),
             "thesis_failure_rate": THESIS_FAILURE.get((legs, family), ""),
             "goal_failure_rate": goal_fail if goal_fail is not None else "",
             "failure goal": "" if goal_fail is None else ("met" if mean_fail <= goal_fail else "not met"),
@@ -116,6 +125,9 @@ def main(root):
                        ["legs", "method", "seed", "eval100_episodes", "eval100_mean_return", "eval100_std_return",
                         "eval100_failure_rate", "eval100_early_termination_rate", "eval100_mean_forward_velocity",
                         "eval100_mean_forward", "eval100_mean_healthy", "eval100_mean_ctrl", "eval100_mean_contact"])
+    best_table = table([r for r in rows if "best100_mean_return" in r],
+                       ["legs", "method", "seed", "best100_policy_env_steps", "best100_mean_return",
+                        "best100_failure_rate", "best100_early_termination_rate", "best100_mean_forward_velocity"])
     pred_table = table([r for r in rows if "pred_r2_mean" in r],
                        ["legs", "method", "seed", "pred_normalized_error", "pred_within_30", "pred_r2_mean",
                         "zero_r2_mean", "last_r2_mean"])
@@ -145,6 +157,8 @@ def main(root):
             "randomized-start episodes: terminated early or return < 1500)\n\n" + goals_table + "\n\n"
             "### Per method (mean +- std over the finished, evaluated seeds)\n\n" + agg_table + "\n\n### Per run (training; a run with fewer env steps than its budget is still running)\n\n" + runs_table +
             "\n\n### Per run (agsp_eval --episodes 100 --seed 0)\n\n" + eval_table +
+            "\n\n### The best-evaluated policy of each run (run_dir/best/, agsp_eval --episodes 100 --seed 0)\n\n" +
+            best_table +
             "\n\n### AGSP prediction in the 100-episode evaluations (R^2 mean over x, y, z; zero / last: naive "
             "predictors on the same steps)\n\n" + pred_table + "\n<!-- END AUTO-TABLES -->")
     readme = root / "README.md"
