@@ -19,12 +19,12 @@ using torch::Tensor;
 struct AgspNetImpl : torch::nn::Module {
   AgspNetImpl(const AgspConfig& c)
       : embed(register_module("embed", torch::nn::Linear(c.token_dim, c.d_model))),
-        encoder(register_module(
-            "encoder", torch::nn::TransformerEncoder(torch::nn::TransformerEncoderOptions(
-                                                         torch::nn::TransformerEncoderLayerOptions(c.d_model, c.heads)
-                                                             .dim_feedforward(c.expansion * c.d_model)
-                                                             .dropout(0.0),
-                                                         c.layers)))),
+        encoder(register_module("encoder",
+                                torch::nn::TransformerEncoder(torch::nn::TransformerEncoderOptions(
+                                    torch::nn::TransformerEncoderLayerOptions(c.d_model, c.heads)
+                                        .dim_feedforward(c.expansion * c.d_model)
+                                        .dropout(0.0),
+                                    c.layers)))),
         head(register_module("head", torch::nn::Linear(c.d_model, 3))),
         bound(c.bound) {
     position = register_parameter("position", torch::randn({c.seq_len, 1, c.d_model}) * 0.02);
@@ -96,10 +96,12 @@ struct FastForward {
     Tensor c = t.detach().contiguous().to(torch::kFloat32);
     return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
   }
-  static std::vector<float> transposed(const Tensor& w) { return flat(w.detach().t()); }  // [out, in] -> [in][out]
+  static std::vector<float> transposed(const Tensor& w) {
+    return flat(w.detach().t());
+  }  // [out, in] -> [in][out]
 
-  void extract(torch::nn::Module& net, const AgspConfig& c, const Tensor& im, const Tensor& is, const Tensor& om,
-               const Tensor& os) {
+  void extract(torch::nn::Module& net, const AgspConfig& c, const Tensor& im, const Tensor& is,
+               const Tensor& om, const Tensor& os) {
     F = c.token_dim, S = c.seq_len, D = c.d_model, H = c.heads, FF = c.expansion * c.d_model;
     bound = static_cast<float>(c.bound);
     const auto p = net.named_parameters(true);
@@ -116,8 +118,10 @@ struct FastForward {
     for (int l = 0; l < c.layers; ++l) {
       const std::string q = "encoder.layers." + std::to_string(l) + ".";
       Layer& L = layers[static_cast<std::size_t>(l)];
-      L.in_t = transposed(get(q + "self_attn.in_proj_weight")), L.in_b = flat(get(q + "self_attn.in_proj_bias"));
-      L.out_t = transposed(get(q + "self_attn.out_proj.weight")), L.out_b = flat(get(q + "self_attn.out_proj.bias"));
+      L.in_t = transposed(get(q + "self_attn.in_proj_weight")),
+      L.in_b = flat(get(q + "self_attn.in_proj_bias"));
+      L.out_t = transposed(get(q + "self_attn.out_proj.weight")),
+      L.out_b = flat(get(q + "self_attn.out_proj.bias"));
       L.l1_t = transposed(get(q + "linear1.weight")), L.l1_b = flat(get(q + "linear1.bias"));
       L.l2_t = transposed(get(q + "linear2.weight")), L.l2_b = flat(get(q + "linear2.bias"));
       L.n1_w = flat(get(q + "norm1.weight")), L.n1_b = flat(get(q + "norm1.bias"));
@@ -132,7 +136,8 @@ struct FastForward {
   }
 
   // y[r][0..out) = b + sum_i x[r][i] * wt[i][0..out), rows r in [0, rows).
-  static void affine(const float* xin, int rows, int in, const float* wt, const float* b, int out, float* y) {
+  static void affine(const float* xin, int rows, int in, const float* wt, const float* b, int out,
+                     float* y) {
     for (int r = 0; r < rows; ++r) {
       float* yr = y + static_cast<std::size_t>(r) * out;
       std::copy_n(b, out, yr);
@@ -146,7 +151,8 @@ struct FastForward {
   }
 
   // h = LayerNorm(h + a) per row.
-  void addNorm(float* hh, const float* a, const std::vector<float>& w, const std::vector<float>& b) const {
+  void addNorm(float* hh, const float* a, const std::vector<float>& w,
+               const std::vector<float>& b) const {
     for (int t = 0; t < S; ++t) {
       float* r = hh + static_cast<std::size_t>(t) * D;
       const float* ar = a + static_cast<std::size_t>(t) * D;
@@ -225,18 +231,22 @@ struct AgspModel::Impl {
   mutable bool fast_stale = true;
 
   explicit Impl(const AgspConfig& c) : cfg(c) {
-    if (c.token_dim < 1 || c.seq_len < 1 || c.layers < 1 || c.heads < 1 || c.d_model % c.heads != 0 ||
-        c.expansion < 1 || !(c.bound > 0) || c.batch < 1) {
-      throw std::invalid_argument("AgspConfig: token_dim, seq_len, layers, heads >= 1, d_model divisible by heads, bound > 0");
+    if (c.token_dim < 1 || c.seq_len < 1 || c.layers < 1 || c.heads < 1 ||
+        c.d_model % c.heads != 0 || c.expansion < 1 || !(c.bound > 0) || c.batch < 1) {
+      throw std::invalid_argument(
+          "AgspConfig: token_dim, seq_len, layers, heads >= 1, d_model divisible by heads, bound > "
+          "0");
     }
     if (c.objective != "supervised" && c.objective != "rl") {
-      throw std::invalid_argument("AGSP objective must be supervised|rl, got '" + c.objective + "'");
+      throw std::invalid_argument("AGSP objective must be supervised|rl, got '" + c.objective +
+                                  "'");
     }
     torch::manual_seed(c.seed);
     net = AgspNet(c);
     opt = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(c.lr));
     critic = Critic(c.seq_len * c.token_dim);
-    critic_opt = std::make_unique<torch::optim::Adam>(critic->parameters(), torch::optim::AdamOptions(c.lr));
+    critic_opt =
+        std::make_unique<torch::optim::Adam>(critic->parameters(), torch::optim::AdamOptions(c.lr));
     in_mean = torch::zeros({c.token_dim});
     in_std = torch::ones({c.token_dim});
     out_mean = torch::zeros({3});
@@ -257,8 +267,11 @@ std::int64_t AgspModel::updates() const { return impl_->updates; }
 
 void AgspModel::setNormalization(const RunningStats& tokens, const RunningStats& targets) {
   auto& m = *impl_;
-  if (tokens.dim() != m.cfg.token_dim || targets.dim() != 3) throw std::invalid_argument("AGSP normalization: wrong dims");
-  auto copy = [](const std::vector<float>& v, Tensor& t) { std::memcpy(t.data_ptr<float>(), v.data(), sizeof(float) * v.size()); };
+  if (tokens.dim() != m.cfg.token_dim || targets.dim() != 3)
+    throw std::invalid_argument("AGSP normalization: wrong dims");
+  auto copy = [](const std::vector<float>& v, Tensor& t) {
+    std::memcpy(t.data_ptr<float>(), v.data(), sizeof(float) * v.size());
+  };
   copy(tokens.mean(), m.in_mean);
   copy(tokens.stddev(), m.in_std);
   copy(targets.mean(), m.out_mean);
@@ -280,7 +293,8 @@ void AgspModel::predict(const float* windows, int rows, float* out) const {
     return;
   }
   c10::InferenceMode guard;
-  Tensor p = (m.net->forward(m.normalize(windows, rows)) * m.out_std + m.out_mean).clamp(-m.cfg.bound, m.cfg.bound);
+  Tensor p = (m.net->forward(m.normalize(windows, rows)) * m.out_std + m.out_mean)
+                 .clamp(-m.cfg.bound, m.cfg.bound);
   p = p.contiguous();
   std::memcpy(out, p.data_ptr<float>(), sizeof(float) * rows * 3);
 }
@@ -302,9 +316,11 @@ AgspLosses AgspModel::update(const float* windows, const float* targets, int row
     Tensor explored;
     {
       torch::NoGradGuard ng;
-      explored = (m.net->forward(x) + torch::randn({rows, 3}, m.gen) * m.cfg.rl_noise).clamp(-m.cfg.bound, m.cfg.bound);
+      explored = (m.net->forward(x) + torch::randn({rows, 3}, m.gen) * m.cfg.rl_noise)
+                     .clamp(-m.cfg.bound, m.cfg.bound);
       Tensor raw = explored * m.out_std + m.out_mean;
-      Tensor reward = -((raw - t).abs().sum(1, true) / t.abs().sum(1, true).clamp_min(1e-3)).clamp_max(10.0);
+      Tensor reward =
+          -((raw - t).abs().sum(1, true) / t.abs().sum(1, true).clamp_min(1e-3)).clamp_max(10.0);
       l.mean_reward = reward.mean().item<double>();
       explored = explored.detach();
       t = reward;
@@ -338,13 +354,15 @@ void AgspModel::save(std::ostream& out) const {
   m.critic_opt->save(co);
   for (auto* ar : {&a, &c, &o, &co}) writeArchive(out, *ar);
   for (const Tensor* t : {&m.in_mean, &m.in_std, &m.out_mean, &m.out_std}) {
-    out.write(reinterpret_cast<const char*>(t->data_ptr<float>()), static_cast<std::streamsize>(sizeof(float) * t->numel()));
+    out.write(reinterpret_cast<const char*>(t->data_ptr<float>()),
+              static_cast<std::streamsize>(sizeof(float) * t->numel()));
   }
   out.write(reinterpret_cast<const char*>(&m.updates), sizeof(m.updates));
   const Tensor g = m.gen.get_state();
   const std::uint64_t n = g.numel();
   out.write(reinterpret_cast<const char*>(&n), sizeof(n));
-  out.write(reinterpret_cast<const char*>(g.data_ptr<std::uint8_t>()), static_cast<std::streamsize>(n));
+  out.write(reinterpret_cast<const char*>(g.data_ptr<std::uint8_t>()),
+            static_cast<std::streamsize>(n));
 }
 
 void AgspModel::load(std::istream& in) {
@@ -359,7 +377,8 @@ void AgspModel::load(std::istream& in) {
   m.opt->load(o);
   m.critic_opt->load(co);
   for (Tensor* t : {&m.in_mean, &m.in_std, &m.out_mean, &m.out_std}) {
-    in.read(reinterpret_cast<char*>(t->data_ptr<float>()), static_cast<std::streamsize>(sizeof(float) * t->numel()));
+    in.read(reinterpret_cast<char*>(t->data_ptr<float>()),
+            static_cast<std::streamsize>(sizeof(float) * t->numel()));
   }
   in.read(reinterpret_cast<char*>(&m.updates), sizeof(m.updates));
   std::uint64_t n = 0;
@@ -393,13 +412,17 @@ void AgspModel::importFrom(const std::string& path) {
     a.load_from(path);
     m.net->load(a);
   } catch (const c10::Error& e) {
-    throw std::runtime_error("AGSP weights '" + path + "' do not match the config or are corrupt: " +
-                             e.what_without_backtrace());
+    throw std::runtime_error(
+        "AGSP weights '" + path +
+        "' do not match the config or are corrupt: " + e.what_without_backtrace());
   }
-  for (auto [name, t] : {std::pair{"norm.in_mean", &m.in_mean}, {"norm.in_std", &m.in_std},
-                         {"norm.out_mean", &m.out_mean}, {"norm.out_std", &m.out_std}}) {
+  for (auto [name, t] : {std::pair{"norm.in_mean", &m.in_mean},
+                         {"norm.in_std", &m.in_std},
+                         {"norm.out_mean", &m.out_mean},
+                         {"norm.out_std", &m.out_std}}) {
     Tensor v;
-    if (!a.try_read(name, v) || v.numel() != t->numel()) throw std::runtime_error("AGSP weights '" + path + "' lack " + name);
+    if (!a.try_read(name, v) || v.numel() != t->numel())
+      throw std::runtime_error("AGSP weights '" + path + "' lack " + name);
     t->copy_(v);
   }
   std::lock_guard<std::mutex> lock(m.fast_mutex);

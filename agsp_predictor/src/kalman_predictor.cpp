@@ -8,9 +8,15 @@
 namespace agsp::predictor {
 
 KalmanPredictor::KalmanPredictor(int features, double forgetting, double ridge)
-    : f_(features), forget_(forgetting), ridge_(ridge), sx_(features, 0.0), sy_(3, 0.0),
-      sxx_(static_cast<std::size_t>(features) * features, 0.0), sxy_(static_cast<std::size_t>(features) * 3, 0.0),
-      w_(static_cast<std::size_t>(features) * 3, 0.0), c_(3, 0.0) {
+    : f_(features),
+      forget_(forgetting),
+      ridge_(ridge),
+      sx_(features, 0.0),
+      sy_(3, 0.0),
+      sxx_(static_cast<std::size_t>(features) * features, 0.0),
+      sxy_(static_cast<std::size_t>(features) * 3, 0.0),
+      w_(static_cast<std::size_t>(features) * 3, 0.0),
+      c_(3, 0.0) {
   if (features < 1 || !(forgetting > 0 && forgetting <= 1) || !(ridge > 0)) {
     throw std::invalid_argument("KalmanPredictor: features >= 1, forgetting in (0, 1], ridge > 0");
   }
@@ -62,7 +68,8 @@ bool KalmanPredictor::fit() {
       a[i * f + j] = a[j * f + i] = g;
     }
     a[i * f + i] += ridge_;
-    for (int k = 0; k < 3; ++k) b[i * 3 + k] = sd[i] > 0 ? (sxy_[i * 3 + k] / n_ - mu[i] * ybar[k]) / sd[i] : 0.0;
+    for (int k = 0; k < 3; ++k)
+      b[i * 3 + k] = sd[i] > 0 ? (sxy_[i * 3 + k] / n_ - mu[i] * ybar[k]) / sd[i] : 0.0;
   }
   // Cholesky a = L L^T in place (lower triangle); a + ridge I is positive definite.
   for (std::size_t j = 0; j < f; ++j) {
@@ -104,10 +111,12 @@ bool KalmanPredictor::fit() {
 
 namespace {
 void put(std::ostream& out, const std::vector<double>& v) {
-  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(sizeof(double) * v.size()));
+  out.write(reinterpret_cast<const char*>(v.data()),
+            static_cast<std::streamsize>(sizeof(double) * v.size()));
 }
 void get(std::istream& in, std::vector<double>* v) {
-  in.read(reinterpret_cast<char*>(v->data()), static_cast<std::streamsize>(sizeof(double) * v->size()));
+  in.read(reinterpret_cast<char*>(v->data()),
+          static_cast<std::streamsize>(sizeof(double) * v->size()));
 }
 }  // namespace
 

@@ -9,7 +9,6 @@
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/JointState.h>
@@ -21,6 +20,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <pluginlib/class_list_macros.hpp>
 
 #include "agsp_sim/ant_env.h"
 #include "agsp_sim/ant_model.h"
@@ -51,40 +51,56 @@ class SimNodelet : public nodelet::Nodelet {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     namespace P = agsp::params;
     AntEnvConfig cfg;
-    cfg.model.legs = P::get<int>(pnh, "legs", 8, "an even integer >= 4", [](const int& v) { return v >= 4 && v % 2 == 0; });
-    cfg.max_steps = P::get<int>(pnh, "max_episode_steps", 1000, "an integer >= 1", [](const int& v) { return v >= 1; });
-    const std::string ctrl = P::get<std::string>(pnh, "ctrl_cost_mode", "thesis", "thesis | sum | per_leg");
+    cfg.model.legs = P::get<int>(pnh, "legs", 8, "an even integer >= 4",
+                                 [](const int& v) { return v >= 4 && v % 2 == 0; });
+    cfg.max_steps = P::get<int>(pnh, "max_episode_steps", 1000, "an integer >= 1",
+                                [](const int& v) { return v >= 1; });
+    const std::string ctrl =
+        P::get<std::string>(pnh, "ctrl_cost_mode", "thesis", "thesis | sum | per_leg");
     try {
       cfg.ctrl_cost_mode = parseCtrlCostMode(ctrl);
     } catch (const std::exception&) {
-      throw P::ParamError("parameter '" + pnh.resolveName("ctrl_cost_mode") + "' is malformed: expected thesis | sum | per_leg");
+      throw P::ParamError("parameter '" + pnh.resolveName("ctrl_cost_mode") +
+                          "' is malformed: expected thesis | sum | per_leg");
     }
-    seed_ = static_cast<std::uint64_t>(P::get<int>(pnh, "seed", 0, "an integer >= 0", [](const int& v) { return v >= 0; }));
-    env_id_ = P::get<int>(pnh, "env_id", 0, "an integer in [0, 65535]", [](const int& v) { return v >= 0 && v < 65536; });
-    const std::string mode = P::get<std::string>(pnh, "mode", "lockstep", "lockstep | free",
-                                                 [](const std::string& m) { return m == "lockstep" || m == "free"; });
+    seed_ = static_cast<std::uint64_t>(
+        P::get<int>(pnh, "seed", 0, "an integer >= 0", [](const int& v) { return v >= 0; }));
+    env_id_ = P::get<int>(pnh, "env_id", 0, "an integer in [0, 65535]",
+                          [](const int& v) { return v >= 0 && v < 65536; });
+    const std::string mode =
+        P::get<std::string>(pnh, "mode", "lockstep", "lockstep | free",
+                            [](const std::string& m) { return m == "lockstep" || m == "free"; });
     lockstep_ = mode == "lockstep";
-    rtf_ = P::get<double>(pnh, "real_time_factor", 1.0, "a number > 0 (free mode)", [](const double& v) { return v > 0; });
-    timeout_ = P::get<double>(pnh, "command_timeout", 0.5, "seconds > 0", [](const double& v) { return v > 0; });
-    learner_lag_ = P::get<int>(pnh, "learner_lag", 0, "an integer >= 0 (0: do not wait for the learner)",
-                               [](const int& v) { return v >= 0; });
-    ack_timeout_ = P::get<double>(pnh, "ack_timeout", 10.0, "seconds > 0", [](const double& v) { return v > 0; });
+    rtf_ = P::get<double>(pnh, "real_time_factor", 1.0, "a number > 0 (free mode)",
+                          [](const double& v) { return v > 0; });
+    timeout_ = P::get<double>(pnh, "command_timeout", 0.5, "seconds > 0",
+                              [](const double& v) { return v > 0; });
+    learner_lag_ =
+        P::get<int>(pnh, "learner_lag", 0, "an integer >= 0 (0: do not wait for the learner)",
+                    [](const int& v) { return v >= 0; });
+    ack_timeout_ = P::get<double>(pnh, "ack_timeout", 10.0, "seconds > 0",
+                                  [](const double& v) { return v > 0; });
     wait_dv_ = P::get<bool>(pnh, "wait_for_prediction", false, "true | false");
-    viz_every_ = P::get<int>(pnh, "viz_every", 1, "an integer >= 1 (publish joint_states, tf, markers every k steps)",
+    viz_every_ = P::get<int>(pnh, "viz_every", 1,
+                             "an integer >= 1 (publish joint_states, tf, markers every k steps)",
                              [](const int& v) { return v >= 1; });
-    path_length_ = P::get<int>(pnh, "path_length", 300, "an integer >= 2", [](const int& v) { return v >= 2; });
+    path_length_ = P::get<int>(pnh, "path_length", 300, "an integer >= 2",
+                               [](const int& v) { return v >= 2; });
     publish_clock_ = P::get<bool>(pnh, "publish_clock", true, "true | false");
     publish_tf_ = P::get<bool>(pnh, "publish_tf", true, "true | false (odom -> torso)");
     frame_ = P::get<std::string>(pnh, "frame_id", "odom", "a tf frame name");
-    const double diag_period = P::get<double>(pnh, "diagnostics_period", 1.0, "seconds > 0 (/diagnostics status period)",
-                                              [](const double& v) { return v > 0; });
-    max_episodes_ = P::get<int>(pnh, "max_episodes", 0, "an integer >= 0 (0: run forever)", [](const int& v) { return v >= 0; });
+    const double diag_period =
+        P::get<double>(pnh, "diagnostics_period", 1.0, "seconds > 0 (/diagnostics status period)",
+                       [](const double& v) { return v > 0; });
+    max_episodes_ = P::get<int>(pnh, "max_episodes", 0, "an integer >= 0 (0: run forever)",
+                                [](const int& v) { return v >= 0; });
 
     env_ = std::make_unique<AntEnv>(cfg);
     gate_ = std::make_unique<LockstepGate>(env_->numLegs(), timeout_);
     latest_.assign(2 * env_->numLegs(), 0.0);
     latest_time_.assign(env_->numLegs(), -1e9);
-    if (!nh.hasParam("robot_description")) nh.setParam("robot_description", generateUrdf(cfg.model));
+    if (!nh.hasParam("robot_description"))
+      nh.setParam("robot_description", generateUrdf(cfg.model));
 
     state_pub_ = nh.advertise<agsp_msgs::AntState>("state", 4);
     transition_pub_ = nh.advertise<agsp_msgs::Transition>("transitions", 64);
@@ -93,11 +109,14 @@ class SimNodelet : public nodelet::Nodelet {
     if (publish_clock_) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 4);
     command_sub_ = nh.subscribe("leg_commands", 4 * env_->numLegs(), &SimNodelet::onCommand, this,
                                 ros::TransportHints().tcpNoDelay());
-    dv_sub_ = nh.subscribe("predicted_dv", 4, &SimNodelet::onDv, this, ros::TransportHints().tcpNoDelay());
-    ack_sub_ = nh.subscribe("learner_ack", 64, &SimNodelet::onAck, this, ros::TransportHints().tcpNoDelay());
+    dv_sub_ = nh.subscribe("predicted_dv", 4, &SimNodelet::onDv, this,
+                           ros::TransportHints().tcpNoDelay());
+    ack_sub_ = nh.subscribe("learner_ack", 64, &SimNodelet::onAck, this,
+                            ros::TransportHints().tcpNoDelay());
     reset_srv_ = nh.advertiseService("reset", &SimNodelet::onReset, this);
     diag_pub_ = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 4);
-    hardware_id_ = "mujoco ant" + std::to_string(cfg.model.legs) + " env " + std::to_string(env_id_);
+    hardware_id_ =
+        "mujoco ant" + std::to_string(cfg.model.legs) + " env " + std::to_string(env_id_);
     joint_msg_.name = jointNames(cfg.model);
     joint_msg_.position.resize(joint_msg_.name.size());
     joint_msg_.velocity.resize(joint_msg_.name.size());
@@ -105,10 +124,13 @@ class SimNodelet : public nodelet::Nodelet {
     const double period = lockstep_ ? 0.002 : env_->dt() / rtf_;
     timer_ = nh.createWallTimer(ros::WallDuration(period), &SimNodelet::onTimer, this);
     last_diag_wall_ = now();
-    diag_timer_ = nh.createWallTimer(ros::WallDuration(diag_period), &SimNodelet::onDiagnostics, this);
-    NODELET_INFO("agsp sim: %d legs, %s mode%s, command timeout %.3f s, learner_lag %d, env_id %d, seed %lu",
-                 env_->numLegs(), mode.c_str(), lockstep_ ? "" : (" at real-time factor " + std::to_string(rtf_)).c_str(),
-                 timeout_, learner_lag_, env_id_, static_cast<unsigned long>(seed_));
+    diag_timer_ =
+        nh.createWallTimer(ros::WallDuration(diag_period), &SimNodelet::onDiagnostics, this);
+    NODELET_INFO(
+        "agsp sim: %d legs, %s mode%s, command timeout %.3f s, learner_lag %d, env_id %d, seed %lu",
+        env_->numLegs(), mode.c_str(),
+        lockstep_ ? "" : (" at real-time factor " + std::to_string(rtf_)).c_str(), timeout_,
+        learner_lag_, env_id_, static_cast<unsigned long>(seed_));
   }
 
   double now() const { return ros::WallTime::now().toSec(); }
@@ -144,7 +166,8 @@ class SimNodelet : public nodelet::Nodelet {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!current_) return;
     if (!std::isfinite(c->hip_effort) || !std::isfinite(c->knee_effort)) {
-      NODELET_ERROR_THROTTLE(1.0, "leg %u sent a non-finite command: treated as zero torque", c->leg_index);
+      NODELET_ERROR_THROTTLE(1.0, "leg %u sent a non-finite command: treated as zero torque",
+                             c->leg_index);
       ++rejected_commands_;
       return;
     }
@@ -156,7 +179,8 @@ class SimNodelet : public nodelet::Nodelet {
     if (!lockstep_) return;
     const auto v = gate_->command(c->leg_index, c->step, c->hip_effort, c->knee_effort);
     if (v == LockstepGate::Verdict::kBadLeg) {
-      NODELET_ERROR_THROTTLE(1.0, "LegCommand for leg %u, but the sim has %d legs", c->leg_index, env_->numLegs());
+      NODELET_ERROR_THROTTLE(1.0, "LegCommand for leg %u, but the sim has %d legs", c->leg_index,
+                             env_->numLegs());
       ++rejected_commands_;
     } else if (v == LockstepGate::Verdict::kAccepted) {
       tryStep();
@@ -231,7 +255,8 @@ class SimNodelet : public nodelet::Nodelet {
         all_seen_ = true;
       } else {
         if (gate_->timedOut(t)) {
-          NODELET_INFO_THROTTLE(5.0, "waiting for the controllers of leg(s) %s", gate_->missing().c_str());
+          NODELET_INFO_THROTTLE(5.0, "waiting for the controllers of leg(s) %s",
+                                gate_->missing().c_str());
           state_pub_.publish(current_);
           gate_->begin(current_->step, t);
         }
@@ -242,14 +267,16 @@ class SimNodelet : public nodelet::Nodelet {
     if (wait_dv_ && !have_dv_ && !gate_->timedOut(t)) return;
     if (!gate_->complete() && !warned_step_) {
       countZeroTorque(gate_->missingCount());
-      NODELET_WARN_THROTTLE(2.0, "step %u: no command from leg(s) %s within %.3f s: zero torque for them",
-                            gate_->step(), gate_->missing().c_str(), timeout_);
+      NODELET_WARN_THROTTLE(
+          2.0, "step %u: no command from leg(s) %s within %.3f s: zero torque for them",
+          gate_->step(), gate_->missing().c_str(), timeout_);
       warned_step_ = true;
     }
     publishPending();
     if (learner_lag_ > 0 && published_ - acked_ >= static_cast<std::uint64_t>(learner_lag_)) {
       if (t - last_ack_wall_ < ack_timeout_) return;  // the learner is behind: wait for its ack
-      NODELET_WARN("no acknowledgement from the learner for %.1f s: continuing (was it restarted?)", ack_timeout_);
+      NODELET_WARN("no acknowledgement from the learner for %.1f s: continuing (was it restarted?)",
+                   ack_timeout_);
       ++ack_timeouts_;
       acked_ = published_;
       last_ack_wall_ = t;
@@ -280,11 +307,14 @@ class SimNodelet : public nodelet::Nodelet {
     if (stopped_) {
       std::snprintf(buf, sizeof(buf), "stopped after %u episodes", episode_);
     } else if (!current_ || (lockstep_ && !all_seen_)) {
-      std::snprintf(buf, sizeof(buf), "waiting for the controllers%s", learner_lag_ > 0 ? " and the learner" : "");
+      std::snprintf(buf, sizeof(buf), "waiting for the controllers%s",
+                    learner_lag_ > 0 ? " and the learner" : "");
     } else if (new_zero > 0 || new_rejected > 0) {
       st.level = diagnostic_msgs::DiagnosticStatus::WARN;
-      std::snprintf(buf, sizeof(buf), "%lu leg command(s) missing (zero torque), %lu rejected in the last %.1f s",
-                    static_cast<unsigned long>(new_zero), static_cast<unsigned long>(new_rejected), t - last_diag_wall_);
+      std::snprintf(buf, sizeof(buf),
+                    "%lu leg command(s) missing (zero torque), %lu rejected in the last %.1f s",
+                    static_cast<unsigned long>(new_zero), static_cast<unsigned long>(new_rejected),
+                    t - last_diag_wall_);
     } else {
       std::snprintf(buf, sizeof(buf), "stepping at %.1f steps/s", rate);
     }
@@ -330,7 +360,8 @@ class SimNodelet : public nodelet::Nodelet {
     tr->state = *current_;
     tr->action = action;
     for (int k = 0; k < 3; ++k) tr->predicted_dv[k] = dv_[k];
-    const double v0[3] = {current_->linear_velocity.x, current_->linear_velocity.y, current_->linear_velocity.z};
+    const double v0[3] = {current_->linear_velocity.x, current_->linear_velocity.y,
+                          current_->linear_velocity.z};
     StepResult r;
     try {
       r = env_->step(action.data(), action.size());
@@ -341,7 +372,8 @@ class SimNodelet : public nodelet::Nodelet {
       return;
     }
     ++total_steps_;
-    last_true_dv_ = {env_->state().linear_velocity[0] - v0[0], env_->state().linear_velocity[1] - v0[1],
+    last_true_dv_ = {env_->state().linear_velocity[0] - v0[0],
+                     env_->state().linear_velocity[1] - v0[1],
                      env_->state().linear_velocity[2] - v0[2]};
     for (int k = 0; k < 3; ++k) tr->true_dv[k] = last_true_dv_[k];
     tr->reward = r.reward;
@@ -449,14 +481,16 @@ class SimNodelet : public nodelet::Nodelet {
   double rtf_ = 1.0, timeout_ = 0.5, ack_timeout_ = 10.0;
   int learner_lag_ = 0, viz_every_ = 1, path_length_ = 300, max_episodes_ = 0;
   bool all_seen_ = false;  // every leg has answered once
-  bool wait_dv_ = false, publish_clock_ = true, publish_tf_ = true, stopped_ = false, warned_step_ = false;
+  bool wait_dv_ = false, publish_clock_ = true, publish_tf_ = true, stopped_ = false,
+       warned_step_ = false;
   std::string frame_;
   std::uint32_t episode_ = 0;
   long total_steps_ = 0;
   std::uint64_t published_ = 0, acked_ = 0;
   double last_ack_wall_ = 0.0;
   // Diagnostics counters since start, and their values at the last report.
-  std::uint64_t zero_torque_commands_ = 0, zero_torque_steps_ = 0, rejected_commands_ = 0, ack_timeouts_ = 0;
+  std::uint64_t zero_torque_commands_ = 0, zero_torque_steps_ = 0, rejected_commands_ = 0,
+                ack_timeouts_ = 0;
   std::uint64_t last_diag_zero_ = 0, last_diag_rejected_ = 0;
   long last_diag_steps_ = 0;
   double last_diag_wall_ = 0.0;
