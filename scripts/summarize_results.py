@@ -77,8 +77,9 @@ def goals_rows(rows):
     out = []
     for (legs, method), rs in sorted(groups.items()):
         family = method[4:].split("-")[0] if method.startswith("ros-") else method.split("-")[0]
-        eps = [r["first_success_episodes"] for r in sorted(rs, key=lambda r: r["seed"])]
-        fails = [float(r["eval100_failure_rate"]) for r in sorted(rs, key=lambda r: r["seed"])]
+        rs = sorted(rs, key=lambda r: r["seed"])
+        eps = [r["first_success_episodes"] for r in rs]
+        fails = [float(r["eval100_failure_rate"]) for r in rs]
         mean_fail = statistics.mean(fails)
         goal_fail = GOAL_FAILURE.get((legs, family))
         goal_eps = THESIS_EPISODES.get(legs)
@@ -92,7 +93,7 @@ def goals_rows(rows):
             "failure_rate mean": f"{mean_fail:.2f}",
             "best policy failure_rate (per seed)": ", ".join(
                 f"{float(r['best100_failure_rate']):.2f}" if "best100_failure_rate" in r else "-"
-                for r in sorted(rs, key=lambda r: r["seed"])),
+                for r in rs),
             "thesis_failure_rate": THESIS_FAILURE.get((legs, family), ""),
             "goal_failure_rate": goal_fail if goal_fail is not None else "",
             "failure goal": "" if goal_fail is None else ("met" if mean_fail <= goal_fail else "not met"),

@@ -61,6 +61,14 @@ def sim_diagnostics(msgs, name):
     return out
 
 
+def next_sim_status(collector, name, pred=lambda d: True, timeout=15.0):
+    """The first status named name that arrives from now on (in a /diagnostics Collector) and
+    satisfies pred, as a sim_diagnostics dict; None on timeout."""
+    seen = len(collector.snapshot())
+    got = collector.wait_for(lambda m: any(pred(d) for d in sim_diagnostics(m[seen:], name)), timeout)
+    return None if got is None else [d for d in sim_diagnostics(got[seen:], name) if pred(d)][0]
+
+
 def wait_for_subscribers(pub, n=1, timeout=20.0):
     end = time.time() + timeout
     while pub.get_num_connections() < n and time.time() < end:

@@ -43,10 +43,8 @@ class ClosedLoop(unittest.TestCase):
         # /diagnostics counters cover every step since the start, and the first status that arrives
         # after the judged episode covers that episode. (A rospy collector may drop messages under
         # load, so the commands it saw are not the evidence.)
-        seen = len(diagnostics.snapshot())
-        got = diagnostics.wait_for(lambda m: len(u.sim_diagnostics(m[seen:], '/env0/sim')) > 0, 10.0)
-        self.assertIsNotNone(got, 'no /diagnostics status from /env0/sim')
-        d = u.sim_diagnostics(got[seen:], '/env0/sim')[0]
+        d = u.next_sim_status(diagnostics, '/env0/sim', timeout=10.0)
+        self.assertIsNotNone(d, 'no /diagnostics status from /env0/sim')
         self.assertGreaterEqual(int(d['steps']), steps, d)
         self.assertEqual(d['mode'], 'lockstep')
         self.assertEqual(int(d['legs']), legs)

@@ -49,13 +49,13 @@ class SimDiagnostics(unittest.TestCase):
         legs = Legs()
         self.assertTrue(u.wait_for_subscribers(legs.pub), 'the sim did not subscribe to leg_commands')
 
-        def status_after(seen, pred, timeout=15.0):
-            got = diag.wait_for(lambda m: any(pred(d) for d in u.sim_diagnostics(m[seen:], NAME)), timeout)
-            self.assertIsNotNone(got, 'no matching /diagnostics status from %s' % NAME)
-            return [d for d in u.sim_diagnostics(got[seen:], NAME) if pred(d)][0]
+        def status_after(pred):
+            d = u.next_sim_status(diag, NAME, pred)
+            self.assertIsNotNone(d, 'no matching /diagnostics status from %s' % NAME)
+            return d
 
         # Every leg answers: the sim steps, nothing is counted, level OK.
-        ok = status_after(0, lambda d: int(d['steps']) >= 50)
+        ok = status_after(lambda d: int(d['steps']) >= 50)
         self.assertEqual(ok['mode'], 'lockstep')
         self.assertEqual(int(ok['legs']), LEGS)
         self.assertEqual(int(ok['zero_torque_commands']), 0, ok)
@@ -64,9 +64,8 @@ class SimDiagnostics(unittest.TestCase):
         # Leg 3 goes silent: each step waits out the 0.1 s timeout and counts one zero-torque
         # command for it; the status turns WARN.
         legs.answer([0, 1, 2])
-        first = status_after(len(diag.snapshot()), lambda d: int(d['zero_torque_commands']) >= 1)
-        warn = status_after(len(diag.snapshot()),
-                            lambda d: int(d['zero_torque_commands']) >= int(first['zero_torque_commands']) + 5)
+        first = status_after(lambda d: int(d['zero_torque_commands']) >= 1)
+        warn = status_after(lambda d: int(d['zero_torque_commands']) >= int(first['zero_torque_commands']) + 5)
         self.assertEqual(warn['level'], 1, warn['message'])
         self.assertIn('zero torque', warn['message'])
         # Between two reports with leg 3 silent, every step is one zero-torque command (the
@@ -80,12 +79,12 @@ class SimDiagnostics(unittest.TestCase):
         bad = LegCommand(leg_index=0, step=0, hip_effort=float('nan'), knee_effort=0.0)
         legs.pub.publish(bad)
         legs.pub.publish(LegCommand(leg_index=LEGS + 3, step=0, hip_effort=0.0, knee_effort=0.0))
-        rej = status_after(len(diag.snapshot()), lambda d: int(d['rejected_commands']) >= 2)
+        rej = status_after(lambda d: int(d['rejected_commands']) >= 2)
         self.assertEqual(int(rej['rejected_commands']), 2, rej)
         # With every leg answering again the counter stops growing and the status is OK again.
         z = int(rej['zero_torque_commands'])
-        calm = status_after(len(diag.snapshot()), lambda d: d['level'] == 0 and int(d['steps']) > int(rej['steps']) + 20)
-        later = status_after(len(diag.snapshot()), lambda d: int(d['steps']) > int(calm['steps']))
+        calm = status_after(lambda d: d['level'] == 0 and int(d['steps']) > int(rej['steps']) + 20)
+        later = status_after(lambda d: int(d['steps']) > int(calm['steps']))
         self.assertEqual(int(later['zero_torque_commands']), int(calm['zero_torque_commands']), later)
         self.assertLessEqual(int(calm['zero_torque_commands']) - z, 1, calm)
 
