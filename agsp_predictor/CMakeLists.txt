@@ -19,7 +19,7 @@ add_library(agsp_predictor_core src/naive_predictors.cpp src/sequence.cpp src/me
 target_include_directories(agsp_predictor_core PUBLIC include)
 
 # ROS-free core: the AGSP transformer (LibTorch stays inside agsp_model.cpp).
-add_library(agsp_predictor_model src/agsp_model.cpp)
+add_library(agsp_predictor_model src/agsp_model.cpp src/agsp_net.cpp)
 target_include_directories(agsp_predictor_model PUBLIC include)
 target_link_libraries(agsp_predictor_model PUBLIC agsp_predictor_core PRIVATE ${TORCH_LIBRARIES})
 
@@ -35,4 +35,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_predictor_core GTest::gtest_main agsp_predictor_core)
   catkin_add_gtest(test_agsp_model test/test_agsp_model.cpp)
   target_link_libraries(test_agsp_model GTest::gtest_main agsp_predictor_model)
+  # White-box: the hand-written training pass against LibTorch autograd (private header).
+  catkin_add_gtest(test_agsp_net test/test_agsp_net.cpp)
+  target_include_directories(test_agsp_net PRIVATE src)
+  target_link_libraries(test_agsp_net GTest::gtest_main agsp_predictor_model ${TORCH_LIBRARIES})
 endif()

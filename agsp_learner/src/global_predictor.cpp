@@ -46,6 +46,7 @@ struct GlobalPredictor::Impl {
       a.lr = c.agsp_lr;
       a.batch = c.agsp_batch;
       a.objective = c.agsp_objective;
+      a.autograd_update = c.agsp_autograd;
       a.seed = c.seed;
       model = std::make_unique<predictor::AgspModel>(a);
     } else {

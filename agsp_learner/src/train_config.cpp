@@ -72,6 +72,7 @@ FieldTable table(TrainConfig* c) {
   t.add("agsp_expansion", &c->agsp_expansion, "a positive integer");
   t.add("agsp_lr", &c->agsp_lr, "a positive number");
   t.add("agsp_batch", &c->agsp_batch, "a positive integer");
+  t.add("agsp_autograd", &c->agsp_autograd, "true|false");
   t.add("predictor_interval", &c->predictor_interval, "a positive integer");
   t.add("predictor_updates", &c->predictor_updates, "a non-negative integer");
   t.add("predictor_buffer", &c->predictor_buffer, "a positive integer");

@@ -9,39 +9,13 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "agsp_net.h"
 #include "agsp_predictor/sequence.h"
 
 namespace agsp::predictor {
 namespace {
 
 using torch::Tensor;
-
-struct AgspNetImpl : torch::nn::Module {
-  AgspNetImpl(const AgspConfig& c)
-      : embed(register_module("embed", torch::nn::Linear(c.token_dim, c.d_model))),
-        encoder(register_module("encoder",
-                                torch::nn::TransformerEncoder(torch::nn::TransformerEncoderOptions(
-                                    torch::nn::TransformerEncoderLayerOptions(c.d_model, c.heads)
-                                        .dim_feedforward(c.expansion * c.d_model)
-                                        .dropout(0.0),
-                                    c.layers)))),
-        head(register_module("head", torch::nn::Linear(c.d_model, 3))),
-        bound(c.bound) {
-    position = register_parameter("position", torch::randn({c.seq_len, 1, c.d_model}) * 0.02);
-  }
-  // x: [B, S, F] normalized -> [B, 3] normalized prediction in [-bound, bound]
-  Tensor forward(const Tensor& x) {
-    Tensor h = embed->forward(x.transpose(0, 1)) + position;  // [S, B, d]
-    h = encoder->forward(h);
-    return torch::tanh(head->forward(h[h.size(0) - 1])) * bound;
-  }
-  torch::nn::Linear embed;
-  torch::nn::TransformerEncoder encoder;
-  torch::nn::Linear head;
-  Tensor position;
-  double bound;
-};
-TORCH_MODULE(AgspNet);
 
 // Critic of the rl objective: Q(window, prediction).
 struct CriticImpl : torch::nn::Module {
@@ -222,6 +196,7 @@ struct AgspModel::Impl {
   AgspNet net{nullptr};
   Critic critic{nullptr};
   std::unique_ptr<torch::optim::Adam> opt, critic_opt;
+  std::unique_ptr<EncoderBackprop> backprop;  // supervised gradients without autograd
   Tensor in_mean, in_std, out_mean, out_std;  // normalization buffers
   std::int64_t updates = 0;
   torch::Generator gen;
@@ -244,6 +219,7 @@ struct AgspModel::Impl {
     torch::manual_seed(c.seed);
     net = AgspNet(c);
     opt = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(c.lr));
+    backprop = std::make_unique<EncoderBackprop>(net, c);
     critic = Critic(c.seq_len * c.token_dim);
     critic_opt =
         std::make_unique<torch::optim::Adam>(critic->parameters(), torch::optim::AdamOptions(c.lr));
@@ -305,7 +281,12 @@ AgspLosses AgspModel::update(const float* windows, const float* targets, int row
   Tensor x = m.normalize(windows, rows);
   Tensor t = torch::from_blob(const_cast<float*>(targets), {rows, 3});
   Tensor tn = (t - m.out_mean) / m.out_std;
-  if (m.cfg.objective == "supervised") {
+  if (m.cfg.objective == "supervised" && !m.cfg.autograd_update) {
+    // Same loss and gradients as the branch below (tested), written into .grad() by hand.
+    Tensor xc = x.contiguous(), tc = tn.contiguous();
+    l.loss = m.backprop->lossAndGradients(xc.data_ptr<float>(), tc.data_ptr<float>(), rows);
+    fusedAdamStep(*m.opt);
+  } else if (m.cfg.objective == "supervised") {
     Tensor loss = torch::mse_loss(m.net->forward(x), tn);
     m.opt->zero_grad();
     loss.backward();

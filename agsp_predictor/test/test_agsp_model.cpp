@@ -162,6 +162,46 @@ TEST(AgspModel, SaveLoadAndExportRoundTrip) {
   EXPECT_THROW(wrong.importFrom(path), std::runtime_error);
 }
 
+// The supervised update runs a hand-written forward/backward and a fused Adam step; training
+// with it must follow training with LibTorch autograd + torch::optim::Adam (the reference), and
+// a saved model must continue it exactly (resumed runs).
+TEST(AgspModel, HandWrittenSupervisedUpdateFollowsAutograd) {
+  AgspConfig c = small(6);
+  c.layers = 3;
+  AgspConfig ref = c;
+  ref.autograd_update = true;
+  AgspModel fast(c), slow(ref);
+  std::vector<float> windows(static_cast<std::size_t>(16) * c.seq_len * 6), targets(16 * 3);
+  std::mt19937 rng(2);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  for (auto& v : windows) v = g(rng);
+  for (auto& v : targets) v = 0.5f * g(rng);
+  double first_fast = 0.0, last_fast = 0.0;
+  for (int u = 0; u < 30; ++u) {
+    const auto lf = fast.update(windows.data(), targets.data(), 16);
+    const auto ls = slow.update(windows.data(), targets.data(), 16);
+    EXPECT_NEAR(lf.loss, ls.loss, 1e-3 * (1.0 + ls.loss)) << "update " << u;
+    if (u == 0) first_fast = lf.loss;
+    last_fast = lf.loss;
+  }
+  EXPECT_LT(last_fast, 0.5 * first_fast);  // it trained
+  std::vector<float> pf(48), ps(48);
+  fast.predict(windows.data(), 16, pf.data());
+  slow.predict(windows.data(), 16, ps.data());
+  for (int i = 0; i < 48; ++i) EXPECT_NEAR(pf[i], ps[i], 2e-3) << i;
+
+  std::stringstream s;
+  fast.save(s);
+  AgspConfig other = c;
+  other.seed = 77;
+  AgspModel resumed(other);
+  resumed.load(s);
+  for (int u = 0; u < 3; ++u) {
+    EXPECT_EQ(fast.update(windows.data(), targets.data(), 16).loss,
+              resumed.update(windows.data(), targets.data(), 16).loss);
+  }
+}
+
 // Batch-1 predictions run a plain C++ copy of the network; they must equal the LibTorch forward
 // (used for rows > 1) for the thesis architecture, after training changes the weights and the
 // normalization, and after a load.

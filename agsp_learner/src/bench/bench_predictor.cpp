@@ -5,6 +5,9 @@
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "agsp_learner/td3.h"
@@ -68,22 +71,47 @@ int runPredictorBench(const Options& opt) {
   auto t0 = Clock::now();
   for (int i = 0; i < n_up; ++i) model.update(w.data(), t.data(), a.batch);
   const double ups = n_up / seconds(t0);
+  // The same updates through LibTorch autograd (the reference the hand-written pass replaced).
+  predictor::AgspConfig ar = a;
+  ar.autograd_update = true;
+  predictor::AgspModel reference(ar);
+  for (int i = 0; i < 5; ++i) reference.update(w.data(), t.data(), a.batch);
+  t0 = Clock::now();
+  for (int i = 0; i < n_up; ++i) reference.update(w.data(), t.data(), a.batch);
+  const double ups_autograd = n_up / seconds(t0);
 
   const std::string tmp = std::filesystem::temp_directory_path().string() + "/agsp_bench_predictor";
   TrainConfig agsp = base;
   agsp.method = "agsp";
   const auto [wall_base, cpu_base] = trainTime(base, tmp + "_baseline");
   const auto [wall_agsp, cpu_agsp] = trainTime(agsp, tmp + "_agsp");
+  // --autograd_training 1: a third training with the autograd predictor update (before/after).
+  double wall_ag = 0.0, cpu_ag = 0.0;
+  const std::string ag_flag = opt.getString("autograd_training", "0");
+  if (ag_flag != "0" && ag_flag != "1")
+    throw std::invalid_argument("--autograd_training expects 0 or 1, got '" + ag_flag + "'");
+  const bool with_autograd = ag_flag == "1";
+  if (with_autograd) {
+    TrainConfig ag = agsp;
+    ag.agsp_autograd = true;
+    std::tie(wall_ag, cpu_ag) = trainTime(ag, tmp + "_agsp_autograd");
+  }
   const long learning = base.steps - base.warmup_steps;
   std::printf(
       "{\"bench\": \"predictor\", \"legs\": %d, \"token_dim\": %d, \"d_model\": %d, \"layers\": %d, \"heads\": %d, "
       "\"latency_ms_p50\": %.4f, \"latency_ms_p99\": %.4f, \"batch\": %d, \"updates_per_s\": %.2f, "
+      "\"updates_per_s_autograd\": %.2f, "
       "\"train_steps\": %ld, \"learning_steps\": %ld, \"predictor_trainings\": %ld, \"wall_s_baseline\": %.2f, "
       "\"wall_s_agsp\": %.2f, \"agsp_overhead\": %.4f, \"critic\": \"%s\", \"cpu_s_baseline\": %.2f, \"cpu_s_agsp\": %.2f, "
-      "\"agsp_cpu_overhead\": %.4f}\n",
-      legs, a.token_dim, a.d_model, a.layers, a.heads, lat[lat.size() / 2], lat[lat.size() * 99 / 100], a.batch, ups,
+      "\"agsp_cpu_overhead\": %.4f",
+      legs, a.token_dim, a.d_model, a.layers, a.heads, lat[lat.size() / 2], lat[lat.size() * 99 / 100], a.batch, ups, ups_autograd,
       base.steps, learning, learning / base.predictor_interval, wall_base, wall_agsp, wall_agsp / wall_base - 1.0,
       base.critic.c_str(), cpu_base, cpu_agsp, cpu_agsp / cpu_base - 1.0);
+  if (with_autograd) {
+    std::printf(", \"wall_s_agsp_autograd\": %.2f, \"cpu_s_agsp_autograd\": %.2f, \"agsp_autograd_cpu_overhead\": %.4f",
+                wall_ag, cpu_ag, cpu_ag / cpu_base - 1.0);
+  }
+  std::printf("}\n");
   return 0;
 }
 

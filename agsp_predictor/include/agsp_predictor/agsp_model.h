@@ -24,6 +24,9 @@ struct AgspConfig {
   std::string objective = "supervised";  ///< supervised | rl
   double rl_noise = 0.1;  ///< rl: Gaussian exploration on the (normalized) prediction
   std::uint64_t seed = 0;
+  /// supervised only: true = LibTorch autograd for the gradients (the slower reference);
+  /// false = the hand-written pass, equal to it to float rounding.
+  bool autograd_update = false;
 };
 
 /// \brief Losses of one predictor update.
