@@ -35,7 +35,8 @@ struct Oscillator {
       const double w = 0.7, dt = 0.2;
       TokenHistory h(seq_len, 3);
       for (int t = 0; t < 12; ++t) {
-        const float token[3] = {static_cast<float>(x), static_cast<float>(v), static_cast<float>(prev_u)};
+        const float token[3] = {static_cast<float>(x), static_cast<float>(v),
+                                static_cast<float>(prev_u)};
         h.push(token);
         const double ut = std::sin(w * t + phi);
         const double acc = -2.0 * std::tanh(2.0 * x) - 0.3 * v + ut;
@@ -223,12 +224,14 @@ TEST(AgspModel, BatchOneFastPathMatchesTheLibTorchForward) {
     for (int r = 0; r < c.batch; ++r) {
       float one[3];
       m.predict(&windows[static_cast<std::size_t>(r) * w], 1, one);
-      for (int k = 0; k < 3; ++k) EXPECT_NEAR(one[k], batch[r * 3 + k], 2e-5) << when << " row " << r;
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(one[k], batch[r * 3 + k], 2e-5) << when << " row " << r;
     }
   };
   compare("fresh");
   RunningStats tokens(c.token_dim), dv(3);
-  for (int r = 0; r < c.batch * c.seq_len; ++r) tokens.add(&windows[static_cast<std::size_t>(r) * c.token_dim]);
+  for (int r = 0; r < c.batch * c.seq_len; ++r)
+    tokens.add(&windows[static_cast<std::size_t>(r) * c.token_dim]);
   for (int r = 0; r < c.batch; ++r) dv.add(&targets[r * 3]);
   m.setNormalization(tokens, dv);
   compare("normalized");

@@ -2,8 +2,8 @@
 // training updates/s, and the wall-time ratio of --method agsp to --method baseline.
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -20,7 +20,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 // Wall and process CPU seconds of a training (one thread: CPU time is the work done, also on a
 // loaded machine where wall time is not).
@@ -57,7 +59,8 @@ int runPredictorBench(const Options& opt) {
   a.d_model = base.agsp_d_model;
   a.batch = base.agsp_batch;
   predictor::AgspModel model(a);
-  std::vector<float> w(static_cast<std::size_t>(a.batch) * a.seq_len * a.token_dim, 0.1f), t(3 * a.batch, 0.01f), out(3);
+  std::vector<float> w(static_cast<std::size_t>(a.batch) * a.seq_len * a.token_dim, 0.1f),
+      t(3 * a.batch, 0.01f), out(3);
   for (int i = 0; i < 50; ++i) model.predict(w.data(), 1, out.data());
   std::vector<double> lat;
   for (int i = 0; i < 2000; ++i) {
@@ -98,18 +101,24 @@ int runPredictorBench(const Options& opt) {
   }
   const long learning = base.steps - base.warmup_steps;
   std::printf(
-      "{\"bench\": \"predictor\", \"legs\": %d, \"token_dim\": %d, \"d_model\": %d, \"layers\": %d, \"heads\": %d, "
+      "{\"bench\": \"predictor\", \"legs\": %d, \"token_dim\": %d, \"d_model\": %d, \"layers\": "
+      "%d, \"heads\": %d, "
       "\"latency_ms_p50\": %.4f, \"latency_ms_p99\": %.4f, \"batch\": %d, \"updates_per_s\": %.2f, "
       "\"updates_per_s_autograd\": %.2f, "
-      "\"train_steps\": %ld, \"learning_steps\": %ld, \"predictor_trainings\": %ld, \"wall_s_baseline\": %.2f, "
-      "\"wall_s_agsp\": %.2f, \"agsp_overhead\": %.4f, \"critic\": \"%s\", \"cpu_s_baseline\": %.2f, \"cpu_s_agsp\": %.2f, "
+      "\"train_steps\": %ld, \"learning_steps\": %ld, \"predictor_trainings\": %ld, "
+      "\"wall_s_baseline\": %.2f, "
+      "\"wall_s_agsp\": %.2f, \"agsp_overhead\": %.4f, \"critic\": \"%s\", \"cpu_s_baseline\": "
+      "%.2f, \"cpu_s_agsp\": %.2f, "
       "\"agsp_cpu_overhead\": %.4f",
-      legs, a.token_dim, a.d_model, a.layers, a.heads, lat[lat.size() / 2], lat[lat.size() * 99 / 100], a.batch, ups, ups_autograd,
-      base.steps, learning, learning / base.predictor_interval, wall_base, wall_agsp, wall_agsp / wall_base - 1.0,
+      legs, a.token_dim, a.d_model, a.layers, a.heads, lat[lat.size() / 2],
+      lat[lat.size() * 99 / 100], a.batch, ups, ups_autograd, base.steps, learning,
+      learning / base.predictor_interval, wall_base, wall_agsp, wall_agsp / wall_base - 1.0,
       base.critic.c_str(), cpu_base, cpu_agsp, cpu_agsp / cpu_base - 1.0);
   if (with_autograd) {
-    std::printf(", \"wall_s_agsp_autograd\": %.2f, \"cpu_s_agsp_autograd\": %.2f, \"agsp_autograd_cpu_overhead\": %.4f",
-                wall_ag, cpu_ag, cpu_ag / cpu_base - 1.0);
+    std::printf(
+        ", \"wall_s_agsp_autograd\": %.2f, \"cpu_s_agsp_autograd\": %.2f, "
+        "\"agsp_autograd_cpu_overhead\": %.4f",
+        wall_ag, cpu_ag, cpu_ag / cpu_base - 1.0);
   }
   std::printf("}\n");
   return 0;

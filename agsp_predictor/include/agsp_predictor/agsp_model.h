@@ -12,13 +12,13 @@ class RunningStats;
 
 /// \brief AGSP settings (the thesis's architecture; width is ours to choose).
 struct AgspConfig {
-  int token_dim = 0;      ///< body + all joints + previous collective actions
+  int token_dim = 0;  ///< body + all joints + previous collective actions
   int seq_len = 5;
-  int d_model = 64;       ///< model width (divisible by heads)
+  int d_model = 64;  ///< model width (divisible by heads)
   int layers = 8;
   int heads = 8;
-  int expansion = 4;      ///< feed-forward width = expansion * d_model
-  double bound = 3.0;     ///< outputs are bounded to [-bound, bound] (normalized and raw)
+  int expansion = 4;   ///< feed-forward width = expansion * d_model
+  double bound = 3.0;  ///< outputs are bounded to [-bound, bound] (normalized and raw)
   double lr = 1e-3;
   int batch = 256;
   std::string objective = "supervised";  ///< supervised | rl
