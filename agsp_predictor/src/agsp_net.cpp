@@ -52,9 +52,11 @@ void layerNorm(const float* r, int rows, int D, const float* w, const float* b, 
   }
 }
 
-// dy -> dx of LayerNorm (in place: d holds dy on entry, dx on exit); accumulates gw, gb.
+// dy -> dx of LayerNorm (in place: d holds dy on entry, dx on exit); writes gw, gb.
 void layerNormBackward(float* d, int rows, int D, const float* xhat, const float* rstd,
                        const float* w, float* gw, float* gb) {
+  std::fill_n(gw, D, 0.0f);
+  std::fill_n(gb, D, 0.0f);
   for (int n = 0; n < rows; ++n) {
     float* dy = d + static_cast<std::size_t>(n) * D;
     const float* xh = xhat + static_cast<std::size_t>(n) * D;
@@ -79,6 +81,14 @@ void columnSum(const float* d, int rows, int cols, float* g) {
     const float* r = d + static_cast<std::size_t>(n) * cols;
     for (int k = 0; k < cols; ++k) g[k] += r[k];
   }
+}
+
+// Backward of y = x W^T + b for d = dy: writes gw = d^T x, gb = column sums of d, dx = d W.
+void linearBackward(const Tensor& d, const Tensor& x, const Tensor& w, Tensor& gw, Tensor& gb,
+                    Tensor& dx) {
+  at::mm_out(gw, d.t(), x);
+  columnSum(ptr(d), static_cast<int>(d.size(0)), static_cast<int>(d.size(1)), ptr(gb));
+  at::mm_out(dx, d, w);
 }
 
 }  // namespace
@@ -237,31 +247,21 @@ double EncoderBackprop::lossAndGradients(const float* x, const float* tn, int ro
     Layer& L = layers_[li];
     Acts& A = acts_[li];
     // dh_ holds d(layer output). LayerNorm 2 -> d(h1 + ff) in dh_.
-    grad(L.n2_w).zero_();
-    grad(L.n2_b).zero_();
     layerNormBackward(ptr(dh_), N, D, ptr(A.xhat2), ptr(A.rstd2), ptr(L.n2_w), ptr(grad(L.n2_w)),
                       ptr(grad(L.n2_b)));
-    at::mm_out(grad(L.l2_w), dh_.t(), A.f);
-    columnSum(ptr(dh_), N, D, ptr(grad(L.l2_b)));
-    at::mm_out(df_, dh_, L.l2_w);
+    linearBackward(dh_, A.f, L.l2_w, grad(L.l2_w), grad(L.l2_b), df_);
     {
       float* df = ptr(df_);
       const float* f = ptr(A.f);
       // ReLU; branch-free (signs are random: a branch here cost more than all the loops).
       for (int i = 0; i < N * FF; ++i) df[i] = f[i] > 0.0f ? df[i] : 0.0f;
     }
-    at::mm_out(grad(L.l1_w), df_.t(), A.h1);
-    columnSum(ptr(df_), N, FF, ptr(grad(L.l1_b)));
-    at::mm_out(dr_, df_, L.l1_w);
+    linearBackward(df_, A.h1, L.l1_w, grad(L.l1_w), grad(L.l1_b), dr_);
     dr_.add_(dh_);  // d(h1) = residual + feed-forward
-    grad(L.n1_w).zero_();
-    grad(L.n1_b).zero_();
     layerNormBackward(ptr(dr_), N, D, ptr(A.xhat1), ptr(A.rstd1), ptr(L.n1_w), ptr(grad(L.n1_w)),
                       ptr(grad(L.n1_b)));
     // dr_ = d(h_in + attention output)
-    at::mm_out(grad(L.out_w), dr_.t(), A.att);
-    columnSum(ptr(dr_), N, D, ptr(grad(L.out_b)));
-    at::mm_out(datt_, dr_, L.out_w);
+    linearBackward(dr_, A.att, L.out_w, grad(L.out_w), grad(L.out_b), datt_);
     {
       const float* qkv = ptr(A.qkv);
       const float* pp = ptr(A.p);
@@ -299,9 +299,7 @@ double EncoderBackprop::lossAndGradients(const float* x, const float* tn, int ro
         }
       }
     }
-    at::mm_out(grad(L.in_w), dqkv_.t(), A.h_in);
-    columnSum(ptr(dqkv_), N, 3 * D, ptr(grad(L.in_b)));
-    at::mm_out(dh_, dqkv_, L.in_w);
+    linearBackward(dqkv_, A.h_in, L.in_w, grad(L.in_w), grad(L.in_b), dh_);
     dh_.add_(dr_);  // d(h_in) = residual + attention
   }
   at::mm_out(grad(emb_w_), dh_.t(), x_);
