@@ -180,8 +180,9 @@ def main(root):
             for r in srows:
                 r["r2 x / y / z"] = " / ".join(f"{v:.3f}" for v in r["r2"])
                 r["mae x / y / z"] = " / ".join(f"{v:.3f}" for v in r["mae"])
-            parts.append(f"`{f.name}` ({study['train_steps']} training, {study['test_steps']} held-out steps; "
-                         f"`*_train_set` rows are in-sample):\n\n" +
+            oracle = "; **oracle**: the window holds a_t (not causal, a diagnostic)" if study.get("oracle_action") else ""
+            parts.append(f"`{f.name}` ({study['train_steps']} training, {study['test_steps']} held-out steps, "
+                         f"{study['updates']} updates; `*_train_set` rows are in-sample{oracle}):\n\n" +
                          table(srows, ["predictor", "steps", "normalized_error", "within_30", "r2 x / y / z",
                                       "r2_mean", "mae x / y / z"]))
         new = new[:ps] + "<!-- PREDICTOR-TABLE: written by scripts/summarize_results.py -->\n" + "\n\n".join(parts) + \

@@ -3,7 +3,11 @@
 // transformer with the supervised and the rl objective and the RLS/Kalman baseline on the
 // training episodes, and scores all of them and the naive predictors on held-out episodes.
 //   agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000]
-//                        [--seed S] [--noise 0.1] [--d-model 32]
+//                        [--seed S] [--noise 0.1] [--d-model 32] [--oracle-action]
+// --oracle-action is a diagnostic, not a usable predictor: every token carries the action of its
+// own step instead of the step before, so the window holds a_t, the action whose effect dV_t is.
+// A module cannot have it (a_t is chosen from the prediction); the difference to the causal
+// window measures how much of dV the missing a_t leaves unpredictable.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -36,7 +40,8 @@ struct Data {
   int rows() const { return static_cast<int>(targets.size() / 3); }
 };
 
-Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uint64_t seed, double noise) {
+Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uint64_t seed, double noise,
+             bool oracle_action) {
   const auto& info = policy.info();
   agsp::sim::AntEnvConfig cfg;
   cfg.model.legs = info.legs;
@@ -65,7 +70,16 @@ Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uin
       float r[3];
       feed.toWorld(ex, r);
       feed.advance(legs.data(), env.state());
+      const std::size_t row = d.windows.size();
       d.windows.insert(d.windows.end(), feed.lastWindow().begin(), feed.lastWindow().end());
+      if (oracle_action) {
+        // Token j of the window gets the action slots of token j+1 (its own step's action);
+        // the last token gets a_t, which the feed just put into its newest token.
+        const int td = feed.tokenDim(), na = agent.view().envActionDim(), seq = feed.windowSize() / td;
+        float* w = &d.windows[row];
+        for (int j = 0; j + 1 < seq; ++j) std::copy_n(w + (j + 1) * td + td - na, na, w + j * td + td - na);
+        std::copy_n(feed.currentToken() + td - na, na, w + (seq - 1) * td + td - na);
+      }
       d.targets.insert(d.targets.end(), feed.lastTarget(), feed.lastTarget() + 3);
       d.world.insert(d.world.end(), feed.lastTargetWorld(), feed.lastTargetWorld() + 3);
       d.yaw_cs.push_back(r[0]);
@@ -97,10 +111,10 @@ void report(const char* name, const PredictionMetrics& m, bool last_row) {
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000] [--seed S] "
-      "[--noise 0.1] [--d-model 32]";
+      "[--noise 0.1] [--d-model 32] [--oracle-action]";
   try {
     agsp::learner::cli::Args args(argc, argv, {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "d-model"},
-                                  {"help"});
+                                  {"help", "oracle-action"});
     if (args.has("help") || !args.has("run")) {
       std::cout << usage << "\n";
       return args.has("help") ? 0 : 2;
@@ -114,8 +128,9 @@ int main(int argc, char** argv) {
     const int d_model = args.has("d-model") ? static_cast<int>(args.integer("d-model", 8)) : 32;
 
     agsp::leg_controller::PolicyRuntime policy(args.str("run"));
-    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise);
-    const Data test = collect(policy, test_eps, 9000 + seed * 100, noise);
+    const bool oracle = args.has("oracle-action");
+    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle);
+    const Data test = collect(policy, test_eps, 9000 + seed * 100, noise, oracle);
     const int td = static_cast<int>(train.windows.size() / train.rows() / 5), ws = 5 * td;
 
     agsp::predictor::RunningStats tokens(td), targets(3);
@@ -169,9 +184,10 @@ int main(int argc, char** argv) {
     }
     const auto tstd = targets.stddev();
     std::printf("{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
-                "\"d_model\": %d, \"noise\": %.3f, \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
+                "\"d_model\": %d, \"noise\": %.3f, \"oracle_action\": %s, \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
                 "\"kalman_validation\": [%s], \"results\": [\n",
                 args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model, noise,
+                oracle ? "true" : "false",
                 tstd[0], tstd[1], tstd[2], best_ridge, validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
