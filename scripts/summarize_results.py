@@ -59,7 +59,33 @@ def summarize(run):
             row["pred_r2_mean"] = round(sum(p["r2"]) / 3, 4)
             row["zero_r2_mean"] = p["zero"]["r2_mean"]
             row["last_r2_mean"] = p["last"]["r2_mean"]
+    dv = dv_trace_stats(run / "dv_trace.csv")
+    if dv:
+        row.update(dv)
     return row
+
+
+def dv_trace_stats(path, min_change=1e-3):
+    """Distribution of the thesis's normalized error (L1 error / L1 true change, steps with a true
+    change >= min_change as in agsp_predictor::PredictionMetrics) over a run's dv_trace.csv
+    (agsp_eval --dv-trace: the first evaluation episode)."""
+    if not path.exists():
+        return None
+    errs = []
+    for r in read_csv(path):
+        t = [float(r[f"true_dv{a}"]) for a in "xyz"]
+        p = [float(r[f"pred_dv{a}"]) for a in "xyz"]
+        l1 = sum(abs(v) for v in t)
+        if l1 >= min_change:
+            errs.append((sum(abs(a - b) for a, b in zip(p, t)) / l1, l1))
+    if not errs:
+        return None
+    ne = sorted(e for e, _ in errs)
+    big = [e for e, m in errs if m >= statistics.median(m for _, m in errs)]
+    frac = lambda xs, th: round(sum(1 for x in xs if x <= th) / len(xs), 3)
+    return {"trace_steps": len(ne), "trace_within_30": frac(ne, 0.3), "trace_within_50": frac(ne, 0.5),
+            "trace_within_100": frac(ne, 1.0), "trace_median_error": round(statistics.median(ne), 3),
+            "trace_within_30_larger_half": frac(big, 0.3)}
 
 
 # The thesis's figures and this suite's goals (issue 6), by leg count and method family.
@@ -132,6 +158,9 @@ def main(root):
     pred_table = table([r for r in rows if "pred_r2_mean" in r],
                        ["legs", "method", "seed", "pred_normalized_error", "pred_within_30", "pred_r2_mean",
                         "zero_r2_mean", "last_r2_mean"])
+    trace_table = table([r for r in rows if "trace_steps" in r],
+                        ["legs", "method", "seed", "trace_steps", "trace_median_error", "trace_within_30",
+                         "trace_within_50", "trace_within_100", "trace_within_30_larger_half"])
     groups = {}
     for r in rows:
         groups.setdefault((r["legs"], r["method"]), []).append(r)
@@ -161,7 +190,10 @@ def main(root):
             "\n\n### The best-evaluated policy of each run (run_dir/best/, agsp_eval --episodes 100 --seed 0)\n\n" +
             best_table +
             "\n\n### AGSP prediction in the 100-episode evaluations (R^2 mean over x, y, z; zero / last: naive "
-            "predictors on the same steps)\n\n" + pred_table + "\n<!-- END AUTO-TABLES -->")
+            "predictors on the same steps)\n\n" + pred_table +
+            "\n\n### How AGSP's normalized error is distributed (the first evaluation episode, dv_trace.csv; "
+            "larger half: the steps whose true |dV| is at or above the episode's median)\n\n" + trace_table +
+            "\n<!-- END AUTO-TABLES -->")
     readme = root / "README.md"
     old = readme.read_text() if readme.exists() else "# Results\n\n<!-- AUTO-TABLES -->\n<!-- END AUTO-TABLES -->\n"
     start = old.find("<!-- AUTO-TABLES")
