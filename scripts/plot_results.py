@@ -2,11 +2,12 @@
 """Plots of the committed runs (results/ant<N>/<method>/seed<S>/) into results/plots/:
 
   training_ant<N>.png    evaluation return vs env steps, mean over seeds and min-max band, per method
+  prediction_ant<N>.png  AGSP's within-30% and R^2 in the training's evaluations (prediction.csv), same form
   failure_rate.png       100-episode failure rate per leg count and method (mean over seeds, seeds as dots)
   reward_components.png  mean per-episode forward, healthy, ctrl, contact of the 100-episode evaluations
   dv_trace_ant<N>.png    true vs AGSP-predicted torso dV over one evaluation episode (agsp runs with dv_trace.csv)
 
-Every value comes from the runs' CSV/JSON files (eval.csv, eval_100.json, dv_trace.csv).
+Every value comes from the runs' CSV/JSON files (eval.csv, prediction.csv, eval_100.json, dv_trace.csv).
 usage: scripts/plot_results.py [results_dir]
 """
 import collections
@@ -36,13 +37,15 @@ def runs(root):
     return out
 
 
-def training_curves(groups, legs, out):
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+def mean_band(ax, groups, legs, csv_name, value):
+    """Plots value(row) of every finished run's csv_name against env steps: mean over seeds and
+    the min-max band, one line per method; returns whether anything was drawn."""
+    drawn = False
     for (l, method), dirs in sorted(groups.items()):
-        dirs = [d for d in dirs if (d / "eval_100.json").exists()]  # finished runs only
+        dirs = [d for d in dirs if (d / "eval_100.json").exists() and (d / csv_name).exists()]  # finished runs
         if l != legs or not dirs:
             continue
-        curves = [{int(r["env_steps"]): float(r["mean_return"]) for r in read_csv(d / "eval.csv")} for d in dirs]
+        curves = [{int(r["env_steps"]): value(r) for r in read_csv(d / csv_name)} for d in dirs]
         steps = sorted(set.intersection(*[set(c) for c in curves]))
         if not steps:
             continue
@@ -51,11 +54,38 @@ def training_curves(groups, legs, out):
         line, = ax.plot(steps, mean, label="%s (%d seed%s)" % (method, len(dirs), "s" if len(dirs) > 1 else ""))
         if len(dirs) > 1:
             ax.fill_between(steps, [min(v) for v in vals], [max(v) for v in vals], alpha=0.15, color=line.get_color())
+        drawn = True
+    return drawn
+
+
+def training_curves(groups, legs, out):
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    mean_band(ax, groups, legs, "eval.csv", lambda r: float(r["mean_return"]))
     ax.axhline(1500, color="grey", ls="--", lw=0.8, label="success (1500)")
     ax.set_xlabel("env steps")
     ax.set_ylabel("evaluation return (5 episodes)")
     ax.set_title("ant%d: training curves (mean, min-max over seeds)" % legs)
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def prediction_curves(groups, legs, out):
+    """AGSP's accuracy in each 5-episode evaluation (prediction.csv): within 30% and mean R^2."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    if not mean_band(a, groups, legs, "prediction.csv", lambda r: float(r["within_30"])):
+        plt.close(fig)
+        return
+    mean_band(b, groups, legs, "prediction.csv", lambda r: (float(r["r2_x"]) + float(r["r2_y"]) + float(r["r2_z"])) / 3)
+    a.axhline(0.5, color="grey", ls="--", lw=0.8, label="half of the steps")
+    a.set_ylabel("fraction of steps within 30% of the true dV")
+    b.set_ylabel("R^2, mean over x, y, z")
+    b.set_ylim(-1, 1)
+    for ax in (a, b):
+        ax.set_xlabel("env steps")
+        ax.legend(fontsize=8)
+    fig.suptitle("ant%d: AGSP prediction in the training's evaluations (mean, min-max over seeds)" % legs)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -128,6 +158,7 @@ def main(root):
     groups = runs(root)
     for legs in sorted({k[0] for k, v in groups.items() if any((d / "eval_100.json").exists() for d in v)}):
         training_curves(groups, legs, plots / ("training_ant%d.png" % legs))
+        prediction_curves(groups, legs, plots / ("prediction_ant%d.png" % legs))
     failure_bars(groups, plots / "failure_rate.png")
     reward_components(groups, plots / "reward_components.png")
     for (legs, method), dirs in sorted(groups.items()):
