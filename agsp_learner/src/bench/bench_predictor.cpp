@@ -54,8 +54,10 @@ int runPredictorBench(const Options& opt) {
   base.agsp_d_model = static_cast<int>(opt.getLong("d_model", base.agsp_d_model));
   base.critic = opt.getString("critic", "local");
   // The thesis's schedule by default; larger values measure configs such as joint_critic_pred2000.
-  base.predictor_updates = static_cast<int>(opt.getLong("predictor_updates", base.predictor_updates));
-  if (base.predictor_updates <= 0) throw std::invalid_argument("--predictor_updates expects a positive integer");
+  base.predictor_updates =
+      static_cast<int>(opt.getLong("predictor_updates", base.predictor_updates));
+  if (base.predictor_updates <= 0)
+    throw std::invalid_argument("--predictor_updates expects a positive integer");
 
   predictor::AgspConfig a;
   a.token_dim = 11 + 6 * legs;
@@ -108,15 +110,17 @@ int runPredictorBench(const Options& opt) {
       "%d, \"heads\": %d, "
       "\"latency_ms_p50\": %.4f, \"latency_ms_p99\": %.4f, \"batch\": %d, \"updates_per_s\": %.2f, "
       "\"updates_per_s_autograd\": %.2f, "
-      "\"train_steps\": %ld, \"learning_steps\": %ld, \"predictor_trainings\": %ld, \"predictor_updates\": %d, "
+      "\"train_steps\": %ld, \"learning_steps\": %ld, \"predictor_trainings\": %ld, "
+      "\"predictor_updates\": %d, "
       "\"wall_s_baseline\": %.2f, "
       "\"wall_s_agsp\": %.2f, \"agsp_overhead\": %.4f, \"critic\": \"%s\", \"cpu_s_baseline\": "
       "%.2f, \"cpu_s_agsp\": %.2f, "
       "\"agsp_cpu_overhead\": %.4f",
       legs, a.token_dim, a.d_model, a.layers, a.heads, lat[lat.size() / 2],
       lat[lat.size() * 99 / 100], a.batch, ups, ups_autograd, base.steps, learning,
-      learning / base.predictor_interval, base.predictor_updates, wall_base, wall_agsp, wall_agsp / wall_base - 1.0,
-      base.critic.c_str(), cpu_base, cpu_agsp, cpu_agsp / cpu_base - 1.0);
+      learning / base.predictor_interval, base.predictor_updates, wall_base, wall_agsp,
+      wall_agsp / wall_base - 1.0, base.critic.c_str(), cpu_base, cpu_agsp,
+      cpu_agsp / cpu_base - 1.0);
   if (with_autograd) {
     std::printf(
         ", \"wall_s_agsp_autograd\": %.2f, \"cpu_s_agsp_autograd\": %.2f, "
