@@ -54,10 +54,9 @@ int runPredictorBench(const Options& opt) {
   base.agsp_d_model = static_cast<int>(opt.getLong("d_model", base.agsp_d_model));
   base.critic = opt.getString("critic", "local");
   // The thesis's schedule by default; larger values measure configs such as joint_critic_pred2000.
+  // (Options::getLong rejects values <= 0.)
   base.predictor_updates =
       static_cast<int>(opt.getLong("predictor_updates", base.predictor_updates));
-  if (base.predictor_updates <= 0)
-    throw std::invalid_argument("--predictor_updates expects a positive integer");
 
   predictor::AgspConfig a;
   a.token_dim = 11 + 6 * legs;
