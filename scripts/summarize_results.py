@@ -81,7 +81,8 @@ def dv_trace_stats(path, min_change=1e-3):
     if not errs:
         return None
     ne = sorted(e for e, _ in errs)
-    big = [e for e, m in errs if m >= statistics.median(m for _, m in errs)]
+    median_change = statistics.median(m for _, m in errs)
+    big = [e for e, m in errs if m >= median_change]
     frac = lambda xs, th: round(sum(1 for x in xs if x <= th) / len(xs), 3)
     return {"trace_steps": len(ne), "trace_within_30": frac(ne, 0.3), "trace_within_50": frac(ne, 0.5),
             "trace_within_100": frac(ne, 1.0), "trace_median_error": round(statistics.median(ne), 3),
