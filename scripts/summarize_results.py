@@ -214,6 +214,10 @@ def main(root):
                 r["r2 x / y / z"] = " / ".join(f"{v:.3f}" for v in r["r2"])
                 r["mae x / y / z"] = " / ".join(f"{v:.3f}" for v in r["mae"])
             oracle = "; **oracle**: the window holds a_t (not causal, a diagnostic)" if study.get("oracle_action") else ""
+            if study.get("foot_force"):
+                oracle += "; tokens with the feet's contact forces (`--foot-force`)"
+            if study.get("loss", "mse") != "mse":
+                oracle += f"; supervised loss `{study['loss']}`"
             parts.append(f"`{f.name}` ({study['train_steps']} training, {study['test_steps']} held-out steps, "
                          f"{study['updates']} updates; `*_train_set` rows are in-sample{oracle}):\n\n" +
                          table(srows, ["predictor", "steps", "normalized_error", "within_30", "r2 x / y / z",

@@ -42,11 +42,10 @@ int main(int argc, char** argv) {
     }
     // Method agsp: the run's predictor fills the modules' dV slots, as in training.
     std::unique_ptr<agsp::learner::GlobalPredictor> predictor;
-    int seq_len = 5;
     if (info.method == "agsp") {
       const auto run_config = agsp::learner::loadRunConfig(args.str("run"));
-      seq_len = run_config.agsp_seq_len;
-      const agsp::learner::PredictorFeed feed(agent.view(), seq_len);
+      const agsp::learner::PredictorFeed feed(agent.view(), run_config.agsp_seq_len,
+                                              run_config.agsp_foot_force);
       predictor = agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
     }
     // --dv-trace: true vs predicted dV of the first episode (agsp runs), for plots.
@@ -57,8 +56,8 @@ int main(int argc, char** argv) {
       if (!*trace) throw std::runtime_error("cannot write " + args.str("dv-trace"));
     }
     const auto r = agsp::learner::evaluate(
-        env, kind, [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); }, episodes,
-        static_cast<std::uint64_t>(seed), 1500.0, predictor.get(), seq_len, trace.get());
+        env, kind, [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); },
+        episodes, static_cast<std::uint64_t>(seed), 1500.0, predictor.get(), trace.get());
     std::string pred = "";
     if (r.has_prediction) {
       const auto& p = r.prediction;

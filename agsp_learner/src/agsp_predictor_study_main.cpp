@@ -3,7 +3,9 @@
 // transformer with the supervised and the rl objective and the RLS/Kalman baseline on the
 // training episodes, and scores all of them and the naive predictors on held-out episodes.
 //   agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000]
-//                        [--seed S] [--noise 0.1] [--d-model 32] [--oracle-action]
+//                        [--seed S] [--noise 0.1] [--d-model 32] [--oracle-action] [--foot-force]
+//                        [--loss mse|normalized]
+// --foot-force gives every token the legs' contact forces (PredictorFeed, `agsp_foot_force`).
 // --oracle-action is a diagnostic, not a usable predictor: every token carries the action of its
 // own step instead of the step before, so the window holds a_t, the action whose effect dV_t is.
 // A module cannot have it (a_t is chosen from the prediction); the difference to the causal
@@ -40,14 +42,14 @@ struct Data {
   int rows() const { return static_cast<int>(targets.size() / 3); }
 };
 
-Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uint64_t seed, double noise,
-             bool oracle_action) {
+Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uint64_t seed,
+             double noise, bool oracle_action, bool foot_force) {
   const auto& info = policy.info();
   agsp::sim::AntEnvConfig cfg;
   cfg.model.legs = info.legs;
   agsp::sim::AntEnv env(cfg);
   agsp::learner::AgentInterface agent(env.legs(), agsp::learner::agentKindOf(info.method));
-  agsp::learner::PredictorFeed feed(agent.view(), 5);
+  agsp::learner::PredictorFeed feed(agent.view(), 5, foot_force);
   std::vector<float> obs(agent.rows() * agent.obsDim()), act(agent.rows() * agent.actDim()), legs(2 * info.legs);
   std::vector<double> env_action(env.actionDim());
   std::mt19937_64 rng(seed);
@@ -110,11 +112,14 @@ void report(const char* name, const PredictionMetrics& m, bool last_row) {
 
 int main(int argc, char** argv) {
   const char* usage =
-      "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000] [--seed S] "
-      "[--noise 0.1] [--d-model 32] [--oracle-action]";
+      "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] "
+      "[--updates 2000] [--seed S] [--noise 0.1] [--d-model 32] [--oracle-action] [--foot-force] "
+      "[--loss mse|normalized]";
   try {
-    agsp::learner::cli::Args args(argc, argv, {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "d-model"},
-                                  {"help", "oracle-action"});
+    agsp::learner::cli::Args args(
+        argc, argv,
+        {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "d-model", "loss"},
+        {"help", "oracle-action", "foot-force"});
     if (args.has("help") || !args.has("run")) {
       std::cout << usage << "\n";
       return args.has("help") ? 0 : 2;
@@ -126,11 +131,14 @@ int main(int argc, char** argv) {
     const long seed = args.has("seed") ? args.integer("seed", 0) : 0;
     const double noise = args.has("noise") ? std::stod(args.str("noise")) : 0.1;
     const int d_model = args.has("d-model") ? static_cast<int>(args.integer("d-model", 8)) : 32;
+    const std::string loss = args.has("loss") ? args.str("loss") : "mse";
+    if (loss != "mse" && loss != "normalized")
+      throw std::invalid_argument("--loss must be mse or normalized");
 
     agsp::leg_controller::PolicyRuntime policy(args.str("run"));
-    const bool oracle = args.has("oracle-action");
-    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle);
-    const Data test = collect(policy, test_eps, 9000 + seed * 100, noise, oracle);
+    const bool oracle = args.has("oracle-action"), foot_force = args.has("foot-force");
+    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle, foot_force);
+    const Data test = collect(policy, test_eps, 9000 + seed * 100, noise, oracle, foot_force);
     const int td = static_cast<int>(train.windows.size() / train.rows() / 5), ws = 5 * td;
 
     agsp::predictor::RunningStats tokens(td), targets(3);
@@ -183,12 +191,14 @@ int main(int argc, char** argv) {
       prev.assign(&test.world[i * 3], &test.world[i * 3] + 3);
     }
     const auto tstd = targets.stddev();
-    std::printf("{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
-                "\"d_model\": %d, \"noise\": %.3f, \"oracle_action\": %s, \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
-                "\"kalman_validation\": [%s], \"results\": [\n",
-                args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model, noise,
-                oracle ? "true" : "false",
-                tstd[0], tstd[1], tstd[2], best_ridge, validation.c_str());
+    std::printf(
+        "{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
+        "\"d_model\": %d, \"noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"loss\": "
+        "\"%s\", \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
+        "\"kalman_validation\": [%s], \"results\": [\n",
+        args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model,
+        noise, oracle ? "true" : "false", foot_force ? "true" : "false", loss.c_str(), tstd[0],
+        tstd[1], tstd[2], best_ridge, validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
     report("kalman", kalman, false);
@@ -198,6 +208,7 @@ int main(int argc, char** argv) {
       c.token_dim = td;
       c.d_model = d_model;
       c.objective = objective;
+      c.loss = loss;
       c.seed = static_cast<std::uint64_t>(seed);
       agsp::predictor::AgspModel model(c);
       model.setNormalization(tokens, targets);

@@ -11,9 +11,9 @@
 
 namespace agsp::learner {
 
-EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act, int episodes,
-                    std::uint64_t seed, double success_threshold, const GlobalPredictor* predictor, int seq_len,
-                    std::ostream* trace) {
+EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act,
+                    int episodes, std::uint64_t seed, double success_threshold,
+                    const GlobalPredictor* predictor, std::ostream* trace) {
   sim::AntEnv env(env_config);
   AgentInterface agent(env.legs(), kind);
   std::vector<float> obs(agent.rows() * agent.obsDim()), a(agent.rows() * agent.actDim());
@@ -21,7 +21,10 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
   std::vector<double> returns;
   EvalResult r;
   std::unique_ptr<PredictorFeed> feed;
-  if (predictor) feed = std::make_unique<PredictorFeed>(agent.view(), seq_len);
+  if (predictor) {
+    feed = std::make_unique<PredictorFeed>(agent.view(), predictor->config().agsp_seq_len,
+                                           predictor->config().agsp_foot_force);
+  }
   if (trace && predictor) *trace << "step,true_dvx,true_dvy,true_dvz,pred_dvx,pred_dvy,pred_dvz\n";
   r.has_prediction = predictor != nullptr;
   float dv[3] = {0, 0, 0}, last_dv[3] = {0, 0, 0};

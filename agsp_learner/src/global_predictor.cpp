@@ -8,12 +8,13 @@
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "agsp_learner/predictor_feed.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
-#include "agsp_learner/predictor_feed.h"
 
 namespace agsp::learner {
 
@@ -46,6 +47,7 @@ struct GlobalPredictor::Impl {
       a.lr = c.agsp_lr;
       a.batch = c.agsp_batch;
       a.objective = c.agsp_objective;
+      a.loss = c.agsp_loss;
       a.autograd_update = c.agsp_autograd;
       a.seed = c.seed;
       model = std::make_unique<predictor::AgspModel>(a);
@@ -81,7 +83,17 @@ void GlobalPredictor::addPair(const float* window, const float* target) {
   }
 }
 
+bool GlobalPredictor::accepts(const PredictorFeed& feed) const {
+  return feed.tokenDim() == impl_->token_dim && feed.windowSize() == impl_->window;
+}
+
 void GlobalPredictor::predictWorld(const PredictorFeed& feed, float* dv) const {
+  if (!accepts(feed)) {
+    throw std::invalid_argument(
+        "predictor: the feed's window (" + std::to_string(feed.windowSize()) +
+        " values) is not the predictor's (" + std::to_string(impl_->window) +
+        "): agsp_seq_len or agsp_foot_force differ");
+  }
   float heading[3];
   predict(feed.window().data(), heading);
   feed.toWorld(heading, dv);
@@ -154,13 +166,19 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
     }
     if (std::rename(tmp.c_str(), (dir + "/" + file).c_str()) != 0) throw std::runtime_error("cannot write " + file);
   }
-  j << "{\"kind\": \"" << kind_ << "\", \"file\": \"" << file << "\", \"ready\": " << (ready_ ? "true" : "false")
-    << ", \"token_dim\": " << impl_->token_dim << ", \"seq_len\": " << config_.agsp_seq_len
-    << ", \"d_model\": " << config_.agsp_d_model << ", \"layers\": " << config_.agsp_layers
-    << ", \"heads\": " << config_.agsp_heads << ", \"expansion\": " << config_.agsp_expansion
-    << ", \"objective\": \"" << config_.agsp_objective << "\", \"updates\": " << updates()
-    << ", \"token\": \"whole-body observation (11 + 4N) in the torso heading frame + previous module actions (2N)\""
-    << ", \"output\": \"dV of the torso linear velocity over the next step in the heading frame of the last token, m/s, in [-3, 3]; rotate by that step yaw for the world frame\"}";
+  j << "{\"kind\": \"" << kind_ << "\", \"file\": \"" << file
+    << "\", \"ready\": " << (ready_ ? "true" : "false") << ", \"token_dim\": " << impl_->token_dim
+    << ", \"seq_len\": " << config_.agsp_seq_len << ", \"d_model\": " << config_.agsp_d_model
+    << ", \"layers\": " << config_.agsp_layers << ", \"heads\": " << config_.agsp_heads
+    << ", \"expansion\": " << config_.agsp_expansion << ", \"objective\": \""
+    << config_.agsp_objective << "\", \"loss\": \"" << config_.agsp_loss
+    << "\", \"updates\": " << updates()
+    << ", \"foot_force\": " << (config_.agsp_foot_force ? "true" : "false")
+    << ", \"token\": \"whole-body observation (11 + 4N) in the torso heading frame"
+    << (config_.agsp_foot_force ? " + log(1 + foot force) per leg (N)" : "")
+    << " + previous module actions (2N)\""
+    << ", \"output\": \"dV of the torso linear velocity over the next step in the heading frame of "
+       "the last token, m/s, in [-3, 3]; rotate by that step yaw for the world frame\"}";
   return j.str();
 }
 

@@ -5,14 +5,16 @@
 #include <istream>
 #include <ostream>
 #include <stdexcept>
+#include <string>
 
 #include "agsp_learner/env_adapter.h"
 
 namespace agsp::learner {
 
-PredictorFeed::PredictorFeed(const leg_controller::ModuleView& view, int seq_len)
+PredictorFeed::PredictorFeed(const leg_controller::ModuleView& view, int seq_len, bool foot_force)
     : view_(view),
-      token_dim_(view.centralizedObsDim() + view.envActionDim()),
+      foot_force_(foot_force),
+      token_dim_(view.centralizedObsDim() + (foot_force ? view.legs() : 0) + view.envActionDim()),
       history_(seq_len, token_dim_),
       token_(token_dim_),
       last_window_(static_cast<std::size_t>(seq_len) * token_dim_) {}
@@ -35,6 +37,16 @@ void PredictorFeed::buildToken(const sim::AntState& s, const float* prev_actions
   token_[6] = static_cast<float>(-sn * v[0] + c * v[1]);
   token_[7] = static_cast<float>(v[2]);
   float* a = token_.data() + view_.centralizedObsDim();
+  if (foot_force_) {
+    if (s.foot_force.size() != static_cast<std::size_t>(view_.legs())) {
+      throw std::invalid_argument(
+          "predictor feed: the state has " + std::to_string(s.foot_force.size()) +
+          " foot forces, expected one per leg (" + std::to_string(view_.legs()) + ")");
+    }
+    // log(1 + |F|): contact forces are heavy-tailed (impacts), the running statistics are not.
+    for (int i = 0; i < view_.legs(); ++i)
+      *a++ = static_cast<float>(std::log1p(std::abs(s.foot_force[i])));
+  }
   if (prev_actions) {
     std::copy_n(prev_actions, view_.envActionDim(), a);
   } else {

@@ -65,7 +65,9 @@ FieldTable table(TrainConfig* c) {
   t.add("success_threshold", &c->success_threshold, "a number");
   t.add("predictor", &c->predictor, "agsp|kalman");
   t.add("agsp_objective", &c->agsp_objective, "supervised|rl");
+  t.add("agsp_loss", &c->agsp_loss, "mse|normalized");
   t.add("agsp_seq_len", &c->agsp_seq_len, "a positive integer");
+  t.add("agsp_foot_force", &c->agsp_foot_force, "true|false");
   t.add("agsp_d_model", &c->agsp_d_model, "a positive multiple of agsp_heads");
   t.add("agsp_layers", &c->agsp_layers, "a positive integer");
   t.add("agsp_heads", &c->agsp_heads, "a positive integer");
@@ -112,6 +114,8 @@ void validate(const TrainConfig& c) {
   need(c.predictor == "agsp" || c.predictor == "kalman", "predictor", c.predictor, "agsp|kalman");
   need(c.agsp_objective == "supervised" || c.agsp_objective == "rl", "agsp_objective", c.agsp_objective,
        "supervised|rl");
+  need(c.agsp_loss == "mse" || c.agsp_loss == "normalized", "agsp_loss", c.agsp_loss,
+       "mse|normalized");
   need(c.agsp_seq_len > 0, "agsp_seq_len", c.agsp_seq_len, "a positive integer");
   need(c.agsp_heads > 0, "agsp_heads", c.agsp_heads, "a positive integer");
   need(c.agsp_d_model > 0 && c.agsp_d_model % c.agsp_heads == 0, "agsp_d_model", c.agsp_d_model,

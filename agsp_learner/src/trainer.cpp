@@ -158,7 +158,7 @@ struct Trainer::State {
         act(agent.rows() * agent.actDim()),
         env_action(env.actionDim()) {
     if (c.method == "agsp") {
-      feed = std::make_unique<PredictorFeed>(agent.view(), c.agsp_seq_len);
+      feed = std::make_unique<PredictorFeed>(agent.view(), c.agsp_seq_len, c.agsp_foot_force);
       predictor = std::make_unique<GlobalPredictor>(c, feed->tokenDim());
     }
   }
@@ -334,7 +334,9 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
   if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
   if (!s.metrics_out) s.metrics_out = std::make_unique<std::ofstream>(dir_ + "/metrics.csv", std::ios::app);
   ExternalEnv& x = s.external[env_id];
-  if (s.feed && !x.feed) x.feed = std::make_unique<PredictorFeed>(s.agent.view(), config_.agsp_seq_len);
+  if (s.feed && !x.feed)
+    x.feed = std::make_unique<PredictorFeed>(s.agent.view(), config_.agsp_seq_len,
+                                             config_.agsp_foot_force);
   // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
   if (!x.running || state.step != x.next_step || state.step == 0) {
     if (x.running && log_) {
@@ -374,8 +376,7 @@ void Trainer::evaluateAndExport() {
   const Td3& td3 = s.td3;
   const EvalResult e = evaluate(
       s.env_config, kind, [&td3](const float* o, int rows, float* out) { td3.act(o, rows, out); },
-      config_.eval_episodes, evalSeed(config_.seed), config_.success_threshold, s.predictor.get(),
-      config_.agsp_seq_len);
+      config_.eval_episodes, evalSeed(config_.seed), config_.success_threshold, s.predictor.get());
   char row[512];
   std::snprintf(row, sizeof(row), "%ld,%d,%.6f,%.6f,%.6f,%.6f,%.2f,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f\n",
                 s.env_steps, e.episodes, e.mean_return, e.std_return, e.min_return, e.max_return, e.mean_length,

@@ -225,6 +225,88 @@ TEST(PredictorFeed, TokensAreHeadingInvariant) {
   for (std::size_t i = 0; i < a.window().size(); ++i) EXPECT_NEAR(a.window()[i], b.window()[i], 1e-5) << i;
 }
 
+// agsp_foot_force: each token gains log(1 + |F|) of every leg's contact force, between the body
+// values and the actions; a predictor refuses a feed whose tokens are not its own.
+TEST(PredictorFeed, FootForceTokens) {
+  agsp::sim::AntEnvConfig cfg;
+  agsp::sim::AntEnv env(cfg);
+  const auto view = agsp::learner::makeModuleView(env.legs());
+  agsp::learner::PredictorFeed plain(view, 5), feet(view, 5, true);
+  EXPECT_EQ(feet.tokenDim(), 27 + 4 + 8);
+  env.reset(2);
+  plain.start(env.state());
+  feet.start(env.state());
+  const float act[8] = {0.5f, -0.5f, 0.1f, 0.2f, 0.3f, 0.4f, -0.1f, -0.2f};
+  std::vector<double> env_action(8);
+  view.legActionsToEnv(act, env_action.data());
+  double total = 0;
+  for (int k = 0; k < 20; ++k) {  // the ant falls onto its feet: contact forces appear
+    env.step(env_action);
+    plain.advance(act, env.state());
+    feet.advance(act, env.state());
+    for (double f : env.state().foot_force) total += f;
+  }
+  ASSERT_GT(total, 0.0);
+  const int last = 4 * feet.tokenDim(), plain_last = 4 * plain.tokenDim();
+  for (int i = 0; i < 27; ++i)
+    EXPECT_EQ(feet.window()[last + i], plain.window()[plain_last + i]) << i;
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_FLOAT_EQ(feet.window()[last + 27 + i],
+                    static_cast<float>(std::log1p(env.state().foot_force[i])))
+        << i;
+  }
+  for (int i = 0; i < 8; ++i)
+    EXPECT_FLOAT_EQ(feet.window()[last + 31 + i], act[i]) << i;  // actions stay last
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(feet.lastTarget()[k], plain.lastTarget()[k]);
+
+  TrainConfig c;
+  c.method = "agsp";
+  c.agsp_foot_force = true;
+  const agsp::learner::GlobalPredictor gp(c, feet.tokenDim());
+  EXPECT_TRUE(gp.accepts(feet));
+  EXPECT_FALSE(gp.accepts(plain));
+  float dv[3];
+  EXPECT_THROW(gp.predictWorld(plain, dv), std::invalid_argument);
+  gp.predictWorld(feet, dv);  // not trained yet: zeros
+  for (float x : dv) EXPECT_EQ(x, 0.0f);
+
+  agsp::sim::AntState bad = env.state();
+  bad.foot_force.pop_back();
+  EXPECT_THROW(feet.start(bad), std::invalid_argument);
+}
+
+// A foot-force run exports a predictor that agsp_eval's path (loadRunConfig + fromRun +
+// evaluate) reloads with the same tokens, and a plain feed's token size is refused.
+TEST(Trainer, FootForceRunExportsAndReloads) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 600;
+  c.agsp_foot_force = true;
+  const std::string d = freshDir("foot_force");
+  Trainer t(c, d, false, nullptr);
+  t.run();
+  ASSERT_TRUE(t.predictor()->ready());
+  const TrainConfig back = agsp::learner::loadRunConfig(d);
+  EXPECT_TRUE(back.agsp_foot_force);
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = 50;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const agsp::learner::PredictorFeed feet(view, back.agsp_seq_len, back.agsp_foot_force),
+      plain(view, back.agsp_seq_len);
+  EXPECT_THROW(agsp::learner::GlobalPredictor::fromRun(d, back, plain.tokenDim()),
+               std::runtime_error);
+  const auto p = agsp::learner::GlobalPredictor::fromRun(d, back, feet.tokenDim());
+  ASSERT_TRUE(p->ready());
+  agsp::leg_controller::PolicyRuntime policy(d);
+  const auto r = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules,
+      [&](const float* o, int rows, float* out) { policy.act(o, rows, out); }, 1, 5, 1500.0,
+      p.get());
+  ASSERT_TRUE(r.has_prediction);
+  EXPECT_GT(r.prediction.steps(), 0);
+  EXPECT_TRUE(std::isfinite(r.prediction.normalizedError()));
+}
+
 TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {
   const std::string f = testing::TempDir() + "agsp_cfg.yaml";
   std::ofstream(f) << "batch: 64\nhidden: [128, 64]\nactor_lr: 3.0e-4\n";
@@ -245,8 +327,22 @@ TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {
   c = TrainConfig();
   c.legs = 5;
   EXPECT_THROW(agsp::learner::validate(c), std::invalid_argument);
+  c = TrainConfig();
+  std::ofstream(f) << "agsp_loss: normalized\nagsp_foot_force: true\n";
+  agsp::learner::applyYamlFile(f, &c);
+  EXPECT_EQ(c.agsp_loss, "normalized");
+  EXPECT_TRUE(c.agsp_foot_force);
+  c.agsp_loss = "huber";
+  try {
+    agsp::learner::validate(c);
+    FAIL() << "unknown agsp_loss accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("agsp_loss"), std::string::npos);
+  }
   // The resolved YAML reads back to the same config.
   TrainConfig d = small();
+  d.agsp_loss = "normalized";
+  d.agsp_foot_force = true;
   std::ofstream(f) << agsp::learner::toYaml(d);
   TrainConfig e;
   agsp::learner::applyYamlFile(f, &e);

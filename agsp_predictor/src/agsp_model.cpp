@@ -216,6 +216,10 @@ struct AgspModel::Impl {
       throw std::invalid_argument("AGSP objective must be supervised|rl, got '" + c.objective +
                                   "'");
     }
+    if ((c.loss != "mse" && c.loss != "normalized") || !(c.normalized_loss_floor > 0)) {
+      throw std::invalid_argument(
+          "AGSP loss must be mse|normalized with normalized_loss_floor > 0, got '" + c.loss + "'");
+    }
     torch::manual_seed(c.seed);
     net = AgspNet(c);
     opt = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(c.lr));
@@ -284,10 +288,18 @@ AgspLosses AgspModel::update(const float* windows, const float* targets, int row
   if (m.cfg.objective == "supervised" && !m.cfg.autograd_update) {
     // Same loss and gradients as the branch below (tested), written into .grad() by hand.
     Tensor xc = x.contiguous(), tc = tn.contiguous();
+    // The statistics may have come from setNormalization or from a loaded checkpoint.
+    m.backprop->setTargetScale(m.out_mean.data_ptr<float>(), m.out_std.data_ptr<float>());
     l.loss = m.backprop->lossAndGradients(xc.data_ptr<float>(), tc.data_ptr<float>(), rows);
     fusedAdamStep(*m.opt);
   } else if (m.cfg.objective == "supervised") {
-    Tensor loss = torch::mse_loss(m.net->forward(x), tn);
+    Tensor y = m.net->forward(x);
+    Tensor loss = m.cfg.loss == "normalized"
+                      ? ((y - tn).abs() * m.out_std)
+                            .sum(1)
+                            .div(t.abs().sum(1).clamp_min(m.cfg.normalized_loss_floor))
+                            .mean()
+                      : torch::mse_loss(y, tn);
     m.opt->zero_grad();
     loss.backward();
     m.opt->step();

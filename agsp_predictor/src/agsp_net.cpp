@@ -106,7 +106,9 @@ EncoderBackprop::EncoderBackprop(AgspNet net, const AgspConfig& c)
       D_(c.d_model),
       H_(c.heads),
       FF_(c.expansion * c.d_model),
-      bound_(static_cast<float>(c.bound)) {
+      bound_(static_cast<float>(c.bound)),
+      normalized_loss_(c.loss == "normalized"),
+      loss_floor_(static_cast<float>(c.normalized_loss_floor)) {
   // Tensor handles (not data pointers): Module::load replaces a parameter's storage in place.
   const auto p = net_->named_parameters(true);
   auto get = [&p](const std::string& n) {
@@ -143,6 +145,11 @@ void EncoderBackprop::resize(int rows) {
   x_ = mk({N, F_}), h_out_ = mk({N, D_}), tmp_ = mk({N, D_}), dh_ = mk({N, D_});
   dr_ = mk({N, D_}), df_ = mk({N, FF_}), datt_ = mk({N, D_}), dqkv_ = mk({N, 3 * D_});
   y_ = mk({rows, 3}), z_ = mk({rows, 3});
+}
+
+void EncoderBackprop::setTargetScale(const float* mean, const float* stddev) {
+  std::copy_n(mean, 3, t_mean_);
+  std::copy_n(stddev, 3, t_std_);
 }
 
 double EncoderBackprop::lossAndGradients(const float* x, const float* tn, int rows) {
@@ -203,27 +210,41 @@ double EncoderBackprop::lossAndGradients(const float* x, const float* tn, int ro
     tmp_.add_(A.h1);
     layerNorm(ptr(tmp_), N, D, ptr(L.n2_w), ptr(L.n2_b), ptr(A.xhat2), ptr(A.rstd2), ptr(h_next));
   }
-  // head on the last step of each window; loss = mean over rows x 3 of (y - tn)^2
+  // head on the last step of each window; mse: loss = mean over rows x 3 of (y - tn)^2;
+  // normalized: mean over rows of sum_k std_k |y_k - tn_k| / max(sum_k |t_k|, floor), t raw.
   const float* hl = ptr(h_out_);
   const float* hw = ptr(head_w_);
   const float* hb = ptr(head_b_);
   float* y = ptr(y_);
   float* dz = ptr(z_);
   double loss = 0.0;
-  const float inv_count = 1.0f / static_cast<float>(rows * 3);
+  const float inv_count = 1.0f / static_cast<float>(rows * 3),
+              inv_rows = 1.0f / static_cast<float>(rows);
   for (int b = 0; b < rows; ++b) {
     const float* r = hl + static_cast<std::size_t>(b * S + S - 1) * D;
+    float denom = 0.0f;
+    if (normalized_loss_) {
+      for (int k = 0; k < 3; ++k) denom += std::fabs(t_mean_[k] + t_std_[k] * tn[b * 3 + k]);
+      denom = std::max(denom, loss_floor_);
+    }
     for (int k = 0; k < 3; ++k) {
       float zk = hb[k];
       for (int j = 0; j < D; ++j) zk += hw[k * D + j] * r[j];
       const float th = std::tanh(zk);
       y[b * 3 + k] = bound_ * th;
       const float e = y[b * 3 + k] - tn[b * 3 + k];
-      loss += static_cast<double>(e) * e;
-      dz[b * 3 + k] = 2.0f * e * inv_count * bound_ * (1.0f - th * th);
+      float de;
+      if (normalized_loss_) {
+        loss += static_cast<double>(t_std_[k] * std::fabs(e) / denom);
+        de = (e > 0.0f ? 1.0f : (e < 0.0f ? -1.0f : 0.0f)) * t_std_[k] / denom * inv_rows;
+      } else {
+        loss += static_cast<double>(e) * e;
+        de = 2.0f * e * inv_count;
+      }
+      dz[b * 3 + k] = de * bound_ * (1.0f - th * th);
     }
   }
-  loss /= rows * 3;
+  loss /= normalized_loss_ ? rows : rows * 3;
 
   // ---- backward ----
   {

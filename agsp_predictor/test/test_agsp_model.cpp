@@ -80,6 +80,9 @@ TEST(AgspModel, ShapesAndBound) {
   AgspConfig bad = small(7);
   bad.objective = "magic";
   EXPECT_THROW(AgspModel{bad}, std::invalid_argument);
+  bad = small(7);
+  bad.loss = "huber";
+  EXPECT_THROW(AgspModel{bad}, std::invalid_argument);
 }
 
 TEST(AgspModel, TheThesisArchitectureRuns) {
@@ -92,10 +95,13 @@ TEST(AgspModel, TheThesisArchitectureRuns) {
   EXPECT_EQ(m.updates(), 1);
 }
 
-TEST(AgspModel, BeatsNaivePredictorsOnSyntheticDynamics) {
+class SyntheticDynamics : public testing::TestWithParam<std::string> {};
+
+TEST_P(SyntheticDynamics, BeatsNaivePredictors) {
   const Oscillator train(400, 5, 1), test(100, 5, 2);
   AgspConfig c = small(3);
   c.seed = 3;
+  c.loss = GetParam();
   AgspModel m(c);
   RunningStats tokens(3), targets(3);
   for (int i = 0; i < train.rows(); ++i) {
@@ -133,6 +139,8 @@ TEST(AgspModel, BeatsNaivePredictorsOnSyntheticDynamics) {
   EXPECT_LT(agsp.normalizedError(), last.normalizedError());
 }
 
+INSTANTIATE_TEST_SUITE_P(AgspModel, SyntheticDynamics, testing::Values("mse", "normalized"));
+
 TEST(AgspModel, SaveLoadAndExportRoundTrip) {
   AgspConfig c = small(4);
   c.objective = "rl";
@@ -166,9 +174,12 @@ TEST(AgspModel, SaveLoadAndExportRoundTrip) {
 // The supervised update runs a hand-written forward/backward and a fused Adam step; training
 // with it must follow training with LibTorch autograd + torch::optim::Adam (the reference), and
 // a saved model must continue it exactly (resumed runs).
-TEST(AgspModel, HandWrittenSupervisedUpdateFollowsAutograd) {
+class HandWrittenUpdate : public testing::TestWithParam<std::string> {};
+
+TEST_P(HandWrittenUpdate, FollowsAutograd) {
   AgspConfig c = small(6);
   c.layers = 3;
+  c.loss = GetParam();
   AgspConfig ref = c;
   ref.autograd_update = true;
   AgspModel fast(c), slow(ref);
@@ -177,6 +188,12 @@ TEST(AgspModel, HandWrittenSupervisedUpdateFollowsAutograd) {
   std::normal_distribution<float> g(0.0f, 1.0f);
   for (auto& v : windows) v = g(rng);
   for (auto& v : targets) v = 0.5f * g(rng);
+  // Non-trivial statistics, so the normalized loss's raw-unit scaling is exercised too.
+  RunningStats tokens(6), stats(3);
+  for (std::size_t i = 0; i < windows.size(); i += 6) tokens.add(&windows[i]);
+  for (int i = 0; i < 16; ++i) stats.add(&targets[i * 3]);
+  fast.setNormalization(tokens, stats);
+  slow.setNormalization(tokens, stats);
   double first_fast = 0.0, last_fast = 0.0;
   for (int u = 0; u < 30; ++u) {
     const auto lf = fast.update(windows.data(), targets.data(), 16);
@@ -202,6 +219,8 @@ TEST(AgspModel, HandWrittenSupervisedUpdateFollowsAutograd) {
               resumed.update(windows.data(), targets.data(), 16).loss);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(AgspModel, HandWrittenUpdate, testing::Values("mse", "normalized"));
 
 // Batch-1 predictions run a plain C++ copy of the network; they must equal the LibTorch forward
 // (used for rows > 1) for the thesis architecture, after training changes the weights and the

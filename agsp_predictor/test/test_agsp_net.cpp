@@ -25,14 +25,27 @@ AgspConfig config(int layers) {
 // Gradients of every parameter from the hand-written pass vs. LibTorch autograd, on the same
 // weights and batch. Inputs are scaled so that attention is far from uniform, some ReLUs are
 // off and the tanh head is not linear: each part of the backward pass is exercised.
-void expectSameGradients(int layers, int rows) {
-  const AgspConfig c = config(layers);
+// loss "normalized": errors in raw units (mean + std * normalized) over the floored L1 norm of
+// the raw target; row 0's raw target is ~0, so the floor is exercised.
+void expectSameGradients(int layers, int rows, const std::string& loss_kind = "mse") {
+  AgspConfig c = config(layers);
+  c.loss = loss_kind;
   torch::manual_seed(3);
   AgspNet net(c);
   torch::Tensor x = torch::randn({rows, c.seq_len, c.token_dim}) * 2.0;
   torch::Tensor t = torch::randn({rows, 3}) * 1.5;
+  const float mean[3] = {0.2f, -0.1f, 0.05f}, stddev[3] = {0.4f, 0.3f, 0.8f};
+  const torch::Tensor m = torch::tensor({mean[0], mean[1], mean[2]}),
+                      s = torch::tensor({stddev[0], stddev[1], stddev[2]});
+  t[0] = -m / s + 1e-3;
 
-  torch::Tensor loss = torch::mse_loss(net->forward(x), t);
+  torch::Tensor y = net->forward(x);
+  torch::Tensor loss = loss_kind == "normalized"
+                           ? ((y - t).abs() * s)
+                                 .sum(1)
+                                 .div((t * s + m).abs().sum(1).clamp_min(c.normalized_loss_floor))
+                                 .mean()
+                           : torch::mse_loss(y, t);
   loss.backward();
   std::map<std::string, torch::Tensor> reference;
   for (auto& p : net->named_parameters(true)) {
@@ -41,6 +54,7 @@ void expectSameGradients(int layers, int rows) {
   }
 
   EncoderBackprop pass(net, c);
+  pass.setTargetScale(mean, stddev);
   const double l = pass.lossAndGradients(x.contiguous().data_ptr<float>(),
                                          t.contiguous().data_ptr<float>(), rows);
   EXPECT_NEAR(l, loss.item<double>(), 1e-6 * (1.0 + std::fabs(l)));
@@ -62,6 +76,11 @@ void expectSameGradients(int layers, int rows) {
 TEST(EncoderBackprop, MatchesAutogradOnTwoLayers) { expectSameGradients(2, 6); }
 
 TEST(EncoderBackprop, MatchesAutogradOnTheThesisArchitecture) { expectSameGradients(8, 4); }
+
+TEST(EncoderBackprop, NormalizedLossMatchesAutograd) {
+  expectSameGradients(2, 6, "normalized");
+  expectSameGradients(8, 4, "normalized");
+}
 
 TEST(EncoderBackprop, OverwritesGradientsOnEveryCall) {
   const AgspConfig c = config(2);

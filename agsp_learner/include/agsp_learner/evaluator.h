@@ -32,9 +32,10 @@ class GlobalPredictor;
 /// \brief Runs `episodes` episodes from randomized starts (seeds seed, seed+1, ...) without
 /// exploration noise. Without a predictor the predicted-dV slots of module observations stay
 /// zero; with one (method agsp) they carry its prediction and its accuracy is measured.
+/// The predictor's tokens follow its config (agsp_seq_len, agsp_foot_force).
 /// `trace` (agsp only): CSV of the first episode, true and predicted world-frame dV per step.
-EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act, int episodes,
-                    std::uint64_t seed, double success_threshold = 1500.0, const GlobalPredictor* predictor = nullptr,
-                    int seq_len = 5, std::ostream* trace = nullptr);
+EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act,
+                    int episodes, std::uint64_t seed, double success_threshold = 1500.0,
+                    const GlobalPredictor* predictor = nullptr, std::ostream* trace = nullptr);
 
 }  // namespace agsp::learner

@@ -26,11 +26,16 @@ class GlobalPredictor {
 
   bool ready() const { return ready_; }
   const std::string& kind() const { return kind_; }
+  /// \brief The run's configuration (agsp_seq_len and agsp_foot_force define its tokens).
+  const TrainConfig& config() const { return config_; }
   /// \brief dV for the window ending at the current step; zeros while not ready.
   void predict(const float* window, float* dv) const;
   /// \brief The world-frame dV for the feed's current window (predicts in the heading frame
   /// and rotates by the current yaw).
+  /// Throws std::invalid_argument if the feed's tokens are not this predictor's (see accepts()).
   void predictWorld(const PredictorFeed& feed, float* dv) const;
+  /// \brief True if the feed builds the windows this predictor was made for.
+  bool accepts(const PredictorFeed& feed) const;
   /// \brief Each new token once (running input statistics).
   void observeToken(const float* token);
   /// \brief A finished training pair.

@@ -21,10 +21,16 @@ namespace agsp::learner {
 /// in the heading frame of step t (lastTarget); toWorld() turns a prediction into the world
 /// frame with step t's yaw. Without the heading frame a predictor has to learn the rotation by
 /// the ant's current heading and over-fits the headings of its training episodes.
+///
+/// With foot_force (config `agsp_foot_force`, off by default: the thesis's token has no contact
+/// values) every token also carries log(1 + |F|) of each leg's shin contact force (N values,
+/// AntState::foot_force, between the body values and the actions): the contacts decide how the
+/// body accelerates but are a discontinuous function of the joint values.
 class PredictorFeed {
  public:
-  PredictorFeed(const leg_controller::ModuleView& view, int seq_len);
+  PredictorFeed(const leg_controller::ModuleView& view, int seq_len, bool foot_force = false);
   int tokenDim() const { return token_dim_; }
+  bool footForce() const { return foot_force_; }
   int windowSize() const { return history_.seqLen() * token_dim_; }
   /// \brief Starts an episode at state s.
   void start(const sim::AntState& s);
@@ -50,6 +56,7 @@ class PredictorFeed {
   void buildToken(const sim::AntState& s, const float* prev_actions);
 
   const leg_controller::ModuleView& view_;
+  bool foot_force_;
   int token_dim_;
   predictor::TokenHistory history_;
   leg_controller::RobotState robot_;

@@ -44,7 +44,9 @@ struct TrainConfig {
   // Global state predictor (method agsp)
   std::string predictor = "agsp";        ///< agsp (transformer) | kalman (linear baseline, KalmanPredictor)
   std::string agsp_objective = "supervised";  ///< supervised | rl (the thesis's)
+  std::string agsp_loss = "mse";              ///< supervised: mse | normalized (AgspConfig::loss)
   int agsp_seq_len = 5;
+  bool agsp_foot_force = false;  ///< tokens also carry the legs' contact forces (PredictorFeed)
   int agsp_d_model = 32;
   int agsp_layers = 8;
   int agsp_heads = 8;

@@ -48,7 +48,7 @@ class PredictorNodelet : public nodelet::Nodelet {
       std::string why;
       if (!load(policy, &why)) throw std::runtime_error("~policy: " + why);
     }
-    if (!feed_) feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_);
+    if (!feed_) feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_, foot_force_);
     pub_ = nh.advertise<agsp_msgs::PredictedDv>("predicted_dv", 4);
     sub_ = nh.subscribe("state", 4, &PredictorNodelet::onState, this, ros::TransportHints().tcpNoDelay());
     loader_ = std::make_unique<leg_controller::BackgroundLoader>([this](const std::string& dir) {
@@ -65,11 +65,12 @@ class PredictorNodelet : public nodelet::Nodelet {
       const TrainConfig cfg = loadRunConfig(dir);
       if (cfg.method != "agsp") throw std::runtime_error(dir + " is a '" + cfg.method + "' run: no predictor");
       if (cfg.legs != legs_) throw std::runtime_error(dir + " has " + std::to_string(cfg.legs) + " legs, ~legs is " + std::to_string(legs_));
-      PredictorFeed probe(*view_, cfg.agsp_seq_len);
+      PredictorFeed probe(*view_, cfg.agsp_seq_len, cfg.agsp_foot_force);
       std::shared_ptr<const GlobalPredictor> p = GlobalPredictor::fromRun(dir, cfg, probe.tokenDim());
       std::lock_guard<std::mutex> lock(swap_mutex_);
-      if (cfg.agsp_seq_len != seq_len_ || !feed_) {
+      if (cfg.agsp_seq_len != seq_len_ || cfg.agsp_foot_force != foot_force_ || !feed_) {
         seq_len_ = cfg.agsp_seq_len;
+        foot_force_ = cfg.agsp_foot_force;
         next_feed_ = true;
       }
       std::atomic_store(&predictor_, p);
@@ -89,7 +90,7 @@ class PredictorNodelet : public nodelet::Nodelet {
     {
       std::lock_guard<std::mutex> lock(swap_mutex_);
       if (next_feed_) {
-        feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_);
+        feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_, foot_force_);
         next_feed_ = false;
         running_ = false;
       }
@@ -110,7 +111,9 @@ class PredictorNodelet : public nodelet::Nodelet {
     out->episode = m->episode;
     out->step = m->step;
     const auto p = std::atomic_load(&predictor_);
-    if (p && p->ready()) {
+    // A predictor swapped in after this state's feed was chosen may want other tokens: skip
+    // one step (valid = false); the next state builds the matching feed.
+    if (p && p->ready() && p->accepts(*feed_)) {
       float dv[3];
       p->predictWorld(*feed_, dv);
       out->valid = std::isfinite(dv[0]) && std::isfinite(dv[1]) && std::isfinite(dv[2]);
@@ -133,6 +136,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   }
 
   int legs_ = 8, seq_len_ = 5;
+  bool foot_force_ = false;
   std::unique_ptr<leg_controller::ModuleView> view_;
   std::unique_ptr<PredictorFeed> feed_;
   std::shared_ptr<const GlobalPredictor> predictor_;  // std::atomic_load / store

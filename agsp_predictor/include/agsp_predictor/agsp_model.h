@@ -22,6 +22,11 @@ struct AgspConfig {
   double lr = 1e-3;
   int batch = 256;
   std::string objective = "supervised";  ///< supervised | rl
+  /// supervised only: mse (mean squared error on normalized targets) | normalized (the thesis's
+  /// metric as the loss: sum of absolute component errors over the L1 norm of the true dV, in
+  /// m/s, the norm floored at normalized_loss_floor so near-zero changes cannot dominate).
+  std::string loss = "mse";
+  double normalized_loss_floor = 0.05;  ///< m/s
   double rl_noise = 0.1;  ///< rl: Gaussian exploration on the (normalized) prediction
   std::uint64_t seed = 0;
   /// supervised only: true = LibTorch autograd for the gradients (the slower reference);
@@ -31,7 +36,8 @@ struct AgspConfig {
 
 /// \brief Losses of one predictor update.
 struct AgspLosses {
-  double loss = 0.0;         ///< supervised: MSE in normalized units; rl: actor loss (-Q)
+  double loss =
+      0.0;  ///< supervised: the config's loss (mse: normalized units); rl: actor loss (-Q)
   double critic_loss = 0.0;  ///< rl only
   double mean_reward = 0.0;  ///< rl only: mean of -normalized error of the explored predictions
 };
