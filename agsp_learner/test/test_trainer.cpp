@@ -485,7 +485,9 @@ TEST(TrainerExternal, LearnsFromFedStepsAndCountsEpisodes) {
   std::getline(first, ep, ',');
   std::getline(first, steps, ',');
   std::getline(first, ret, ',');
-  if (std::stol(steps) == 100) EXPECT_NEAR(std::stod(ret), first_return, 1e-4);
+  if (std::stol(steps) == 100) {
+    EXPECT_NEAR(std::stod(ret), first_return, 1e-4);
+  }
   EXPECT_TRUE(fs::exists(dir + "/policy.json"));  // exported at the last step
   EXPECT_TRUE(fs::exists(dir + "/checkpoint.bin"));
   EXPECT_THROW(run.step(&t), std::logic_error);

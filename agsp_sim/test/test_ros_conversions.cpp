@@ -80,6 +80,14 @@ TEST(Validate, RejectsWrongSizesAndNonFiniteValues) {
   m.last_action.resize(3);
   EXPECT_NE(agsp::msgs::validate(m, 4).find("last_action"), std::string::npos);
   m = validState(4);
+  m.foot_force.pop_back();
+  EXPECT_NE(agsp::msgs::validate(m, 4).find("foot_force"), std::string::npos);
+  m.foot_force.clear();  // a robot without foot sensors may send none
+  EXPECT_EQ(agsp::msgs::validate(m, 4), "");
+  m = validState(4);
+  m.foot_force[1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(agsp::msgs::validate(m, 4).find("foot_force is not finite"), std::string::npos);
+  m = validState(4);
   m.legs = 5;
   EXPECT_FALSE(agsp::msgs::validate(m, 0).empty());
 }

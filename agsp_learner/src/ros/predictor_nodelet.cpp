@@ -95,6 +95,14 @@ class PredictorNodelet : public nodelet::Nodelet {
         running_ = false;
       }
     }
+    if (feed_->footForce() && m->foot_force.size() != static_cast<std::size_t>(legs_)) {
+      NODELET_ERROR_THROTTLE(
+          1.0,
+          "predictor: state rejected (this predictor's tokens need AntState.foot_force, "
+          "%d values; got %zu)",
+          legs_, m->foot_force.size());
+      return;
+    }
     sim::fromMsg(*m, &state_);
     const bool continues = running_ && m->episode == episode_ && m->step == step_ + 1;
     if (!continues) {

@@ -10,7 +10,8 @@
 namespace agsp::msgs {
 
 /// \brief Checks an AntState message: N (= legs) entries per joint array, 2N actions (or none),
-/// every value finite. Returns an empty string when valid, otherwise what is wrong.
+/// N foot forces (or none), every value finite. Returns an empty string when valid, otherwise what
+/// is wrong.
 inline std::string validate(const agsp_msgs::AntState& m, int expected_legs) {
   const std::size_t n = m.legs;
   if (expected_legs > 0 && static_cast<int>(n) != expected_legs) {
@@ -29,6 +30,11 @@ inline std::string validate(const agsp_msgs::AntState& m, int expected_legs) {
   if (!m.last_action.empty() && m.last_action.size() != 2 * n) return "AntState.last_action must have 2N values or none";
   for (double x : m.last_action) {
     if (!std::isfinite(x)) return "AntState.last_action is not finite";
+  }
+  if (!m.foot_force.empty() && m.foot_force.size() != n)
+    return "AntState.foot_force must have N values or none";
+  for (double x : m.foot_force) {
+    if (!std::isfinite(x)) return "AntState.foot_force is not finite";
   }
   const double body[] = {m.torso_pose.position.x, m.torso_pose.position.y, m.torso_pose.position.z,
                          m.torso_pose.orientation.w, m.torso_pose.orientation.x, m.torso_pose.orientation.y,
