@@ -44,8 +44,7 @@ int main(int argc, char** argv) {
     std::unique_ptr<agsp::learner::GlobalPredictor> predictor;
     if (info.method == "agsp") {
       const auto run_config = agsp::learner::loadRunConfig(args.str("run"));
-      const agsp::learner::PredictorFeed feed(agent.view(), run_config.agsp_seq_len,
-                                              run_config.agsp_foot_force);
+      const agsp::learner::PredictorFeed feed(agent.view(), run_config);
       predictor = agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
     }
     // --dv-trace: true vs predicted dV of the first episode (agsp runs), for plots.

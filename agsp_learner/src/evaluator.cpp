@@ -21,10 +21,7 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
   std::vector<double> returns;
   EvalResult r;
   std::unique_ptr<PredictorFeed> feed;
-  if (predictor) {
-    feed = std::make_unique<PredictorFeed>(agent.view(), predictor->config().agsp_seq_len,
-                                           predictor->config().agsp_foot_force);
-  }
+  if (predictor) feed = std::make_unique<PredictorFeed>(agent.view(), predictor->config());
   if (trace && predictor) *trace << "step,true_dvx,true_dvy,true_dvz,pred_dvx,pred_dvy,pred_dvz\n";
   r.has_prediction = predictor != nullptr;
   float dv[3] = {0, 0, 0}, last_dv[3] = {0, 0, 0};

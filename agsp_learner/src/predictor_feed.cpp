@@ -8,6 +8,7 @@
 #include <string>
 
 #include "agsp_learner/env_adapter.h"
+#include "agsp_learner/train_config.h"
 
 namespace agsp::learner {
 
@@ -18,6 +19,9 @@ PredictorFeed::PredictorFeed(const leg_controller::ModuleView& view, int seq_len
       history_(seq_len, token_dim_),
       token_(token_dim_),
       last_window_(static_cast<std::size_t>(seq_len) * token_dim_) {}
+
+PredictorFeed::PredictorFeed(const leg_controller::ModuleView& view, const TrainConfig& config)
+    : PredictorFeed(view, config.agsp_seq_len, config.agsp_foot_force) {}
 
 void PredictorFeed::buildToken(const sim::AntState& s, const float* prev_actions) {
   toRobotState(s, &robot_);

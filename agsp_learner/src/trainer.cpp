@@ -158,7 +158,7 @@ struct Trainer::State {
         act(agent.rows() * agent.actDim()),
         env_action(env.actionDim()) {
     if (c.method == "agsp") {
-      feed = std::make_unique<PredictorFeed>(agent.view(), c.agsp_seq_len, c.agsp_foot_force);
+      feed = std::make_unique<PredictorFeed>(agent.view(), c);
       predictor = std::make_unique<GlobalPredictor>(c, feed->tokenDim());
     }
   }
@@ -334,9 +334,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
   if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
   if (!s.metrics_out) s.metrics_out = std::make_unique<std::ofstream>(dir_ + "/metrics.csv", std::ios::app);
   ExternalEnv& x = s.external[env_id];
-  if (s.feed && !x.feed)
-    x.feed = std::make_unique<PredictorFeed>(s.agent.view(), config_.agsp_seq_len,
-                                             config_.agsp_foot_force);
+  if (s.feed && !x.feed) x.feed = std::make_unique<PredictorFeed>(s.agent.view(), config_);
   // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
   if (!x.running || state.step != x.next_step || state.step == 0) {
     if (x.running && log_) {

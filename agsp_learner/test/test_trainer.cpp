@@ -291,8 +291,7 @@ TEST(Trainer, FootForceRunExportsAndReloads) {
   agsp::sim::AntEnvConfig env;
   env.max_steps = 50;
   const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
-  const agsp::learner::PredictorFeed feet(view, back.agsp_seq_len, back.agsp_foot_force),
-      plain(view, back.agsp_seq_len);
+  const agsp::learner::PredictorFeed feet(view, back), plain(view, back.agsp_seq_len);
   EXPECT_THROW(agsp::learner::GlobalPredictor::fromRun(d, back, plain.tokenDim()),
                std::runtime_error);
   const auto p = agsp::learner::GlobalPredictor::fromRun(d, back, feet.tokenDim());

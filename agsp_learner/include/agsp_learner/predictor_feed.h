@@ -10,6 +10,8 @@
 
 namespace agsp::learner {
 
+struct TrainConfig;
+
 /// \brief Builds the predictor's tokens from the env and keeps the causal window.
 ///
 /// Token of step t: the whole-body observation of step t (11 + 4N, as the centralized agent
@@ -29,6 +31,8 @@ namespace agsp::learner {
 class PredictorFeed {
  public:
   PredictorFeed(const leg_controller::ModuleView& view, int seq_len, bool foot_force = false);
+  /// \brief The tokens a run's config asks for (agsp_seq_len, agsp_foot_force).
+  PredictorFeed(const leg_controller::ModuleView& view, const TrainConfig& config);
   int tokenDim() const { return token_dim_; }
   bool footForce() const { return foot_force_; }
   int windowSize() const { return history_.seqLen() * token_dim_; }

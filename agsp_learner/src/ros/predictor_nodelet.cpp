@@ -65,7 +65,7 @@ class PredictorNodelet : public nodelet::Nodelet {
       const TrainConfig cfg = loadRunConfig(dir);
       if (cfg.method != "agsp") throw std::runtime_error(dir + " is a '" + cfg.method + "' run: no predictor");
       if (cfg.legs != legs_) throw std::runtime_error(dir + " has " + std::to_string(cfg.legs) + " legs, ~legs is " + std::to_string(legs_));
-      PredictorFeed probe(*view_, cfg.agsp_seq_len, cfg.agsp_foot_force);
+      PredictorFeed probe(*view_, cfg);
       std::shared_ptr<const GlobalPredictor> p = GlobalPredictor::fromRun(dir, cfg, probe.tokenDim());
       std::lock_guard<std::mutex> lock(swap_mutex_);
       if (cfg.agsp_seq_len != seq_len_ || cfg.agsp_foot_force != foot_force_ || !feed_) {

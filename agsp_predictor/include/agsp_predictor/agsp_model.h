@@ -36,8 +36,7 @@ struct AgspConfig {
 
 /// \brief Losses of one predictor update.
 struct AgspLosses {
-  double loss =
-      0.0;  ///< supervised: the config's loss (mse: normalized units); rl: actor loss (-Q)
+  double loss = 0.0;         ///< supervised: AgspConfig::loss; rl: actor loss (-Q)
   double critic_loss = 0.0;  ///< rl only
   double mean_reward = 0.0;  ///< rl only: mean of -normalized error of the explored predictions
 };
