@@ -218,6 +218,13 @@ def main(root):
                 oracle += "; tokens with the feet's contact forces (`--foot-force`)"
             if study.get("loss", "mse") != "mse":
                 oracle += f"; supervised loss `{study['loss']}`"
+            if study.get("d_model", 32) != 32:
+                oracle += f"; width {study['d_model']}"
+            if study.get("lr", 1e-3) != 1e-3 or study.get("batch", 256) != 256:
+                oracle += f"; lr {study.get('lr', 1e-3):g}, batch {study.get('batch', 256)}"
+            if study.get("test_noise", study.get("noise", 0.1)) != study.get("noise", 0.1):
+                oracle += (f"; held-out episodes with exploration noise {study['test_noise']:g} "
+                           f"(training episodes {study['noise']:g})")
             parts.append(f"`{f.name}` ({study['train_steps']} training, {study['test_steps']} held-out steps, "
                          f"{study['updates']} updates; `*_train_set` rows are in-sample{oracle}):\n\n" +
                          table(srows, ["predictor", "steps", "normalized_error", "within_30", "r2 x / y / z",

@@ -3,8 +3,9 @@
 // transformer with the supervised and the rl objective and the RLS/Kalman baseline on the
 // training episodes, and scores all of them and the naive predictors on held-out episodes.
 //   agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000]
-//                        [--seed S] [--noise 0.1] [--d-model 32] [--oracle-action] [--foot-force]
-//                        [--loss mse|normalized]
+//                        [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32]
+//                        [--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3]
+//                        [--batch 256] [--objectives supervised,rl]
 // --foot-force gives every token the legs' contact forces (PredictorFeed, `agsp_foot_force`).
 // --oracle-action is a diagnostic, not a usable predictor: every token carries the action of its
 // own step instead of the step before, so the window holds a_t, the action whose effect dV_t is.
@@ -113,12 +114,14 @@ void report(const char* name, const PredictionMetrics& m, bool last_row) {
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] "
-      "[--updates 2000] [--seed S] [--noise 0.1] [--d-model 32] [--oracle-action] [--foot-force] "
-      "[--loss mse|normalized]";
+      "[--updates 2000] [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32] "
+      "[--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3] [--batch 256] "
+      "[--objectives supervised,rl]";
   try {
     agsp::learner::cli::Args args(
         argc, argv,
-        {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "d-model", "loss"},
+        {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "test-noise",
+         "d-model", "loss", "lr", "batch", "objectives"},
         {"help", "oracle-action", "foot-force"});
     if (args.has("help") || !args.has("run")) {
       std::cout << usage << "\n";
@@ -130,15 +133,36 @@ int main(int argc, char** argv) {
     const int updates = args.has("updates") ? static_cast<int>(args.integer("updates", 0)) : 2000;
     const long seed = args.has("seed") ? args.integer("seed", 0) : 0;
     const double noise = args.has("noise") ? std::stod(args.str("noise")) : 0.1;
+    // The held-out episodes' exploration noise (default: the training episodes'); 0 scores the
+    // predictors on the deterministic policy, as agsp_eval and the trainings' evaluations do.
+    const double test_noise = args.has("test-noise") ? std::stod(args.str("test-noise")) : noise;
+    if (!(noise >= 0) || !(test_noise >= 0))
+      throw std::invalid_argument("--noise and --test-noise must be numbers >= 0");
     const int d_model = args.has("d-model") ? static_cast<int>(args.integer("d-model", 8)) : 32;
     const std::string loss = args.has("loss") ? args.str("loss") : "mse";
     if (loss != "mse" && loss != "normalized")
       throw std::invalid_argument("--loss must be mse or normalized");
+    const double lr = args.has("lr") ? std::stod(args.str("lr")) : 1e-3;
+    if (!(lr > 0)) throw std::invalid_argument("--lr must be a positive number");
+    const int batch = args.has("batch") ? static_cast<int>(args.integer("batch", 1)) : 256;
+    std::vector<std::string> objectives;
+    {
+      const std::string list = args.has("objectives") ? args.str("objectives") : "supervised,rl";
+      std::size_t start = 0;
+      while (start <= list.size()) {
+        const std::size_t end = std::min(list.find(',', start), list.size());
+        const std::string o = list.substr(start, end - start);
+        if (o != "supervised" && o != "rl")
+          throw std::invalid_argument("--objectives: a comma-separated list of supervised, rl");
+        objectives.push_back(o);
+        start = end + 1;
+      }
+    }
 
     agsp::leg_controller::PolicyRuntime policy(args.str("run"));
     const bool oracle = args.has("oracle-action"), foot_force = args.has("foot-force");
     const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle, foot_force);
-    const Data test = collect(policy, test_eps, 9000 + seed * 100, noise, oracle, foot_force);
+    const Data test = collect(policy, test_eps, 9000 + seed * 100, test_noise, oracle, foot_force);
     const int td = static_cast<int>(train.windows.size() / train.rows() / 5), ws = 5 * td;
 
     agsp::predictor::RunningStats tokens(td), targets(3);
@@ -193,21 +217,24 @@ int main(int argc, char** argv) {
     const auto tstd = targets.stddev();
     std::printf(
         "{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
-        "\"d_model\": %d, \"noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"loss\": "
+        "\"d_model\": %d, \"lr\": %g, \"batch\": %d, \"noise\": %.3f, \"test_noise\": %.3f, "
+        "\"oracle_action\": %s, \"foot_force\": %s, \"loss\": "
         "\"%s\", \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
         "\"kalman_validation\": [%s], \"results\": [\n",
         args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model,
-        noise, oracle ? "true" : "false", foot_force ? "true" : "false", loss.c_str(), tstd[0],
-        tstd[1], tstd[2], best_ridge, validation.c_str());
+        lr, batch, noise, test_noise, oracle ? "true" : "false", foot_force ? "true" : "false",
+        loss.c_str(), tstd[0], tstd[1], tstd[2], best_ridge, validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
     report("kalman", kalman, false);
     report("kalman_train_set", kalman_train, false);
-    for (const char* objective : {"supervised", "rl"}) {
+    for (const std::string& objective : objectives) {
       agsp::predictor::AgspConfig c;
       c.token_dim = td;
       c.d_model = d_model;
       c.objective = objective;
+      c.lr = lr;
+      c.batch = batch;
       c.loss = loss;
       c.seed = static_cast<std::uint64_t>(seed);
       agsp::predictor::AgspModel model(c);
@@ -245,7 +272,7 @@ int main(int argc, char** argv) {
         in_sample.add(&pt[i * 3], &train.world[i * 3]);
       }
       report((std::string("agsp_") + objective + "_train_set").c_str(), in_sample, false);
-      report((std::string("agsp_") + objective).c_str(), m, std::string(objective) == "rl");
+      report(("agsp_" + objective).c_str(), m, &objective == &objectives.back());
     }
     std::printf("]}\n");
     return 0;
