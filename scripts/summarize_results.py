@@ -213,20 +213,21 @@ def main(root):
             for r in srows:
                 r["r2 x / y / z"] = " / ".join(f"{v:.3f}" for v in r["r2"])
                 r["mae x / y / z"] = " / ".join(f"{v:.3f}" for v in r["mae"])
-            oracle = "; **oracle**: the window holds a_t (not causal, a diagnostic)" if study.get("oracle_action") else ""
+            # What sets the study apart from the default settings, for its caption.
+            noise = study.get("noise", 0.1)
+            notes = "; **oracle**: the window holds a_t (not causal, a diagnostic)" if study.get("oracle_action") else ""
             if study.get("foot_force"):
-                oracle += "; tokens with the feet's contact forces (`--foot-force`)"
+                notes += "; tokens with the feet's contact forces (`--foot-force`)"
             if study.get("loss", "mse") != "mse":
-                oracle += f"; supervised loss `{study['loss']}`"
+                notes += f"; supervised loss `{study['loss']}`"
             if study.get("d_model", 32) != 32:
-                oracle += f"; width {study['d_model']}"
+                notes += f"; width {study['d_model']}"
             if study.get("lr", 1e-3) != 1e-3 or study.get("batch", 256) != 256:
-                oracle += f"; lr {study.get('lr', 1e-3):g}, batch {study.get('batch', 256)}"
-            if study.get("test_noise", study.get("noise", 0.1)) != study.get("noise", 0.1):
-                oracle += (f"; held-out episodes with exploration noise {study['test_noise']:g} "
-                           f"(training episodes {study['noise']:g})")
+                notes += f"; lr {study.get('lr', 1e-3):g}, batch {study.get('batch', 256)}"
+            if study.get("test_noise", noise) != noise:
+                notes += f"; held-out episodes with exploration noise {study['test_noise']:g} (training episodes {noise:g})"
             parts.append(f"`{f.name}` ({study['train_steps']} training, {study['test_steps']} held-out steps, "
-                         f"{study['updates']} updates; `*_train_set` rows are in-sample{oracle}):\n\n" +
+                         f"{study['updates']} updates; `*_train_set` rows are in-sample{notes}):\n\n" +
                          table(srows, ["predictor", "steps", "normalized_error", "within_30", "r2 x / y / z",
                                       "r2_mean", "mae x / y / z"]))
         new = new[:ps] + "<!-- PREDICTOR-TABLE: written by scripts/summarize_results.py -->\n" + "\n\n".join(parts) + \
