@@ -5,7 +5,8 @@
 //   agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000]
 //                        [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32]
 //                        [--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3]
-//                        [--batch 256] [--objectives supervised,rl]
+//                        [--batch 256] [--objectives supervised,rl] [--ema D]
+// --ema D scores the Polyak average of the predictor's weights (AgspConfig::ema, `agsp_ema`).
 // --foot-force gives every token the legs' contact forces (PredictorFeed, `agsp_foot_force`).
 // --oracle-action is a diagnostic, not a usable predictor: every token carries the action of its
 // own step instead of the step before, so the window holds a_t, the action whose effect dV_t is.
@@ -116,12 +117,12 @@ int main(int argc, char** argv) {
       "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] "
       "[--updates 2000] [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32] "
       "[--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3] [--batch 256] "
-      "[--objectives supervised,rl]";
+      "[--objectives supervised,rl] [--ema D]";
   try {
     agsp::learner::cli::Args args(
         argc, argv,
         {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "test-noise",
-         "d-model", "loss", "lr", "batch", "objectives"},
+         "d-model", "loss", "lr", "batch", "objectives", "ema"},
         {"help", "oracle-action", "foot-force"});
     if (args.has("help") || !args.has("run")) {
       std::cout << usage << "\n";
@@ -145,6 +146,8 @@ int main(int argc, char** argv) {
     const double lr = args.has("lr") ? std::stod(args.str("lr")) : 1e-3;
     if (!(lr > 0)) throw std::invalid_argument("--lr must be a positive number");
     const int batch = args.has("batch") ? static_cast<int>(args.integer("batch", 1)) : 256;
+    const double ema = args.has("ema") ? std::stod(args.str("ema")) : 0.0;
+    if (!(ema >= 0 && ema < 1)) throw std::invalid_argument("--ema must be a number in [0, 1)");
     std::vector<std::string> objectives;
     {
       const std::string list = args.has("objectives") ? args.str("objectives") : "supervised,rl";
@@ -217,12 +220,12 @@ int main(int argc, char** argv) {
     const auto tstd = targets.stddev();
     std::printf(
         "{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
-        "\"d_model\": %d, \"lr\": %g, \"batch\": %d, \"noise\": %.3f, \"test_noise\": %.3f, "
-        "\"oracle_action\": %s, \"foot_force\": %s, \"loss\": "
+        "\"d_model\": %d, \"lr\": %g, \"batch\": %d, \"ema\": %g, \"noise\": %.3f, "
+        "\"test_noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"loss\": "
         "\"%s\", \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
         "\"kalman_validation\": [%s], \"results\": [\n",
         args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model,
-        lr, batch, noise, test_noise, oracle ? "true" : "false", foot_force ? "true" : "false",
+        lr, batch, ema, noise, test_noise, oracle ? "true" : "false", foot_force ? "true" : "false",
         loss.c_str(), tstd[0], tstd[1], tstd[2], best_ridge, validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
@@ -235,6 +238,7 @@ int main(int argc, char** argv) {
       c.objective = objective;
       c.lr = lr;
       c.batch = batch;
+      c.ema = ema;
       c.loss = loss;
       c.seed = static_cast<std::uint64_t>(seed);
       agsp::predictor::AgspModel model(c);

@@ -46,6 +46,7 @@ struct GlobalPredictor::Impl {
       a.expansion = c.agsp_expansion;
       a.lr = c.agsp_lr;
       a.batch = c.agsp_batch;
+      a.ema = c.agsp_ema;
       a.objective = c.agsp_objective;
       a.loss = c.agsp_loss;
       a.autograd_update = c.agsp_autograd;

@@ -74,6 +74,7 @@ FieldTable table(TrainConfig* c) {
   t.add("agsp_expansion", &c->agsp_expansion, "a positive integer");
   t.add("agsp_lr", &c->agsp_lr, "a positive number");
   t.add("agsp_batch", &c->agsp_batch, "a positive integer");
+  t.add("agsp_ema", &c->agsp_ema, "a number in [0, 1) (0 = off)");
   t.add("agsp_autograd", &c->agsp_autograd, "true|false");
   t.add("predictor_interval", &c->predictor_interval, "a positive integer");
   t.add("predictor_updates", &c->predictor_updates, "a non-negative integer");
@@ -124,6 +125,7 @@ void validate(const TrainConfig& c) {
   need(c.agsp_expansion > 0, "agsp_expansion", c.agsp_expansion, "a positive integer");
   need(c.agsp_lr > 0, "agsp_lr", c.agsp_lr, "a positive number");
   need(c.agsp_batch > 0, "agsp_batch", c.agsp_batch, "a positive integer");
+  need(c.agsp_ema >= 0 && c.agsp_ema < 1, "agsp_ema", c.agsp_ema, "a number in [0, 1) (0 = off)");
   need(c.predictor_interval > 0, "predictor_interval", c.predictor_interval, "a positive integer");
   need(c.predictor_updates >= 0, "predictor_updates", c.predictor_updates, "a non-negative integer");
   need(c.predictor_buffer > 0, "predictor_buffer", c.predictor_buffer, "a positive integer");

@@ -327,10 +327,19 @@ TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {
   c.legs = 5;
   EXPECT_THROW(agsp::learner::validate(c), std::invalid_argument);
   c = TrainConfig();
-  std::ofstream(f) << "agsp_loss: normalized\nagsp_foot_force: true\n";
+  std::ofstream(f) << "agsp_loss: normalized\nagsp_foot_force: true\nagsp_ema: 0.995\n";
   agsp::learner::applyYamlFile(f, &c);
   EXPECT_EQ(c.agsp_loss, "normalized");
   EXPECT_TRUE(c.agsp_foot_force);
+  EXPECT_DOUBLE_EQ(c.agsp_ema, 0.995);
+  c.agsp_ema = 1.0;
+  try {
+    agsp::learner::validate(c);
+    FAIL() << "agsp_ema 1 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("agsp_ema"), std::string::npos);
+  }
+  c.agsp_ema = 0.0;
   c.agsp_loss = "huber";
   try {
     agsp::learner::validate(c);
@@ -342,6 +351,7 @@ TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {
   TrainConfig d = small();
   d.agsp_loss = "normalized";
   d.agsp_foot_force = true;
+  d.agsp_ema = 0.99;
   std::ofstream(f) << agsp::learner::toYaml(d);
   TrainConfig e;
   agsp::learner::applyYamlFile(f, &e);

@@ -194,6 +194,7 @@ struct FastForward {
 struct AgspModel::Impl {
   AgspConfig cfg;
   AgspNet net{nullptr};
+  AgspNet avg{nullptr};  // Polyak average of net's weights (cfg.ema > 0), the one that predicts
   Critic critic{nullptr};
   std::unique_ptr<torch::optim::Adam> opt, critic_opt;
   std::unique_ptr<EncoderBackprop> backprop;  // supervised gradients without autograd
@@ -216,12 +217,20 @@ struct AgspModel::Impl {
       throw std::invalid_argument("AGSP objective must be supervised|rl, got '" + c.objective +
                                   "'");
     }
+    if (!(c.ema >= 0.0 && c.ema < 1.0)) {
+      throw std::invalid_argument("AGSP ema must be in [0, 1) (0 = off), got " +
+                                  std::to_string(c.ema));
+    }
     if ((c.loss != "mse" && c.loss != "normalized") || !(c.normalized_loss_floor > 0)) {
       throw std::invalid_argument(
           "AGSP loss must be mse|normalized with normalized_loss_floor > 0, got '" + c.loss + "'");
     }
     torch::manual_seed(c.seed);
     net = AgspNet(c);
+    if (c.ema > 0.0) {
+      avg = AgspNet(c);
+      copyWeights(net, avg);
+    }
     opt = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(c.lr));
     backprop = std::make_unique<EncoderBackprop>(net, c);
     critic = Critic(c.seq_len * c.token_dim);
@@ -233,6 +242,25 @@ struct AgspModel::Impl {
     out_std = torch::ones({3});
     gen = torch::make_generator<torch::CPUGeneratorImpl>(c.seed + 17);
   }
+
+  static void copyWeights(const AgspNet& from, AgspNet& to) {
+    torch::NoGradGuard ng;
+    const auto src = from->parameters(), dst = to->parameters();
+    for (std::size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
+  }
+
+  void averageWeights() {
+    if (!avg) return;
+    // The warm-up keeps the average from holding on to the random initialization.
+    const double n = static_cast<double>(updates);
+    const double d = std::min(cfg.ema, (1.0 + n) / (10.0 + n));
+    torch::NoGradGuard ng;
+    const auto src = net->parameters(), dst = avg->parameters();
+    for (std::size_t i = 0; i < src.size(); ++i) dst[i].lerp_(src[i], 1.0 - d);
+  }
+
+  /// The weights that predict and are exported.
+  AgspNet inference() const { return avg ? avg : net; }
 
   Tensor normalize(const float* windows, int rows) const {
     Tensor x = torch::from_blob(const_cast<float*>(windows), {rows, cfg.seq_len, cfg.token_dim});
@@ -266,14 +294,14 @@ void AgspModel::predict(const float* windows, int rows, float* out) const {
     std::lock_guard<std::mutex> lock(m.fast_mutex);
     if (m.fast_stale) {
       c10::InferenceMode guard;
-      m.fast.extract(*m.net, m.cfg, m.in_mean, m.in_std, m.out_mean, m.out_std);
+      m.fast.extract(*m.inference(), m.cfg, m.in_mean, m.in_std, m.out_mean, m.out_std);
       m.fast_stale = false;
     }
     m.fast.run(windows, out);
     return;
   }
   c10::InferenceMode guard;
-  Tensor p = (m.net->forward(m.normalize(windows, rows)) * m.out_std + m.out_mean)
+  Tensor p = (m.inference()->forward(m.normalize(windows, rows)) * m.out_std + m.out_mean)
                  .clamp(-m.cfg.bound, m.cfg.bound);
   p = p.contiguous();
   std::memcpy(out, p.data_ptr<float>(), sizeof(float) * rows * 3);
@@ -330,6 +358,7 @@ AgspLosses AgspModel::update(const float* windows, const float* targets, int row
     l.loss = aloss.item<double>();
     l.critic_loss = closs.item<double>();
   }
+  m.averageWeights();
   ++m.updates;
   std::lock_guard<std::mutex> lock(m.fast_mutex);
   m.fast_stale = true;
@@ -346,6 +375,11 @@ void AgspModel::save(std::ostream& out) const {
   m.opt->save(o);
   m.critic_opt->save(co);
   for (auto* ar : {&a, &c, &o, &co}) writeArchive(out, *ar);
+  if (m.avg) {  // only then, so checkpoints of models without averaging keep their format
+    torch::serialize::OutputArchive v;
+    m.avg->save(v);
+    writeArchive(out, v);
+  }
   for (const Tensor* t : {&m.in_mean, &m.in_std, &m.out_mean, &m.out_std}) {
     out.write(reinterpret_cast<const char*>(t->data_ptr<float>()),
               static_cast<std::streamsize>(sizeof(float) * t->numel()));
@@ -369,6 +403,11 @@ void AgspModel::load(std::istream& in) {
   m.critic->load(c);
   m.opt->load(o);
   m.critic_opt->load(co);
+  if (m.avg) {
+    torch::serialize::InputArchive v;
+    readArchive(in, v);
+    m.avg->load(v);
+  }
   for (Tensor* t : {&m.in_mean, &m.in_std, &m.out_mean, &m.out_std}) {
     in.read(reinterpret_cast<char*>(t->data_ptr<float>()),
             static_cast<std::streamsize>(sizeof(float) * t->numel()));
@@ -388,7 +427,7 @@ void AgspModel::load(std::istream& in) {
 void AgspModel::exportTo(const std::string& path) const {
   auto& m = *impl_;
   torch::serialize::OutputArchive a;
-  m.net->save(a);
+  m.inference()->save(a);  // the averaged weights when averaging: the ones that predict
   a.write("norm.in_mean", m.in_mean);
   a.write("norm.in_std", m.in_std);
   a.write("norm.out_mean", m.out_mean);
@@ -404,6 +443,7 @@ void AgspModel::importFrom(const std::string& path) {
   try {
     a.load_from(path);
     m.net->load(a);
+    if (m.avg) Impl::copyWeights(m.net, m.avg);
   } catch (const c10::Error& e) {
     throw std::runtime_error(
         "AGSP weights '" + path +

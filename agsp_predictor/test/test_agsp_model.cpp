@@ -265,3 +265,69 @@ TEST(AgspModel, BatchOneFastPathMatchesTheLibTorchForward) {
   copy.predict(windows.data(), 1, b);
   for (int k = 0; k < 3; ++k) EXPECT_EQ(a[k], b[k]);
 }
+
+// Weight averaging (AgspConfig::ema): update() trains the same weights as without it, predict()
+// and exportTo() use the average, checkpoints carry it, and the batch-1 path follows it.
+TEST(AgspModel, WeightAveraging) {
+  AgspConfig c = small(4);
+  c.batch = 8;
+  c.lr = 1e-2;
+  AgspConfig avg_cfg = c;
+  avg_cfg.ema = 0.9;
+  AgspModel plain(c), avg(avg_cfg);
+  std::mt19937 rng(5);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  std::vector<float> w(8 * 5 * 4), t(8 * 3);
+  for (auto& v : w) v = g(rng);
+  for (auto& v : t) v = 0.5f * g(rng);
+  std::vector<float> pp(24), pa(24);
+  plain.predict(w.data(), 8, pp.data());
+  avg.predict(w.data(), 8, pa.data());
+  EXPECT_EQ(pp, pa);  // the average starts at the initial weights
+  for (int u = 0; u < 20; ++u) {
+    EXPECT_EQ(plain.update(w.data(), t.data(), 8).loss, avg.update(w.data(), t.data(), 8).loss)
+        << "averaging must not change what is trained, update " << u;
+  }
+  plain.predict(w.data(), 8, pp.data());
+  avg.predict(w.data(), 8, pa.data());
+  double diff = 0.0;
+  for (int i = 0; i < 24; ++i) diff += std::fabs(pp[i] - pa[i]);
+  EXPECT_GT(diff, 1e-3) << "the averaged weights lag the trained ones";
+  for (int r = 0; r < 8; ++r) {
+    float one[3];
+    avg.predict(&w[static_cast<std::size_t>(r) * 20], 1, one);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(one[k], pa[r * 3 + k], 2e-5) << "row " << r;
+  }
+
+  // A decay of ~0 follows the trained weights exactly.
+  AgspConfig follow_cfg = c;
+  follow_cfg.ema = 1e-12;
+  AgspModel follow(follow_cfg);
+  for (int u = 0; u < 20; ++u) follow.update(w.data(), t.data(), 8);
+  std::vector<float> pf(24);
+  follow.predict(w.data(), 8, pf.data());
+  for (int i = 0; i < 24; ++i) EXPECT_NEAR(pf[i], pp[i], 1e-6) << i;
+
+  // Checkpoints carry the average; exports hold it, so a model without averaging runs it.
+  std::stringstream s;
+  avg.save(s);
+  AgspModel resumed(avg_cfg);
+  resumed.load(s);
+  std::vector<float> pr(24);
+  resumed.predict(w.data(), 8, pr.data());
+  EXPECT_EQ(pr, pa);
+  EXPECT_EQ(avg.update(w.data(), t.data(), 8).loss, resumed.update(w.data(), t.data(), 8).loss);
+  avg.predict(w.data(), 8, pa.data());
+  const std::string path = testing::TempDir() + "agsp_ema_export.pt";
+  avg.exportTo(path);
+  AgspModel runtime(c);
+  runtime.importFrom(path);
+  runtime.predict(w.data(), 8, pr.data());
+  EXPECT_EQ(pr, pa);
+
+  for (double bad : {-0.1, 1.0, 1.5}) {
+    AgspConfig b = c;
+    b.ema = bad;
+    EXPECT_THROW(AgspModel m(b), std::invalid_argument) << bad;
+  }
+}

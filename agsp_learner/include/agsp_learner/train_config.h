@@ -53,6 +53,7 @@ struct TrainConfig {
   int agsp_expansion = 4;
   double agsp_lr = 1e-3;
   int agsp_batch = 64;
+  double agsp_ema = 0.0;  ///< predictor weight averaging (AgspConfig::ema; 0 = off)
   bool agsp_autograd = false;            ///< supervised: LibTorch autograd (reference) instead of the hand-written backward
   long predictor_interval = 5000;        ///< policy learning steps between predictor trainings
   int predictor_updates = 500;           ///< predictor updates per training

@@ -28,6 +28,10 @@ struct AgspConfig {
   std::string loss = "mse";
   double normalized_loss_floor = 0.05;  ///< m/s
   double rl_noise = 0.1;  ///< rl: Gaussian exploration on the (normalized) prediction
+  /// Polyak averaging of the weights: 0 = off (predictions use the trained weights); in (0, 1)
+  /// predictions and exports use w_avg <- d * w_avg + (1 - d) * w after every update, with
+  /// d = min(ema, (1 + n) / (10 + n)) after n updates so the average forgets its start early.
+  double ema = 0.0;
   std::uint64_t seed = 0;
   /// supervised only: true = LibTorch autograd for the gradients (the slower reference);
   /// false = the hand-written pass, equal to it to float rounding.
@@ -52,6 +56,8 @@ struct AgspLosses {
 /// Objectives: `supervised` regresses the normalized true dV (MSE); `rl` treats the predictor
 /// as a deterministic actor whose reward is the negative normalized error, with a learned
 /// critic Q(window, prediction) (DDPG-style, one-step).
+/// With AgspConfig::ema > 0 the model keeps an averaged copy of the weights next to the trained
+/// ones: predict() and exportTo() use the average, update() trains the other copy.
 class AgspModel {
  public:
   explicit AgspModel(const AgspConfig& config);
