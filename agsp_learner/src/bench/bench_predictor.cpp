@@ -58,6 +58,11 @@ int runPredictorBench(const Options& opt) {
   base.predictor_updates =
       static_cast<int>(opt.getLong("predictor_updates", base.predictor_updates));
 
+  // --agsp_ema D: also measure the weight-averaged predictor (updates/s and a training).
+  const double ema = opt.getDouble("agsp_ema", 0.0);
+  if (!(ema >= 0.0 && ema < 1.0))
+    throw std::invalid_argument("--agsp_ema expects a number in [0, 1)");
+
   predictor::AgspConfig a;
   a.token_dim = 11 + 6 * legs;
   a.d_model = base.agsp_d_model;
@@ -74,18 +79,26 @@ int runPredictorBench(const Options& opt) {
   }
   std::sort(lat.begin(), lat.end());
   const int n_up = static_cast<int>(opt.getLong("updates", 100));
-  for (int i = 0; i < 5; ++i) model.update(w.data(), t.data(), a.batch);
-  auto t0 = Clock::now();
-  for (int i = 0; i < n_up; ++i) model.update(w.data(), t.data(), a.batch);
-  const double ups = n_up / seconds(t0);
+  // Updates/s of a model on the same batch (5 untimed updates first).
+  auto updatesPerSecond = [&](predictor::AgspModel& m) {
+    for (int i = 0; i < 5; ++i) m.update(w.data(), t.data(), a.batch);
+    const auto t0 = Clock::now();
+    for (int i = 0; i < n_up; ++i) m.update(w.data(), t.data(), a.batch);
+    return n_up / seconds(t0);
+  };
+  const double ups = updatesPerSecond(model);
   // The same updates through LibTorch autograd (the reference the hand-written pass replaced).
   predictor::AgspConfig ar = a;
   ar.autograd_update = true;
   predictor::AgspModel reference(ar);
-  for (int i = 0; i < 5; ++i) reference.update(w.data(), t.data(), a.batch);
-  t0 = Clock::now();
-  for (int i = 0; i < n_up; ++i) reference.update(w.data(), t.data(), a.batch);
-  const double ups_autograd = n_up / seconds(t0);
+  const double ups_autograd = updatesPerSecond(reference);
+  double ups_ema = 0.0;
+  if (ema > 0.0) {
+    predictor::AgspConfig ae = a;
+    ae.ema = ema;
+    predictor::AgspModel averaged(ae);
+    ups_ema = updatesPerSecond(averaged);
+  }
 
   const std::string tmp = std::filesystem::temp_directory_path().string() + "/agsp_bench_predictor";
   TrainConfig agsp = base;
@@ -102,6 +115,12 @@ int runPredictorBench(const Options& opt) {
     TrainConfig ag = agsp;
     ag.agsp_autograd = true;
     std::tie(wall_ag, cpu_ag) = trainTime(ag, tmp + "_agsp_autograd");
+  }
+  double wall_ema = 0.0, cpu_ema = 0.0;
+  if (ema > 0.0) {
+    TrainConfig e = agsp;
+    e.agsp_ema = ema;
+    std::tie(wall_ema, cpu_ema) = trainTime(e, tmp + "_agsp_ema");
   }
   const long learning = base.steps - base.warmup_steps;
   std::printf(
@@ -125,6 +144,12 @@ int runPredictorBench(const Options& opt) {
         ", \"wall_s_agsp_autograd\": %.2f, \"cpu_s_agsp_autograd\": %.2f, "
         "\"agsp_autograd_cpu_overhead\": %.4f",
         wall_ag, cpu_ag, cpu_ag / cpu_base - 1.0);
+  }
+  if (ema > 0.0) {
+    std::printf(
+        ", \"agsp_ema\": %g, \"updates_per_s_ema\": %.2f, \"wall_s_agsp_ema\": %.2f, "
+        "\"cpu_s_agsp_ema\": %.2f, \"agsp_ema_cpu_overhead\": %.4f",
+        ema, ups_ema, wall_ema, cpu_ema, cpu_ema / cpu_base - 1.0);
   }
   std::printf("}\n");
   return 0;
