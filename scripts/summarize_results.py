@@ -224,6 +224,8 @@ def main(root):
                 notes += f"; width {study['d_model']}"
             if study.get("lr", 1e-3) != 1e-3 or study.get("batch", 256) != 256:
                 notes += f"; lr {study.get('lr', 1e-3):g}, batch {study.get('batch', 256)}"
+            if study.get("run_predictor"):
+                notes += "; the run's own predictor fills the policy's dV slots (`--run-predictor`, row `run_predictor`)"
             if study.get("ema", 0):
                 notes += f"; weights averaged (`--ema {study['ema']:g}`)"
             if study.get("test_noise", noise) != noise:

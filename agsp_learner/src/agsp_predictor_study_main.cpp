@@ -5,7 +5,11 @@
 //   agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000]
 //                        [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32]
 //                        [--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3]
-//                        [--batch 256] [--objectives supervised,rl] [--ema D]
+//                        [--batch 256] [--objectives supervised,rl] [--ema D] [--run-predictor]
+// --run-predictor (agsp runs): the run's own exported predictor fills the policy's dV slots, so
+// the rollouts are the gait the policy was trained for (without it an agsp policy sees zeros
+// there, off its training distribution), and that predictor is scored on the held-out steps
+// next to the ones trained here (row "run_predictor").
 // --ema D scores the Polyak average of the predictor's weights (AgspConfig::ema, `agsp_ema`).
 // --foot-force gives every token the legs' contact forces (PredictorFeed, `agsp_foot_force`).
 // --oracle-action is a diagnostic, not a usable predictor: every token carries the action of its
@@ -17,14 +21,17 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "agsp_learner/env_adapter.h"
+#include "agsp_learner/global_predictor.h"
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/train_config.h"
+#include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/metrics.h"
@@ -39,19 +46,26 @@ using agsp::predictor::PredictionMetrics;
 struct Data {
   std::vector<float> windows, targets;  // targets in the heading frame of the window's last step
   std::vector<float> world;             // the same dV in the world frame
+  std::vector<float> run_pred;          // the run's own predictor's world-frame dV (--run-predictor)
   std::vector<float> yaw_cs;            // cos, sin of that step's yaw (to rotate predictions back)
   std::vector<int> episode_start;  // row index of each episode's first pair
   int rows() const { return static_cast<int>(targets.size() / 3); }
 };
 
+// run_predictor (may be null): fills the policy's dV slots from its own feed, as agsp_eval does.
 Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uint64_t seed,
-             double noise, bool oracle_action, bool foot_force) {
+             double noise, bool oracle_action, bool foot_force,
+             const agsp::learner::GlobalPredictor* run_predictor) {
   const auto& info = policy.info();
   agsp::sim::AntEnvConfig cfg;
   cfg.model.legs = info.legs;
   agsp::sim::AntEnv env(cfg);
   agsp::learner::AgentInterface agent(env.legs(), agsp::learner::agentKindOf(info.method));
   agsp::learner::PredictorFeed feed(agent.view(), 5, foot_force);
+  std::unique_ptr<agsp::learner::PredictorFeed> run_feed;
+  if (run_predictor) run_feed = std::make_unique<agsp::learner::PredictorFeed>(agent.view(), run_predictor->config());
+  float dv[3] = {0, 0, 0};
+  double dvd[3] = {0, 0, 0};
   std::vector<float> obs(agent.rows() * agent.obsDim()), act(agent.rows() * agent.actDim()), legs(2 * info.legs);
   std::vector<double> env_action(env.actionDim());
   std::mt19937_64 rng(seed);
@@ -61,9 +75,15 @@ Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uin
     d.episode_start.push_back(d.rows());
     env.reset(seed + e);
     feed.start(env.state());
+    if (run_feed) run_feed->start(env.state());
     while (!env.done()) {
-      // The policy sees zeros in its dV slots here: this studies the predictors, not AGSP's effect.
-      agent.observe(env.state(), nullptr, obs.data());
+      // Without a run predictor the policy sees zeros in its dV slots: this studies the
+      // predictors, not AGSP's effect.
+      if (run_feed) {
+        run_predictor->predictWorld(*run_feed, dv);
+        for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
+      }
+      agent.observe(env.state(), run_feed ? dvd : nullptr, obs.data());
       policy.act(obs.data(), agent.rows(), act.data());
       for (auto& a : act) a = std::clamp(a + static_cast<float>(noise) * g(rng), -1.0f, 1.0f);
       agent.toEnv(act.data(), env_action.data());
@@ -74,6 +94,10 @@ Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uin
       float r[3];
       feed.toWorld(ex, r);
       feed.advance(legs.data(), env.state());
+      if (run_feed) {
+        run_feed->advance(legs.data(), env.state());
+        d.run_pred.insert(d.run_pred.end(), dv, dv + 3);
+      }
       const std::size_t row = d.windows.size();
       d.windows.insert(d.windows.end(), feed.lastWindow().begin(), feed.lastWindow().end());
       if (oracle_action) {
@@ -117,13 +141,13 @@ int main(int argc, char** argv) {
       "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] "
       "[--updates 2000] [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32] "
       "[--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3] [--batch 256] "
-      "[--objectives supervised,rl] [--ema D]";
+      "[--objectives supervised,rl] [--ema D] [--run-predictor]";
   try {
     agsp::learner::cli::Args args(
         argc, argv,
         {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "test-noise",
          "d-model", "loss", "lr", "batch", "objectives", "ema"},
-        {"help", "oracle-action", "foot-force"});
+        {"help", "oracle-action", "foot-force", "run-predictor"});
     if (args.has("help") || !args.has("run")) {
       std::cout << usage << "\n";
       return args.has("help") ? 0 : 2;
@@ -164,8 +188,20 @@ int main(int argc, char** argv) {
 
     agsp::leg_controller::PolicyRuntime policy(args.str("run"));
     const bool oracle = args.has("oracle-action"), foot_force = args.has("foot-force");
-    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle, foot_force);
-    const Data test = collect(policy, test_eps, 9000 + seed * 100, test_noise, oracle, foot_force);
+    std::unique_ptr<agsp::learner::GlobalPredictor> run_predictor;
+    if (args.has("run-predictor")) {
+      if (policy.info().method != "agsp")
+        throw std::invalid_argument("--run-predictor needs an agsp run (this one is " + policy.info().method + ")");
+      const auto run_config = agsp::learner::loadRunConfig(args.str("run"));
+      agsp::sim::AntEnvConfig probe_cfg;
+      probe_cfg.model.legs = policy.info().legs;
+      agsp::sim::AntEnv probe(probe_cfg);
+      const agsp::learner::AgentInterface agent(probe.legs(), agsp::learner::agentKindOf("agsp"));
+      const agsp::learner::PredictorFeed feed(agent.view(), run_config);
+      run_predictor = agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
+    }
+    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle, foot_force, run_predictor.get());
+    const Data test = collect(policy, test_eps, 9000 + seed * 100, test_noise, oracle, foot_force, run_predictor.get());
     const int td = static_cast<int>(train.windows.size() / train.rows() / 5), ws = 5 * td;
 
     agsp::predictor::RunningStats tokens(td), targets(3);
@@ -195,7 +231,7 @@ int main(int argc, char** argv) {
       validation += buf;
       if (v.meanR2() > best_r2) best_r2 = v.meanR2(), best_ridge = ridge;
     }
-    PredictionMetrics zero, last, kalman, kalman_train;
+    PredictionMetrics zero, last, kalman, kalman_train, run_metrics;
     agsp::predictor::KalmanPredictor rls(ws, 1.0, best_ridge);
     for (int i = 0; i < train.rows(); ++i) rls.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
     rls.fit();
@@ -215,22 +251,25 @@ int main(int argc, char** argv) {
       zero.add(z, &test.world[i * 3]);
       last.add(prev.data(), &test.world[i * 3]);
       kalman.add(kw, &test.world[i * 3]);
+      if (run_predictor) run_metrics.add(&test.run_pred[i * 3], &test.world[i * 3]);
       prev.assign(&test.world[i * 3], &test.world[i * 3] + 3);
     }
     const auto tstd = targets.stddev();
     std::printf(
         "{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
         "\"d_model\": %d, \"lr\": %g, \"batch\": %d, \"ema\": %g, \"noise\": %.3f, "
-        "\"test_noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"loss\": "
+        "\"test_noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"run_predictor\": %s, \"loss\": "
         "\"%s\", \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
         "\"kalman_validation\": [%s], \"results\": [\n",
         args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model,
         lr, batch, ema, noise, test_noise, oracle ? "true" : "false", foot_force ? "true" : "false",
-        loss.c_str(), tstd[0], tstd[1], tstd[2], best_ridge, validation.c_str());
+        run_predictor ? "true" : "false", loss.c_str(), tstd[0], tstd[1], tstd[2], best_ridge, validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
     report("kalman", kalman, false);
     report("kalman_train_set", kalman_train, false);
+    // The run's own (in-training) predictor on the same held-out steps.
+    if (run_predictor) report("run_predictor", run_metrics, objectives.empty());
     for (const std::string& objective : objectives) {
       agsp::predictor::AgspConfig c;
       c.token_dim = td;
