@@ -34,8 +34,8 @@
 #include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_predictor/agsp_model.h"
-#include "agsp_predictor/metrics.h"
 #include "agsp_predictor/kalman_predictor.h"
+#include "agsp_predictor/metrics.h"
 #include "agsp_predictor/sequence.h"
 #include "cli_args.h"
 
@@ -46,7 +46,7 @@ using agsp::predictor::PredictionMetrics;
 struct Data {
   std::vector<float> windows, targets;  // targets in the heading frame of the window's last step
   std::vector<float> world;             // the same dV in the world frame
-  std::vector<float> run_pred;          // the run's own predictor's world-frame dV (--run-predictor)
+  std::vector<float> run_pred;  // the run's own predictor's world-frame dV (--run-predictor)
   std::vector<float> yaw_cs;            // cos, sin of that step's yaw (to rotate predictions back)
   std::vector<int> episode_start;  // row index of each episode's first pair
   int rows() const { return static_cast<int>(targets.size() / 3); }
@@ -63,7 +63,9 @@ Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uin
   agsp::learner::AgentInterface agent(env.legs(), agsp::learner::agentKindOf(info.method));
   agsp::learner::PredictorFeed feed(agent.view(), 5, foot_force);
   std::unique_ptr<agsp::learner::PredictorFeed> run_feed;
-  if (run_predictor) run_feed = std::make_unique<agsp::learner::PredictorFeed>(agent.view(), run_predictor->config());
+  if (run_predictor)
+    run_feed =
+        std::make_unique<agsp::learner::PredictorFeed>(agent.view(), run_predictor->config());
   float dv[3] = {0, 0, 0};
   double dvd[3] = {0, 0, 0};
   std::vector<float> obs(agent.rows() * agent.obsDim()), act(agent.rows() * agent.actDim()), legs(2 * info.legs);
@@ -191,17 +193,21 @@ int main(int argc, char** argv) {
     std::unique_ptr<agsp::learner::GlobalPredictor> run_predictor;
     if (args.has("run-predictor")) {
       if (policy.info().method != "agsp")
-        throw std::invalid_argument("--run-predictor needs an agsp run (this one is " + policy.info().method + ")");
+        throw std::invalid_argument("--run-predictor needs an agsp run (this one is " +
+                                    policy.info().method + ")");
       const auto run_config = agsp::learner::loadRunConfig(args.str("run"));
       agsp::sim::AntEnvConfig probe_cfg;
       probe_cfg.model.legs = policy.info().legs;
       agsp::sim::AntEnv probe(probe_cfg);
       const agsp::learner::AgentInterface agent(probe.legs(), agsp::learner::agentKindOf("agsp"));
       const agsp::learner::PredictorFeed feed(agent.view(), run_config);
-      run_predictor = agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
+      run_predictor =
+          agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
     }
-    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle, foot_force, run_predictor.get());
-    const Data test = collect(policy, test_eps, 9000 + seed * 100, test_noise, oracle, foot_force, run_predictor.get());
+    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle, foot_force,
+                               run_predictor.get());
+    const Data test = collect(policy, test_eps, 9000 + seed * 100, test_noise, oracle, foot_force,
+                              run_predictor.get());
     const int td = static_cast<int>(train.windows.size() / train.rows() / 5), ws = 5 * td;
 
     agsp::predictor::RunningStats tokens(td), targets(3);
@@ -258,12 +264,14 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
         "\"d_model\": %d, \"lr\": %g, \"batch\": %d, \"ema\": %g, \"noise\": %.3f, "
-        "\"test_noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"run_predictor\": %s, \"loss\": "
+        "\"test_noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"run_predictor\": %s, "
+        "\"loss\": "
         "\"%s\", \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
         "\"kalman_validation\": [%s], \"results\": [\n",
         args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model,
         lr, batch, ema, noise, test_noise, oracle ? "true" : "false", foot_force ? "true" : "false",
-        run_predictor ? "true" : "false", loss.c_str(), tstd[0], tstd[1], tstd[2], best_ridge, validation.c_str());
+        run_predictor ? "true" : "false", loss.c_str(), tstd[0], tstd[1], tstd[2], best_ridge,
+        validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
     report("kalman", kalman, false);
