@@ -3,15 +3,18 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <istream>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "agsp_learner/predictor_feed.h"
+#include "agsp_learner/td3.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
@@ -26,6 +29,14 @@ struct GlobalPredictor::Impl {
   predictor::RunningStats tokens, targets;
   std::uint64_t sample_state;
   std::vector<float> batch_windows, batch_targets;
+  // predictor_async: `trainer` trains on a copy of the pairs in `job` while `model` predicts;
+  // `pending` says the trainer holds weights not yet handed to `model`.
+  std::unique_ptr<predictor::AgspModel> trainer;
+  std::unique_ptr<predictor::SequenceBuffer> snapshot;
+  std::thread job;
+  std::exception_ptr job_error;
+  bool pending = false;
+  double job_loss = 0.0;
 
   Impl(const TrainConfig& c, int td)
       : token_dim(td),
@@ -52,9 +63,54 @@ struct GlobalPredictor::Impl {
       a.autograd_update = c.agsp_autograd;
       a.seed = c.seed;
       model = std::make_unique<predictor::AgspModel>(a);
+      if (c.predictor_async) {
+        trainer = std::make_unique<predictor::AgspModel>(a);  // same seed: same initial weights
+        snapshot =
+            std::make_unique<predictor::SequenceBuffer>(c.predictor_buffer, c.agsp_seq_len, td);
+      }
     } else {
       kalman = std::make_unique<predictor::KalmanPredictor>(window, c.kalman_forgetting, c.kalman_ridge);
     }
+  }
+
+  ~Impl() {
+    if (job.joinable()) job.join();
+  }
+
+  /// Waits for the training in flight (if any); rethrows what it threw.
+  void finishJob() {
+    if (job.joinable()) job.join();
+    if (job_error) {
+      const std::exception_ptr e = job_error;
+      job_error = nullptr;
+      std::rethrow_exception(e);
+    }
+  }
+
+  /// Hands the trainer's weights (and normalization) to the predicting model.
+  void publish() {
+    std::stringstream state;
+    trainer->save(state);
+    model->load(state);
+    pending = false;
+  }
+
+  /// Starts `updates` updates of the trainer on a copy of the pairs; everything the thread
+  /// reads is fixed here, so the run stays deterministic.
+  void startJob(int updates, int batch) {
+    *snapshot = pairs;
+    job = std::thread([this, updates, batch] {
+      try {
+        useSingleThread();  // the intra-op setting is per thread
+        for (int u = 0; u < updates; ++u) {
+          snapshot->sample(batch, &sample_state, batch_windows.data(), batch_targets.data());
+          job_loss = trainer->update(batch_windows.data(), batch_targets.data(), batch).loss;
+        }
+      } catch (...) {
+        job_error = std::current_exception();
+      }
+    });
+    pending = true;
   }
 };
 
@@ -104,6 +160,20 @@ bool GlobalPredictor::learningStep() {
   ++learning_steps_;
   if (learning_steps_ % config_.predictor_interval != 0) return false;
   auto& m = *impl_;
+  if (m.trainer) {
+    // Asynchronous: hand over what the previous point's training produced, start the next one.
+    m.finishJob();
+    if (m.pending) {
+      m.publish();
+      last_loss_ = m.job_loss;
+      ready_ = true;
+    }
+    if (m.pairs.size() > 0) {
+      m.trainer->setNormalization(m.tokens, m.targets);
+      m.startJob(config_.predictor_updates, config_.agsp_batch);
+    }
+    return true;
+  }
   if (m.model && m.pairs.size() > 0) {
     m.model->setNormalization(m.tokens, m.targets);
     for (int u = 0; u < config_.predictor_updates; ++u) {
@@ -120,6 +190,7 @@ bool GlobalPredictor::learningStep() {
 std::int64_t GlobalPredictor::updates() const { return impl_->model ? impl_->model->updates() : 0; }
 
 void GlobalPredictor::save(std::ostream& out) const {
+  impl_->finishJob();  // the trainer's state is only read between trainings
   const std::uint8_t ready = ready_ ? 1 : 0;
   out.write(reinterpret_cast<const char*>(&ready), 1);
   out.write(reinterpret_cast<const char*>(&learning_steps_), sizeof(learning_steps_));
@@ -130,12 +201,20 @@ void GlobalPredictor::save(std::ostream& out) const {
   if (impl_->model) {
     impl_->pairs.save(out);
     impl_->model->save(out);
+    if (impl_->trainer) {
+      // The finished training not yet handed over; a resumed run hands it over at the next point.
+      const std::uint8_t pending = impl_->pending ? 1 : 0;
+      out.write(reinterpret_cast<const char*>(&pending), 1);
+      out.write(reinterpret_cast<const char*>(&impl_->job_loss), sizeof(impl_->job_loss));
+      impl_->trainer->save(out);
+    }
   } else {
     impl_->kalman->save(out);
   }
 }
 
 void GlobalPredictor::load(std::istream& in) {
+  impl_->finishJob();
   std::uint8_t ready = 0;
   in.read(reinterpret_cast<char*>(&ready), 1);
   in.read(reinterpret_cast<char*>(&learning_steps_), sizeof(learning_steps_));
@@ -148,6 +227,14 @@ void GlobalPredictor::load(std::istream& in) {
   if (impl_->model) {
     impl_->pairs.load(in);
     impl_->model->load(in);
+    if (impl_->trainer) {
+      std::uint8_t pending = 0;
+      in.read(reinterpret_cast<char*>(&pending), 1);
+      in.read(reinterpret_cast<char*>(&impl_->job_loss), sizeof(impl_->job_loss));
+      if (!in) throw std::runtime_error("predictor state is truncated (asynchronous trainer)");
+      impl_->pending = pending != 0;
+      impl_->trainer->load(in);
+    }
   } else {
     impl_->kalman->load(in);
   }
@@ -199,7 +286,11 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
   if (p["token_dim"].as<int>() != token_dim || p["kind"].as<std::string>() != run_config.predictor) {
     throw std::runtime_error(json + ": the predictor does not match the run's config or leg count");
   }
-  auto g = std::make_unique<GlobalPredictor>(run_config, token_dim);
+  // Evaluation only predicts: no pair buffer (ant8: ~240 MB at the default size), no trainer.
+  TrainConfig predict_only = run_config;
+  predict_only.predictor_buffer = 1;
+  predict_only.predictor_async = false;
+  auto g = std::make_unique<GlobalPredictor>(predict_only, token_dim);
   const std::string file = run_dir + "/" + p["file"].as<std::string>();
   if (g->impl_->model) {
     g->impl_->model->importFrom(file);

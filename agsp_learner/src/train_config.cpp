@@ -79,6 +79,7 @@ FieldTable table(TrainConfig* c) {
   t.add("predictor_interval", &c->predictor_interval, "a positive integer");
   t.add("predictor_updates", &c->predictor_updates, "a non-negative integer");
   t.add("predictor_buffer", &c->predictor_buffer, "a positive integer");
+  t.add("predictor_async", &c->predictor_async, "true|false");
   t.add("kalman_forgetting", &c->kalman_forgetting, "a number in (0, 1]");
   t.add("kalman_ridge", &c->kalman_ridge, "a positive number");
   return t;

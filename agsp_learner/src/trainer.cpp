@@ -291,8 +291,12 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
     }
     ep.updates += c.updates_per_step;
     if (s.predictor && s.predictor->learningStep() && log_) {
-      *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") trained at " << s.env_steps
-            << " steps: " << s.predictor->updates() << " updates so far, last loss " << s.predictor->lastLoss() << "\n";
+      const bool async = c.predictor_async && c.predictor == "agsp";
+      *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") "
+            << (async ? "handed over, next training started" : "trained") << " at " << s.env_steps
+            << " steps: " << s.predictor->updates()
+            << (async ? " updates in use" : " updates so far") << ", last loss "
+            << s.predictor->lastLoss() << "\n";
     }
   }
   ep.ret += r.reward;

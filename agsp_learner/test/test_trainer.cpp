@@ -68,11 +68,13 @@ std::string withoutTimes(std::string line, int drop_from_end) {
 }  // namespace
 
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
-  for (const char* method : {"baseline", "centralized", "agsp", "kalman", "joint"}) {
+  for (const char* method : {"baseline", "centralized", "agsp", "kalman", "joint", "async"}) {
     TrainConfig c = small();
     const std::string m = method;
-    c.method = (m == "kalman") ? "agsp" : (m == "joint") ? "baseline" : m;
+    c.method = (m == "kalman" || m == "async") ? "agsp" : (m == "joint") ? "baseline" : m;
     if (m == "kalman") c.predictor = "kalman";
+    // The checkpoint at 500 falls inside a training started at 400 (the first schedule point).
+    if (m == "async") c.predictor_async = true;
     if (m == "joint") c.critic = "joint";
     const std::string a = freshDir(std::string("full_") + method), b = freshDir(std::string("resumed_") + method);
     Trainer full(c, a, false, nullptr);
@@ -168,6 +170,70 @@ TEST(Trainer, PredictorTrainsOnSchedule) {
   t.stopAfter(1000);
   t.run();  // learning steps 201..700: trainings at 400 and 600
   EXPECT_EQ(t.predictor()->updates(), 21);
+}
+
+// predictor_async: the training started at one schedule point trains on the pairs and statistics
+// of that point (not on what arrives while it runs) and predicts from the next point, with exactly
+// the weights the synchronous predictor has right after the first point.
+TEST(GlobalPredictor, AsyncTrainingEqualsSyncOneIntervalLater) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.predictor_interval = 50;
+  c.predictor_updates = 40;
+  const int token_dim = 6, window = token_dim * c.agsp_seq_len;
+  std::mt19937 rng(5);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  auto feed = [&](agsp::learner::GlobalPredictor& g, std::mt19937 r, float scale) {
+    std::vector<float> w(window), y(3);
+    for (int i = 0; i < 300; ++i) {
+      for (float& v : w) v = scale * n(r);
+      for (int k = 0; k < 3; ++k) y[k] = 0.5f * w[k] - 0.2f * w[window - 1 - k];
+      g.observeToken(w.data());
+      g.addPair(w.data(), y.data());
+    }
+  };
+  auto interval = [&](agsp::learner::GlobalPredictor& g) {
+    bool trained = false;
+    for (int i = 0; i < c.predictor_interval; ++i) trained = g.learningStep();
+    return trained;
+  };
+  std::vector<float> probe(window);
+  for (float& v : probe) v = n(rng);
+  float sync_dv[3], async_dv[3];
+
+  agsp::learner::GlobalPredictor sync(c, token_dim);
+  feed(sync, std::mt19937(1), 1.0f);
+  ASSERT_TRUE(interval(sync));
+  sync.predict(probe.data(), sync_dv);
+
+  c.predictor_async = true;
+  agsp::learner::GlobalPredictor async(c, token_dim);
+  feed(async, std::mt19937(1), 1.0f);
+  ASSERT_TRUE(interval(async));  // starts the training in the background
+  EXPECT_FALSE(async.ready());
+  EXPECT_EQ(async.updates(), 0);
+  feed(async, std::mt19937(2), 3.0f);  // other pairs and statistics while it trains
+  ASSERT_TRUE(interval(async));        // hands it over, starts the next one
+  ASSERT_TRUE(async.ready());
+  EXPECT_EQ(async.updates(), c.predictor_updates);
+  async.predict(probe.data(), async_dv);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(sync_dv[k], async_dv[k]) << k;
+
+  // A checkpoint taken while a training runs holds its result: the copy hands over the same
+  // weights at the next point as the original.
+  std::stringstream state;
+  async.save(state);
+  agsp::learner::GlobalPredictor copy(c, token_dim);
+  copy.load(state);
+  ASSERT_TRUE(interval(async));
+  ASSERT_TRUE(interval(copy));
+  EXPECT_EQ(async.updates(), 2 * c.predictor_updates);
+  EXPECT_EQ(copy.updates(), 2 * c.predictor_updates);
+  float a[3], b[3];
+  async.predict(probe.data(), a);
+  copy.predict(probe.data(), b);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(a[k], b[k]) << k;
+  EXPECT_NE(a[0], async_dv[0]);  // the second training changed the weights
 }
 
 // A prediction is made from the window ending at step t and scored against v_{t+1} - v_t:

@@ -17,6 +17,14 @@ namespace agsp::learner {
 /// predictor_updates updates every predictor_interval learning steps, with input and target
 /// statistics refreshed before each training; the Kalman baseline adds every pair to its
 /// statistics and re-solves its weights on the same schedule.
+///
+/// With predictor_async (transformer only) each schedule point hands the weights trained since
+/// the previous point to the predicting model and starts the next training in a second thread,
+/// on a copy of the pairs and statistics taken at that point (so it overlaps the policy updates
+/// on a second core and the run stays deterministic; the pair buffer's memory doubles). The
+/// predictions therefore lag by one interval: ready from the second point, and the weights
+/// trained at point k predict from point k + 1 on. save() waits for the training in flight and
+/// stores its result, which a resumed run hands over at the next point.
 class PredictorFeed;
 
 class GlobalPredictor {
@@ -40,8 +48,10 @@ class GlobalPredictor {
   void observeToken(const float* token);
   /// \brief A finished training pair.
   void addPair(const float* window, const float* target);
-  /// \brief Counts one policy learning step; trains when the schedule says so. Returns true then.
+  /// \brief Counts one policy learning step; trains (or, async, hands over and starts a training)
+  /// when the schedule says so. Returns true then.
   bool learningStep();
+  /// \brief Updates behind the weights that predict (async: not the training in flight).
   std::int64_t updates() const;
   double lastLoss() const { return last_loss_; }
 

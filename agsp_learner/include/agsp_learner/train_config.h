@@ -58,6 +58,9 @@ struct TrainConfig {
   long predictor_interval = 5000;        ///< policy learning steps between predictor trainings
   int predictor_updates = 500;           ///< predictor updates per training
   long predictor_buffer = 200000;        ///< (window, dV) pairs kept for predictor training
+  /// Transformer only: train the predictor in a second thread, overlapping the policy updates;
+  /// the weights trained at one schedule point are used from the next (GlobalPredictor).
+  bool predictor_async = false;
   double kalman_forgetting = 1.0;        ///< forgetting factor of the statistics (1: all data alike)
   double kalman_ridge = 1e-3;            ///< prior precision on standardized features, per sample
 };

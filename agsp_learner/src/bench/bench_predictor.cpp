@@ -24,14 +24,16 @@ double seconds(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// Wall and process CPU seconds of a training (one thread: CPU time is the work done, also on a
-// loaded machine where wall time is not).
+// Wall and process CPU seconds of a training (CPU time, of all threads, is the work done, also
+// on a loaded machine where wall time is not).
 std::pair<double, double> trainTime(const TrainConfig& c, const std::string& dir) {
   std::filesystem::remove_all(dir);
   const auto t0 = Clock::now();
   const std::clock_t c0 = std::clock();
-  Trainer t(c, dir, false, nullptr);
-  t.run();
+  {
+    Trainer t(c, dir, false, nullptr);
+    t.run();
+  }  // destroyed inside the timing: an asynchronous predictor training in flight is waited for
   const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   const double s = seconds(t0);
   std::filesystem::remove_all(dir);
@@ -122,6 +124,16 @@ int runPredictorBench(const Options& opt) {
     e.agsp_ema = ema;
     std::tie(wall_ema, cpu_ema) = trainTime(e, tmp + "_agsp_ema");
   }
+  // --predictor_async 1: the same agsp training with the predictor trained in a second thread.
+  const std::string async_flag = opt.getString("predictor_async", "0");
+  if (async_flag != "0" && async_flag != "1")
+    throw std::invalid_argument("--predictor_async expects 0 or 1, got '" + async_flag + "'");
+  double wall_async = 0.0, cpu_async = 0.0;
+  if (async_flag == "1") {
+    TrainConfig as = agsp;
+    as.predictor_async = true;
+    std::tie(wall_async, cpu_async) = trainTime(as, tmp + "_agsp_async");
+  }
   const long learning = base.steps - base.warmup_steps;
   std::printf(
       "{\"bench\": \"predictor\", \"legs\": %d, \"token_dim\": %d, \"d_model\": %d, \"layers\": "
@@ -150,6 +162,11 @@ int runPredictorBench(const Options& opt) {
         ", \"agsp_ema\": %g, \"updates_per_s_ema\": %.2f, \"wall_s_agsp_ema\": %.2f, "
         "\"cpu_s_agsp_ema\": %.2f, \"agsp_ema_cpu_overhead\": %.4f",
         ema, ups_ema, wall_ema, cpu_ema, cpu_ema / cpu_base - 1.0);
+  }
+  if (async_flag == "1") {
+    std::printf(
+        ", \"wall_s_agsp_async\": %.2f, \"cpu_s_agsp_async\": %.2f, \"agsp_async_overhead\": %.4f",
+        wall_async, cpu_async, wall_async / wall_base - 1.0);
   }
   std::printf("}\n");
   return 0;
