@@ -95,6 +95,17 @@ struct GlobalPredictor::Impl {
     pending = false;
   }
 
+  /// `updates` updates of `net` on batches drawn from `from`; returns the last update's loss.
+  double train(predictor::AgspModel& net, const predictor::SequenceBuffer& from, int updates,
+               int batch) {
+    double loss = 0.0;
+    for (int u = 0; u < updates; ++u) {
+      from.sample(batch, &sample_state, batch_windows.data(), batch_targets.data());
+      loss = net.update(batch_windows.data(), batch_targets.data(), batch).loss;
+    }
+    return loss;
+  }
+
   /// Starts `updates` updates of the trainer on a copy of the pairs; everything the thread
   /// reads is fixed here, so the run stays deterministic.
   void startJob(int updates, int batch) {
@@ -102,10 +113,7 @@ struct GlobalPredictor::Impl {
     job = std::thread([this, updates, batch] {
       try {
         useSingleThread();  // the intra-op setting is per thread
-        for (int u = 0; u < updates; ++u) {
-          snapshot->sample(batch, &sample_state, batch_windows.data(), batch_targets.data());
-          job_loss = trainer->update(batch_windows.data(), batch_targets.data(), batch).loss;
-        }
+        if (updates > 0) job_loss = train(*trainer, *snapshot, updates, batch);
       } catch (...) {
         job_error = std::current_exception();
       }
@@ -176,9 +184,8 @@ bool GlobalPredictor::learningStep() {
   }
   if (m.model && m.pairs.size() > 0) {
     m.model->setNormalization(m.tokens, m.targets);
-    for (int u = 0; u < config_.predictor_updates; ++u) {
-      m.pairs.sample(config_.agsp_batch, &m.sample_state, m.batch_windows.data(), m.batch_targets.data());
-      last_loss_ = m.model->update(m.batch_windows.data(), m.batch_targets.data(), config_.agsp_batch).loss;
+    if (config_.predictor_updates > 0) {
+      last_loss_ = m.train(*m.model, m.pairs, config_.predictor_updates, config_.agsp_batch);
     }
   } else if (m.kalman) {
     m.kalman->fit();  // the Kalman baseline refits on the same schedule as the transformer trains
@@ -186,6 +193,8 @@ bool GlobalPredictor::learningStep() {
   ready_ = true;
   return true;
 }
+
+bool GlobalPredictor::asynchronous() const { return impl_->trainer != nullptr; }
 
 std::int64_t GlobalPredictor::updates() const { return impl_->model ? impl_->model->updates() : 0; }
 

@@ -291,7 +291,7 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
     }
     ep.updates += c.updates_per_step;
     if (s.predictor && s.predictor->learningStep() && log_) {
-      const bool async = c.predictor_async && c.predictor == "agsp";
+      const bool async = s.predictor->asynchronous();
       *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") "
             << (async ? "handed over, next training started" : "trained") << " at " << s.env_steps
             << " steps: " << s.predictor->updates()

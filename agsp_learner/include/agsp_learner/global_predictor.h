@@ -51,6 +51,8 @@ class GlobalPredictor {
   /// \brief Counts one policy learning step; trains (or, async, hands over and starts a training)
   /// when the schedule says so. Returns true then.
   bool learningStep();
+  /// \brief True if the predictor trains in a second thread (predictor_async, transformer).
+  bool asynchronous() const;
   /// \brief Updates behind the weights that predict (async: not the training in flight).
   std::int64_t updates() const;
   double lastLoss() const { return last_loss_; }
