@@ -14,6 +14,8 @@ class Options {
   long getLong(const std::string& key, long fallback) const;
   double getDouble(const std::string& key, double fallback) const;
   std::string getString(const std::string& key, const std::string& fallback) const;
+  /// \brief A 0|1 switch (absent: false); throws std::invalid_argument naming the key otherwise.
+  bool getFlag(const std::string& key) const;
 
  private:
   std::map<std::string, std::string> values_;

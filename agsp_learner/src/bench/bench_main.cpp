@@ -57,6 +57,13 @@ std::string Options::getString(const std::string& key, const std::string& fallba
   return it == values_.end() ? fallback : it->second;
 }
 
+bool Options::getFlag(const std::string& key) const {
+  const std::string v = getString(key, "0");
+  if (v != "0" && v != "1")
+    throw std::invalid_argument("--" + key + " expects 0 or 1, got '" + v + "'");
+  return v == "1";
+}
+
 }  // namespace agsp::learner::bench
 
 int main(int argc, char** argv) {

@@ -64,6 +64,11 @@ int runPredictorBench(const Options& opt) {
   const double ema = opt.getDouble("agsp_ema", 0.0);
   if (!(ema >= 0.0 && ema < 1.0))
     throw std::invalid_argument("--agsp_ema expects a number in [0, 1)");
+  // Switches are read before any training runs, so a malformed one fails at once.
+  // --autograd_training 1: a third training with the autograd predictor update (before/after).
+  const bool with_autograd = opt.getFlag("autograd_training");
+  // --predictor_async 1: the same agsp training with the predictor trained in a second thread.
+  const bool with_async = opt.getFlag("predictor_async");
 
   predictor::AgspConfig a;
   a.token_dim = 11 + 6 * legs;
@@ -107,12 +112,7 @@ int runPredictorBench(const Options& opt) {
   agsp.method = "agsp";
   const auto [wall_base, cpu_base] = trainTime(base, tmp + "_baseline");
   const auto [wall_agsp, cpu_agsp] = trainTime(agsp, tmp + "_agsp");
-  // --autograd_training 1: a third training with the autograd predictor update (before/after).
   double wall_ag = 0.0, cpu_ag = 0.0;
-  const std::string ag_flag = opt.getString("autograd_training", "0");
-  if (ag_flag != "0" && ag_flag != "1")
-    throw std::invalid_argument("--autograd_training expects 0 or 1, got '" + ag_flag + "'");
-  const bool with_autograd = ag_flag == "1";
   if (with_autograd) {
     TrainConfig ag = agsp;
     ag.agsp_autograd = true;
@@ -124,12 +124,8 @@ int runPredictorBench(const Options& opt) {
     e.agsp_ema = ema;
     std::tie(wall_ema, cpu_ema) = trainTime(e, tmp + "_agsp_ema");
   }
-  // --predictor_async 1: the same agsp training with the predictor trained in a second thread.
-  const std::string async_flag = opt.getString("predictor_async", "0");
-  if (async_flag != "0" && async_flag != "1")
-    throw std::invalid_argument("--predictor_async expects 0 or 1, got '" + async_flag + "'");
   double wall_async = 0.0, cpu_async = 0.0;
-  if (async_flag == "1") {
+  if (with_async) {
     TrainConfig as = agsp;
     as.predictor_async = true;
     std::tie(wall_async, cpu_async) = trainTime(as, tmp + "_agsp_async");
@@ -163,7 +159,7 @@ int runPredictorBench(const Options& opt) {
         "\"cpu_s_agsp_ema\": %.2f, \"agsp_ema_cpu_overhead\": %.4f",
         ema, ups_ema, wall_ema, cpu_ema, cpu_ema / cpu_base - 1.0);
   }
-  if (async_flag == "1") {
+  if (with_async) {
     std::printf(
         ", \"wall_s_agsp_async\": %.2f, \"cpu_s_agsp_async\": %.2f, \"agsp_async_overhead\": %.4f",
         wall_async, cpu_async, wall_async / wall_base - 1.0);
