@@ -103,8 +103,12 @@ PolicyRuntime::PolicyRuntime(const std::string& path) : info_(readPolicyInfo(pat
     b = b.to(torch::kFloat32).contiguous();
     impl_->w.emplace_back(w.data_ptr<float>(), w.data_ptr<float>() + w.numel());
     impl_->b.emplace_back(b.data_ptr<float>(), b.data_ptr<float>() + b.numel());
-    for (float v : impl_->w.back()) {
-      if (!std::isfinite(v)) throw std::runtime_error("policy weights '" + info_.weights_path + "': " + name + " is not finite");
+    for (const auto* values : {&impl_->w.back(), &impl_->b.back()}) {
+      for (float v : *values) {
+        if (!std::isfinite(v))
+          throw std::runtime_error("policy weights '" + info_.weights_path + "': " + name +
+                                   " is not finite");
+      }
     }
     impl_->in.push_back(in);
     impl_->out.push_back(out);
@@ -150,6 +154,13 @@ void PolicyRuntime::act(const float* obs, int rows, float* out) const {
       }
     }
     x = y;
+  }
+  // Finite weights and inputs can still overflow (inf - inf in a hidden layer); tanh and clamp pass
+  // NaN.
+  const std::size_t m = static_cast<std::size_t>(rows) * info_.act_dim;
+  for (std::size_t i = 0; i < m; ++i) {
+    if (!std::isfinite(out[i]))
+      throw std::range_error("PolicyRuntime::act: the policy's output is not finite");
   }
 }
 

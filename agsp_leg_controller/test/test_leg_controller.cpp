@@ -1,5 +1,6 @@
 // One leg's control law without ROS, and the background loader.
 #include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include <atomic>
 #include <chrono>
@@ -103,6 +104,59 @@ TEST(LegController, RejectsNonFiniteInputWithZeroTorque) {
   s.hip_angle.pop_back();  // wrong size
   c = leg.compute(s, nullptr);
   EXPECT_FALSE(c.accepted);
+}
+
+TEST(LegController, AnOverflowingPolicyOutputIsRejectedWithZeroTorque) {
+  // Finite but huge readings (a broken encoder) overflow the hidden layers: inf - inf is NaN, and
+  // tanh and clamp pass NaN on. The controller must not command it.
+  LegController::Options o;
+  o.leg = 0;
+  LegController leg(o);
+  leg.setPolicy(LoadedPolicy::load(kPolicy, 0));
+  RobotState s = standing();
+  for (auto* v : {&s.hip_velocity, &s.knee_velocity}) {
+    for (double& x : *v) x = 3e38;
+  }
+  s.linear_velocity = {3e38, -3e38, 3e38};
+  const auto c = leg.compute(s, nullptr);
+  EXPECT_FALSE(c.accepted);
+  EXPECT_EQ(c.hip, 0.0);
+  EXPECT_EQ(c.knee, 0.0);
+  EXPECT_NE(c.error.find("output is not finite"), std::string::npos)
+      << c.error;  // not the input check
+}
+
+TEST(LoadedPolicy, RefusesNonFiniteBiases) {
+  // The committed policy with one NaN bias in its output layer.
+  const std::string d = testing::TempDir() + "agsp_nan_bias";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  fs::copy_file(kPolicy + "/policy.json", d + "/policy.json");
+  torch::serialize::InputArchive in;
+  in.load_from(kPolicy + "/policy.pt");
+  std::vector<torch::Tensor> weights, biases;
+  for (int k = 0;; ++k) {
+    torch::Tensor w, b;  // fresh each time: try_read fills the tensor it is given in place
+    if (!in.try_read("layers." + std::to_string(k) + ".weight", w) ||
+        !in.try_read("layers." + std::to_string(k) + ".bias", b))
+      break;
+    weights.push_back(w);
+    biases.push_back(b.clone());
+  }
+  ASSERT_GE(weights.size(), 2u);
+  biases.back()[1] = std::nanf("");
+  torch::serialize::OutputArchive out;
+  for (std::size_t k = 0; k < weights.size(); ++k) {
+    out.write("layers." + std::to_string(k) + ".weight", weights[k]);
+    out.write("layers." + std::to_string(k) + ".bias", biases[k]);
+  }
+  out.save_to(d + "/policy.pt");
+  try {
+    LoadedPolicy::load(d, 0);
+    FAIL() << "a policy with a NaN bias was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
+  }
 }
 
 TEST(LoadedPolicy, RefusesWrongLegsAndDimensions) {

@@ -41,7 +41,8 @@ class PolicyRuntime {
   PolicyRuntime& operator=(const PolicyRuntime&) = delete;
 
   const PolicyInfo& info() const { return info_; }
-  /// \brief Throws std::invalid_argument when an input value is not finite.
+  /// \brief Throws std::invalid_argument when an input value is not finite and std::range_error
+  /// when an output is (finite weights and inputs can still overflow); `out` then holds no command.
   void act(const float* obs, int rows, float* out) const;
   /// \brief Sizes the scratch for `rows` rows (16 at construction).
   void reserve(int rows) const;

@@ -7,14 +7,15 @@
 #include <agsp_msgs/params.h>
 #include <agsp_msgs/validate.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <std_msgs/Float64MultiArray.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <mutex>
+#include <pluginlib/class_list_macros.hpp>
 #include <vector>
 
 #include "agsp_leg_controller/background_loader.h"
@@ -51,11 +52,18 @@ class LegControllerNodelet : public nodelet::Nodelet {
     const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory or policy.json");
     controller_ = std::make_unique<LegController>(o);
     if (!policy.empty()) {
-      controller_->setPolicy(LoadedPolicy::load(policy, o.leg));  // refused at start-up: the nodelet fails to load
+      std::string
+          why;  // refused at start-up (also a policy for another ~legs): the nodelet fails to load
+      if (!load(policy, &why))
+        throw P::ParamError(pnh.resolveName("policy") + " '" + policy + "' cannot be used: " + why);
       NODELET_INFO("leg %d: policy %s (%d legs)", o.leg, policy.c_str(), controller_->policy()->runtime->info().legs);
     } else if (!o.training) {
       NODELET_WARN("leg %d: no ~policy and not training: commanding zero torque until one is loaded", o.leg);
     }
+    // Everything the callbacks touch is set before the first subscription: nodelet callbacks may
+    // run on the manager's threads while onInit is still going.
+    last_state_wall_ = ros::WallTime::now().toSec();
+    latencies_.reserve(4096);
     command_pub_ = nh.advertise<agsp_msgs::LegCommand>("leg_commands", 8);
     latency_pub_ = pnh.advertise<std_msgs::Float64MultiArray>("latency", 2);
     state_sub_ = nh.subscribe("state", 2, &LegControllerNodelet::onState, this, ros::TransportHints().tcpNoDelay());
@@ -69,9 +77,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
     update_sub_ = mt.subscribe("policy_update", 2, &LegControllerNodelet::onPolicyUpdate, this);
     load_srv_ = mtp.advertiseService("load_policy", &LegControllerNodelet::onLoadPolicy, this);
     timer_ = nh.createWallTimer(ros::WallDuration(std::min(0.01, prediction_timeout_ / 2)), &LegControllerNodelet::onTimer, this);
-    report_timer_ = nh.createWallTimer(ros::WallDuration(5.0), &LegControllerNodelet::onReport, this);
-    last_state_wall_ = ros::WallTime::now().toSec();
-    latencies_.reserve(4096);
+    report_timer_ =
+        nh.createWallTimer(ros::WallDuration(5.0), &LegControllerNodelet::onReport, this);
   }
 
   void onState(const agsp_msgs::AntState::ConstPtr& s) {
@@ -81,11 +88,14 @@ class LegControllerNodelet : public nodelet::Nodelet {
     const std::string err = agsp::msgs::validate(*s, expected);
     if (!err.empty()) {
       NODELET_ERROR_THROTTLE(1.0, "leg %d: rejected state (%s): zero torque", controller_->options().leg, err.c_str());
+      pending_.reset();  // an older state still waiting for its prediction must not be answered
+                         // after the zero
       publish(*s, 0.0, 0.0);
       return;
     }
     if (controller_->options().leg >= s->legs) {
       NODELET_ERROR_THROTTLE(1.0, "leg %d: the state has only %u legs", controller_->options().leg, s->legs);
+      pending_.reset();
       return;
     }
     pending_ = s;
@@ -118,7 +128,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
       auto c = boost::make_shared<agsp_msgs::LegCommand>();
       c->header.stamp = ros::Time::now();
       c->leg_index = static_cast<std::uint16_t>(controller_->options().leg);
-      c->step = last_step_;
+      c->step = agsp_msgs::LegCommand::NO_STATE;  // a lock-step sim must not take it for an answer
       command_pub_.publish(c);
     }
   }
@@ -147,9 +157,9 @@ class LegControllerNodelet : public nodelet::Nodelet {
     c->header.frame_id = s.header.frame_id;
     c->leg_index = static_cast<std::uint16_t>(controller_->options().leg);
     c->step = s.step;
-    c->hip_effort = std::clamp(hip, -1.0, 1.0);
-    c->knee_effort = std::clamp(knee, -1.0, 1.0);
-    last_step_ = s.step;
+    // Last line of defence: std::clamp passes NaN through.
+    c->hip_effort = std::isfinite(hip) ? std::clamp(hip, -1.0, 1.0) : 0.0;
+    c->knee_effort = std::isfinite(knee) ? std::clamp(knee, -1.0, 1.0) : 0.0;
     command_pub_.publish(c);
   }
 
@@ -201,7 +211,6 @@ class LegControllerNodelet : public nodelet::Nodelet {
   double prediction_timeout_ = 0.05, watchdog_timeout_ = 0.5;
   double last_state_wall_ = 0.0, pending_since_ = 0.0;
   bool watchdog_tripped_ = false;
-  std::uint32_t last_step_ = 0;
   agsp_msgs::AntState::ConstPtr pending_;
   agsp_msgs::PredictedDv::ConstPtr dv_;
   RobotState robot_;

@@ -46,6 +46,9 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
                                           return true;
                                         });
     odom_timeout_ = P::get<double>(pnh, "odom_timeout", 0.2, "seconds > 0", [](const double& v) { return v > 0; });
+    // The policies were trained on measured joint velocities: zeros instead is a degraded mode,
+    // opt-in.
+    allow_missing_velocity_ = P::get<bool>(pnh, "allow_missing_velocity", false, "true | false");
     last_action_.assign(2 * legs_, 0.0);
     pub_ = nh.advertise<agsp_msgs::AntState>("state", 4);
     joint_sub_ = nh.subscribe("joint_states", 4, &StateAggregatorNodelet::onJoints, this, ros::TransportHints().tcpNoDelay());
@@ -54,7 +57,10 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
     NODELET_INFO("state aggregator: %d legs, hips %s..., knees %s...", legs_, hip_names_[0].c_str(), knee_names_[0].c_str());
   }
 
-  void onOdom(const nav_msgs::Odometry::ConstPtr& o) { odom_ = o; }
+  void onOdom(const nav_msgs::Odometry::ConstPtr& o) {
+    odom_ = o;
+    odom_received_ = ros::Time::now();
+  }
 
   void onCommand(const agsp_msgs::LegCommand::ConstPtr& c) {
     if (c->leg_index < legs_ && std::isfinite(c->hip_effort) && std::isfinite(c->knee_effort)) {
@@ -73,9 +79,31 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
       NODELET_WARN_THROTTLE(2.0, "no Odometry yet: no AntState");
       return;
     }
-    if (std::abs((j->header.stamp - odom_->header.stamp).toSec()) > odom_timeout_ && !j->header.stamp.isZero()) {
+    if (j->velocity.empty() && !allow_missing_velocity_) {
+      NODELET_ERROR_THROTTLE(1.0,
+                             "JointState rejected: it has no velocities (set "
+                             "~allow_missing_velocity to run on zeros)");
+      return;
+    }
+    if (j->header.stamp.isZero() || odom_->header.stamp.isZero()) {
+      // Unstamped: the Odometry's age on arrival is all there is to tell a dead odometry source by.
+      const double age = (ros::Time::now() - odom_received_).toSec();
+      if (age > odom_timeout_) {
+        NODELET_ERROR_THROTTLE(
+            1.0, "no Odometry for %.3f s (odom_timeout %.3f, unstamped messages): no AntState", age,
+            odom_timeout_);
+        return;
+      }
+    } else if (std::abs((j->header.stamp - odom_->header.stamp).toSec()) > odom_timeout_) {
       NODELET_ERROR_THROTTLE(1.0, "Odometry is %.3f s away from the JointState (odom_timeout %.3f): no AntState",
                              (j->header.stamp - odom_->header.stamp).toSec(), odom_timeout_);
+      return;
+    }
+    const auto& q = odom_->pose.pose.orientation;
+    const double q_norm = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+    if (!(std::abs(q_norm - 1.0) <= 0.01)) {  // also NaN; all zeros is nav_msgs' "no orientation"
+      NODELET_ERROR_THROTTLE(
+          1.0, "Odometry orientation is not a unit quaternion (norm %.4f): no AntState", q_norm);
       return;
     }
     index_.clear();
@@ -102,11 +130,15 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
       msg->hip_velocity[i] = j->velocity.empty() ? 0.0 : j->velocity[h->second];
       msg->knee_velocity[i] = j->velocity.empty() ? 0.0 : flip_[i] * j->velocity[k->second];
     }
-    const auto& q = odom_->pose.pose.orientation;
     const auto& v = odom_->twist.twist.linear;
     msg->torso_pose = odom_->pose.pose;
-    // Body-frame linear velocity -> world: v_w = R(q) v_b.
-    const double w = q.w, x = q.x, y = q.y, z = q.z;
+    // Body-frame linear velocity -> world: v_w = R(q) v_b (q normalized: estimators drift
+    // slightly).
+    const double w = q.w / q_norm, x = q.x / q_norm, y = q.y / q_norm, z = q.z / q_norm;
+    msg->torso_pose.orientation.w = w;
+    msg->torso_pose.orientation.x = x;
+    msg->torso_pose.orientation.y = y;
+    msg->torso_pose.orientation.z = z;
     msg->linear_velocity.x = (1 - 2 * (y * y + z * z)) * v.x + 2 * (x * y - w * z) * v.y + 2 * (x * z + w * y) * v.z;
     msg->linear_velocity.y = 2 * (x * y + w * z) * v.x + (1 - 2 * (x * x + z * z)) * v.y + 2 * (y * z - w * x) * v.z;
     msg->linear_velocity.z = 2 * (x * z - w * y) * v.x + 2 * (y * z + w * x) * v.y + (1 - 2 * (x * x + y * y)) * v.z;
@@ -136,6 +168,8 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
   std::vector<std::string> hip_names_, knee_names_;
   std::vector<double> flip_, last_action_;
   double odom_timeout_ = 0.2;
+  bool allow_missing_velocity_ = false;
+  ros::Time odom_received_;
   std::uint32_t step_ = 0;
   nav_msgs::Odometry::ConstPtr odom_;
   std::unordered_map<std::string, std::size_t> index_;

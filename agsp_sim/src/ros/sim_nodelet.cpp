@@ -171,18 +171,18 @@ class SimNodelet : public nodelet::Nodelet {
       ++rejected_commands_;
       return;
     }
-    if (c->leg_index < env_->numLegs()) {
-      latest_[2 * c->leg_index] = std::clamp(c->hip_effort, -1.0, 1.0);
-      latest_[2 * c->leg_index + 1] = std::clamp(c->knee_effort, -1.0, 1.0);
-      latest_time_[c->leg_index] = now();
-    }
-    if (!lockstep_) return;
-    const auto v = gate_->command(c->leg_index, c->step, c->hip_effort, c->knee_effort);
-    if (v == LockstepGate::Verdict::kBadLeg) {
+    if (c->leg_index >= env_->numLegs()) {  // both modes
       NODELET_ERROR_THROTTLE(1.0, "LegCommand for leg %u, but the sim has %d legs", c->leg_index,
                              env_->numLegs());
       ++rejected_commands_;
-    } else if (v == LockstepGate::Verdict::kAccepted) {
+      return;
+    }
+    latest_[2 * c->leg_index] = std::clamp(c->hip_effort, -1.0, 1.0);
+    latest_[2 * c->leg_index + 1] = std::clamp(c->knee_effort, -1.0, 1.0);
+    latest_time_[c->leg_index] = now();
+    if (!lockstep_) return;
+    if (gate_->command(c->leg_index, c->step, c->hip_effort, c->knee_effort) ==
+        LockstepGate::Verdict::kAccepted) {
       tryStep();
     }
   }
@@ -206,7 +206,18 @@ class SimNodelet : public nodelet::Nodelet {
 
   bool onReset(agsp_msgs::Reset::Request& req, agsp_msgs::Reset::Response& res) {
     std::lock_guard<std::mutex> lock(mutex_);
-    pending_.reset();  // the interrupted step is not a transition
+    if (stopped_) {
+      res.success = false;
+      res.message =
+          "the sim stopped after its ~max_episodes (" + std::to_string(max_episodes_) + ")";
+      return true;
+    }
+    // The last completed step is a transition (it only waited for the next prediction); the episode
+    // ends after it, so it is sent as truncated. The step interrupted now never ran.
+    if (pending_) {
+      if (!pending_->terminated) pending_->truncated = true;
+      publishPending();
+    }
     ++episode_;
     startEpisode(req.use_seed ? &req.seed : nullptr);
     res.success = true;
@@ -247,6 +258,7 @@ class SimNodelet : public nodelet::Nodelet {
 
   // Lock-step: step once the commands (and prediction) for the current state are in.
   void tryStep() {
+    if (stopped_) return;  // a late command or prediction after the last episode steps nothing
     const double t = now();
     if (!all_seen_) {
       // Until every controller has answered once (nodelets load one after the other), an

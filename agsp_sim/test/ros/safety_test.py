@@ -66,10 +66,14 @@ class Safety(unittest.TestCase):
         self.assertGreater(abs(answered.hip_effort) + abs(answered.knee_effort), 0.0)
         stop = time.time()
         # No more state: within its watchdog timeout (0.3 s) the controller commands zero torque.
+        # It answers no state (step NO_STATE), so a lock-step sim cannot take it for leg 1's answer.
         zero = self.commands.wait_for(
-            lambda m: any(c.leg_index == 1 and c.hip_effort == 0.0 and c.knee_effort == 0.0 for c in m[len(got):]), 5.0)
+            lambda m: any(c.leg_index == 1 and c.step == LegCommand.NO_STATE and c.hip_effort == 0.0 and
+                          c.knee_effort == 0.0 for c in m[len(got):]), 5.0)
         self.assertIsNotNone(zero, 'no zero-torque command after the state stopped')
-        self.assertTrue(self.rosout.wait_for(lambda m: any('no state' in x.msg for x in m), 5.0) is not None)
+        # Leg 1's own warning, with the launch file's ~watchdog_timeout (not the 0.5 s default).
+        self.assertIsNotNone(self.rosout.wait_for(
+            lambda m: any('leg 1: no state for 0.300 s' in x.msg for x in m), 5.0))
         self.assertLess(time.time() - stop, 5.0)
 
     def test_2_nan_state_is_rejected_with_zero_torque(self):
@@ -119,6 +123,30 @@ class Safety(unittest.TestCase):
         self.joint_pub.publish(self._joints(names))
         got = self.aggregated.wait_for(lambda m: any(list(s.hip_position) == [0.1] * LEGS for s in m[n0:]), 5.0)
         self.assertIsNotNone(got, 'a valid JointState was not turned into an AntState')
+
+    def test_3b_aggregator_rejects_missing_velocities_and_a_non_unit_orientation(self):
+        names = ['hip_%d' % i for i in range(LEGS)] + ['knee_%d' % i for i in range(LEGS)]
+        n0 = len(self.aggregated.snapshot())
+        self.odom_pub.publish(self._odom())
+        time.sleep(0.1)
+        no_velocity = self._joints(names)
+        no_velocity.position = [0.2] * len(names)
+        no_velocity.velocity = []
+        self.joint_pub.publish(no_velocity)
+        self.assertIsNotNone(self.rosout.wait_for(
+            lambda m: any(x.level >= Log.ERROR and 'no velocities' in x.msg for x in m), 5.0))
+        unoriented = self._odom()
+        unoriented.pose.pose.orientation.w = 0.0  # nav_msgs' default: no orientation at all
+        self.odom_pub.publish(unoriented)
+        time.sleep(0.1)
+        joints = self._joints(names)
+        joints.position = [0.2] * len(names)
+        self.joint_pub.publish(joints)
+        self.assertIsNotNone(self.rosout.wait_for(
+            lambda m: any(x.level >= Log.ERROR and 'not a unit quaternion' in x.msg for x in m), 5.0))
+        time.sleep(0.3)
+        own = [s for s in self.aggregated.snapshot()[n0:] if list(s.hip_position) == [0.2] * LEGS]
+        self.assertEqual(own, [], 'a JointState without velocities or an unoriented Odometry produced an AntState')
 
     def test_4_policy_with_wrong_dimensions_is_refused(self):
         rospy.wait_for_service('/robot/leg_1/load_policy', 10.0)
