@@ -259,6 +259,7 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
     {
       std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
       impl_->kalman->save(o);
+      o.close();  // the last buffered bytes are written here
       if (!o) throw std::runtime_error("cannot write " + tmp);
     }
     if (std::rename(tmp.c_str(), (dir + "/" + file).c_str()) != 0) throw std::runtime_error("cannot write " + file);

@@ -108,6 +108,11 @@ void ReplayBuffer::load(std::istream& in) {
   }
   size_ = head[4];
   in.read(reinterpret_cast<char*>(&next_), sizeof(next_));
+  // The ring's write position: the next add would write there, so out of range is corruption.
+  if (!in || next_ < 0 || next_ >= capacity_ || (size_ < capacity_ && next_ != size_)) {
+    size_ = next_ = 0;
+    throw std::runtime_error("replay buffer data is corrupt (write position out of range)");
+  }
   readFloats(in, obs_, size_ * obs_dim_);
   readFloats(in, next_obs_, size_ * obs_dim_);
   readFloats(in, act_, size_ * act_dim_);

@@ -30,7 +30,9 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
-constexpr std::uint32_t kCheckpointVersion = 2;  // 2: optional predictor section (1 still loads)
+// 2: optional predictor section; 3: the observation the next action sees and the input cursor (1
+// and 2 still load).
+constexpr std::uint32_t kCheckpointVersion = 3;
 const char* kMetricsHeader = "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_s\n";
 const char* kPredictionHeader =
     "env_steps,steps,normalized_error,within_30,r2_x,r2_y,r2_z,mae_x,mae_y,mae_z,zero_normalized_error,"
@@ -70,23 +72,31 @@ std::string getString(std::istream& i) {
   return s;
 }
 
-void fsyncFile(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
+// fsync of a file (or, with O_DIRECTORY, of the directory entry a rename just changed).
+void fsyncPath(const std::string& path, bool directory = false) {
+  const int fd = ::open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  const bool ok = fd >= 0 && ::fsync(fd) == 0;
+  if (fd >= 0) ::close(fd);
+  if (!ok) throw std::runtime_error("cannot sync " + path + " to disk");
+}
+
+// Closes (the last buffered bytes are written only then), syncs and renames over `path`: a failed
+// write leaves the previous file in place, never a truncated one.
+void commitFile(std::ofstream& out, const std::string& tmp, const std::string& path) {
+  out.close();
+  if (!out) throw std::runtime_error("cannot write " + tmp);
+  fsyncPath(tmp);
+  fs::rename(tmp, path);
+  const std::string dir = fs::path(path).parent_path().string();
+  fsyncPath(dir.empty() ? "." : dir, true);
 }
 
 // Writes a small text file atomically.
 void writeAtomically(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-  }
-  fs::rename(tmp, path);
+  std::ofstream out(tmp, std::ios::trunc);
+  out << text;
+  commitFile(out, tmp, path);
 }
 
 std::string jsonList(const std::vector<double>& v) {
@@ -141,6 +151,7 @@ struct Trainer::State {
   double critic_loss_avg = std::nan("");
   double best_eval_return = -std::numeric_limits<double>::infinity();  // of best/
   long stop_at = -1;
+  std::int64_t input_cursor = -1;  // -1: never set
   double wall_before = 0;  // wall time of earlier sittings
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   long steps_at_start = 0;
@@ -267,16 +278,25 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
   State& s = *s_;
   const TrainConfig& c = config_;
   const int rows = s.agent.rows();
-  if (feed) {
+  // A diverged step ends the episode, and its next state (NaN, or the pose MuJoCo resets to) is no
+  // sample of the dynamics: the predictor does not see it, and the terminal transition stores its
+  // own observation as the next one (never bootstrapped, but NaN * 0 would still poison the
+  // critic).
+  const bool diverged = r.non_finite;
+  if (feed && !diverged) {
     feed->advance(s.act.data(), next);
     s.predictor->addPair(feed->lastWindow().data(), feed->lastTarget());
     s.predictor->observeToken(feed->currentToken());
   }
-  // In-process the run's own predictor sees the new state; from outside, what the modules saw.
-  static constexpr double kZeros[3] = {0, 0, 0};
-  const double* dv = next_dv ? next_dv : (feed == s.feed.get() ? s.refreshPrediction() : nullptr);
-  if (feed && !dv) dv = kZeros;
-  s.agent.observe(next, dv, s.next_obs.data());
+  if (diverged) {
+    std::copy(s.obs.begin(), s.obs.end(), s.next_obs.begin());
+  } else {
+    // In-process the run's own predictor sees the new state; from outside, what the modules saw.
+    static constexpr double kZeros[3] = {0, 0, 0};
+    const double* dv = next_dv ? next_dv : (feed == s.feed.get() ? s.refreshPrediction() : nullptr);
+    if (feed && !dv) dv = kZeros;
+    s.agent.observe(next, dv, s.next_obs.data());
+  }
   // Truncation bootstraps, termination does not.
   s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward), s.next_obs.data(), r.terminated);
   s.obs.swap(s.next_obs);
@@ -361,6 +381,10 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
   if (r.terminated || r.truncated) x.running = false;
 }
 
+void Trainer::setInputCursor(std::int64_t position) { s_->input_cursor = position; }
+std::int64_t Trainer::inputCursor() const {
+  return s_->input_cursor >= 0 ? s_->input_cursor : s_->env_steps;
+}
 bool Trainer::finished() const { return s_->env_steps >= config_.steps; }
 long Trainer::episodes() const { return s_->episode; }
 double Trainer::lastReturn() const { return s_->last_return; }
@@ -442,8 +466,8 @@ void Trainer::exportPolicy(const std::string& dir) {
 void Trainer::checkpoint() {
   State& s = *s_;
   const std::string path = dir_ + "/checkpoint.bin", tmp = path + ".tmp";
+  std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
   {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
     putPod(o, kCheckpointMagic);
     putPod(o, kCheckpointVersion);
     TrainConfig no_steps = config_;
@@ -472,11 +496,15 @@ void Trainer::checkpoint() {
       s.feed->save(o);
       putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/prediction.csv")));
     }
+    // Saved, not recomputed on resume: at a schedule point its dV came from the predictor before
+    // that step's training (or hand-over), which the loaded predictor no longer is.
+    putPod(o, static_cast<std::uint64_t>(s.obs.size()));
+    o.write(reinterpret_cast<const char*>(s.obs.data()),
+            static_cast<std::streamsize>(s.obs.size() * sizeof(float)));
+    putPod(o, s.input_cursor);
     putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
-    if (!o) throw std::runtime_error("cannot write checkpoint " + tmp);
   }
-  fsyncFile(tmp);
-  fs::rename(tmp, path);  // atomic: the old checkpoint stays valid until this point
+  commitFile(o, tmp, path);  // atomic: the old checkpoint stays valid until this point
 }
 
 void Trainer::loadCheckpoint(const std::string& path) {
@@ -486,7 +514,8 @@ void Trainer::loadCheckpoint(const std::string& path) {
   getPod(in, magic);
   getPod(in, version);
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is not an agsp_train checkpoint");
-  if (version != 1 && version != kCheckpointVersion) throw std::runtime_error(path + ": unsupported checkpoint version");
+  if (version < 1 || version > kCheckpointVersion)
+    throw std::runtime_error(path + ": unsupported checkpoint version");
   TrainConfig no_steps = config_;
   no_steps.steps = 0;
   // Compare as configs, not text: keys added to TrainConfig later take their defaults.
@@ -525,11 +554,25 @@ void Trainer::loadCheckpoint(const std::string& path) {
     s.feed->load(in);
     getPod(in, prediction_size);
   }
+  std::vector<float> obs;
+  if (version >= 3) {
+    std::uint64_t n = 0;
+    getPod(in, n);
+    if (!in || n != s.obs.size())
+      throw std::runtime_error(path + ": observation size mismatch (corrupt checkpoint)");
+    obs.resize(n);
+    in.read(reinterpret_cast<char*>(obs.data()), static_cast<std::streamsize>(n * sizeof(float)));
+    getPod(in, s.input_cursor);
+  }
   getPod(in, magic);
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is truncated (no trailer)");
   if (s.running) {
     s.env.restore(std::vector<char>(snap.begin(), snap.end()));
-    s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
+    if (version >= 3) {
+      s.obs = std::move(obs);
+    } else {  // older checkpoints: exact unless they fall on a schedule point
+      s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
+    }
   }
   // Rows written after the checkpoint are replayed by the resumed run: drop them.
   std::vector<std::pair<std::string, std::uint64_t>> files{{"/metrics.csv", metrics_size}, {"/eval.csv", eval_size}};

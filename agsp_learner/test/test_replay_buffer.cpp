@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <vector>
 
@@ -86,6 +87,23 @@ TEST(ReplayBuffer, SaveLoadRoundTrip) {
   EXPECT_THROW(other.load(t), std::runtime_error);
   std::stringstream cut(s.str().substr(0, 60));
   EXPECT_THROW(b.load(cut), std::runtime_error);
+  // A damaged write position (after the 5-value header) is refused, not used to write past the
+  // ring.
+  for (std::int64_t bad : {std::int64_t{-1}, std::int64_t{10}, std::int64_t{1} << 40}) {
+    std::string bytes = s.str();
+    std::memcpy(&bytes[5 * sizeof(std::int64_t)], &bad, sizeof(bad));
+    std::stringstream damaged(bytes);
+    EXPECT_THROW(b.load(damaged), std::runtime_error) << bad;
+  }
+  ReplayBuffer partial(10, 2, 1);
+  for (int i = 0; i < 4; ++i) addValue(partial, static_cast<float>(i), false);
+  std::stringstream p;
+  partial.save(p);
+  std::string bytes = p.str();
+  const std::int64_t elsewhere = 7;  // not full: the next row must follow the last
+  std::memcpy(&bytes[5 * sizeof(std::int64_t)], &elsewhere, sizeof(elsewhere));
+  std::stringstream damaged(bytes);
+  EXPECT_THROW(b.load(damaged), std::runtime_error);
 }
 
 TEST(ReplayBuffer, JointSamplesKeepEveryLegOfTheStepInTheLegsOrder) {

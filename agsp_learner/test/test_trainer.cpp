@@ -3,18 +3,19 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "agsp_learner/evaluator.h"
-#include "agsp_sim/ant_env.h"
 #include "agsp_learner/global_predictor.h"
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_sim/ant_env.h"
 
 namespace fs = std::filesystem;
 using agsp::learner::Td3;
@@ -68,9 +69,14 @@ std::string withoutTimes(std::string line, int drop_from_end) {
 }  // namespace
 
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
-  for (const char* method : {"baseline", "centralized", "agsp", "kalman", "joint", "async"}) {
+  // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
+  // observation the next action sees was predicted before that step's training or hand-over.
+  for (const char* method : {"baseline", "centralized", "agsp", "kalman", "joint", "async",
+                             "agsp@600", "async@600", "kalman@600"}) {
     TrainConfig c = small();
-    const std::string m = method;
+    std::string m = method;
+    const long stop = m.find("@600") != std::string::npos ? 600 : 500;
+    m = m.substr(0, m.find('@'));
     c.method = (m == "kalman" || m == "async") ? "agsp" : (m == "joint") ? "baseline" : m;
     if (m == "kalman") c.predictor = "kalman";
     // The checkpoint at 500 falls inside a training started at 400 (the first schedule point).
@@ -81,14 +87,14 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     full.run();
     {
       Trainer first(c, b, false, nullptr);
-      first.stopAfter(500);  // stops mid-episode (episodes last <= 150 steps) after a checkpoint
+      first.stopAfter(stop);  // stops mid-episode (episodes last <= 150 steps) after a checkpoint
       first.run();
-      EXPECT_EQ(first.envSteps(), 500);
+      EXPECT_EQ(first.envSteps(), stop);
     }
     // A killed process may have written rows after its last checkpoint: resume drops them.
     std::ofstream(b + "/metrics.csv", std::ios::app) << "999,999,junk\n";
     Trainer resumed(c, b, true, nullptr);
-    EXPECT_EQ(resumed.envSteps(), 500);
+    EXPECT_EQ(resumed.envSteps(), stop);
     resumed.run();
     EXPECT_EQ(resumed.envSteps(), 1200);
     for (auto net : {Td3::Net::kActor, Td3::Net::kCritic, Td3::Net::kActorTarget, Td3::Net::kCriticTarget}) {
@@ -568,6 +574,40 @@ TEST(TrainerExternal, LearnsFromFedStepsAndCountsEpisodes) {
   EXPECT_THROW(run.step(&t), std::logic_error);
 }
 
+TEST(TrainerExternal, ADivergedStepReachesNeitherTheCriticNorThePredictor) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 360;
+  c.max_episode_steps = 1000;
+  c.predictor_interval = 40;
+  Trainer t(c, freshDir("external_diverged"), false, nullptr);
+  ExternalRun run(c);
+  run.env.reset(5);
+  for (int k = 0; k < 30; ++k) run.step(&t);
+  // MuJoCo diverged on this step: the env reports it and terminates, the next state holds NaN.
+  const agsp::sim::AntState before = run.env.state();
+  agsp::sim::StepResult r = run.env.step(std::vector<double>(run.env.actionDim(), 0.1));
+  agsp::sim::AntState next = run.env.state();
+  next.linear_velocity[0] = std::numeric_limits<double>::quiet_NaN();
+  next.hip_velocity[1] = std::numeric_limits<double>::infinity();
+  r.non_finite = r.terminated = true;
+  r.truncated = false;
+  r.forward = r.contact = 0;
+  r.reward = r.healthy - r.ctrl;
+  const std::vector<double> a(run.env.actionDim(), 0.1);
+  const double dv[3] = {0.01, 0.0, -0.01};
+  t.addStep(0, before, dv, a.data(), next, dv, r);
+  EXPECT_EQ(t.episodes(), 1);
+  // Every later minibatch may sample the terminal row, every predictor training the statistics.
+  while (!t.finished()) run.step(&t);
+  EXPECT_GT(t.updates(), 100);
+  EXPECT_TRUE(std::isfinite(t.lastCriticLoss())) << t.lastCriticLoss();
+  EXPECT_TRUE(std::isfinite(t.lastActorLoss())) << t.lastActorLoss();
+  ASSERT_NE(t.predictor(), nullptr);
+  EXPECT_GT(t.predictor()->updates(), 0);
+  EXPECT_TRUE(std::isfinite(t.predictor()->lastLoss())) << t.predictor()->lastLoss();
+}
+
 TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
   TrainConfig c = small();
   c.method = "agsp";
@@ -587,11 +627,14 @@ TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
     for (int k = 0; k < 100; ++k) run.step(&t);
     EXPECT_EQ(t.envSteps(), 150);
     EXPECT_NE(log.str().find("expected step 50, got 60"), std::string::npos) << log.str();
+    EXPECT_EQ(t.inputCursor(), 150);  // never set: the steps learned from
+    t.setInputCursor(163);            // e.g. bag messages read, 13 of them rejected
     t.checkpointNow();
   }
   c.steps = 300;
   Trainer resumed(c, dir, true, nullptr);
   EXPECT_EQ(resumed.envSteps(), 150);
+  EXPECT_EQ(resumed.inputCursor(), 163);
   ExternalRun run(c);
   run.env.reset(9);
   for (int k = 0; k < 150; ++k) run.step(&resumed);

@@ -6,6 +6,7 @@
 #include <istream>
 #include <ostream>
 #include <stdexcept>
+#include <string>
 
 namespace agsp::predictor {
 
@@ -73,7 +74,10 @@ void SequenceBuffer::save(std::ostream& out) const {
 void SequenceBuffer::load(std::istream& in) {
   std::int64_t head[4];
   in.read(reinterpret_cast<char*>(head), sizeof(head));
-  if (!in || head[0] != capacity_ || head[1] != window_size_ || head[2] < 0 || head[2] > capacity_) {
+  // head[3] is the ring's write position: out of range it would send the next add past the buffer.
+  if (!in || head[0] != capacity_ || head[1] != window_size_ || head[2] < 0 ||
+      head[2] > capacity_ || head[3] < 0 || head[3] >= capacity_ ||
+      (head[2] < capacity_ && head[3] != head[2])) {
     throw std::runtime_error("sequence buffer data has other dimensions or is corrupt");
   }
   size_ = head[2];
@@ -86,6 +90,12 @@ void SequenceBuffer::load(std::istream& in) {
 RunningStats::RunningStats(int dim) : mean_(dim, 0.0), m2_(dim, 0.0) {}
 
 void RunningStats::add(const float* x) {
+  // One NaN would stay in the mean for good and make every later normalized input NaN.
+  for (std::size_t i = 0; i < mean_.size(); ++i) {
+    if (!std::isfinite(x[i]))
+      throw std::invalid_argument("RunningStats::add: value " + std::to_string(i) +
+                                  " is not finite");
+  }
   ++count_;
   for (std::size_t i = 0; i < mean_.size(); ++i) {
     const double d = x[i] - mean_[i];

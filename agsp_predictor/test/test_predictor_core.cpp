@@ -1,12 +1,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <sstream>
 #include <vector>
 
-#include "agsp_predictor/metrics.h"
 #include "agsp_predictor/kalman_predictor.h"
+#include "agsp_predictor/metrics.h"
 #include "agsp_predictor/sequence.h"
 
 using namespace agsp::predictor;  // NOLINT: test file
@@ -46,6 +47,14 @@ TEST(SequenceBuffer, WrapsAndSamplesStoredPairs) {
   copy.load(s);
   EXPECT_EQ(copy.size(), 4);
   EXPECT_EQ(copy.targetRow(1)[0], buf.targetRow(1)[0]);
+  // The write position is the header's 4th value: out of range the next add would write past the
+  // ring.
+  for (std::int64_t bad : {std::int64_t{-1}, std::int64_t{4}, std::int64_t{1} << 40}) {
+    std::string bytes = s.str();
+    std::memcpy(&bytes[3 * sizeof(std::int64_t)], &bad, sizeof(bad));
+    std::stringstream damaged(bytes);
+    EXPECT_THROW(copy.load(damaged), std::runtime_error) << bad;
+  }
 }
 
 TEST(RunningStats, MeanAndStd) {
@@ -57,6 +66,11 @@ TEST(RunningStats, MeanAndStd) {
   EXPECT_NEAR(s.mean()[0], 2.5, 1e-6);
   EXPECT_NEAR(s.stddev()[0], std::sqrt(1.25), 1e-6);
   EXPECT_NEAR(s.stddev(1e-3)[1], 1e-3, 1e-9);  // constant feature floored
+  const float bad[2] = {1.0f, std::nanf("")};
+  EXPECT_THROW(s.add(bad), std::invalid_argument);
+  EXPECT_EQ(s.count(), 4);  // refused whole: the statistics are unchanged
+  EXPECT_NEAR(s.mean()[0], 2.5, 1e-6);
+  EXPECT_NEAR(s.mean()[1], 5.0, 1e-6);
 }
 
 TEST(PredictionMetrics, PerfectZeroAndHandCase) {

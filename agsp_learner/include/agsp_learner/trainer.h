@@ -60,6 +60,11 @@ class Trainer {
   void exportNow();
   /// \brief Writes checkpoint.bin now (atomically).
   void checkpointNow();
+  /// \brief A position in the caller's input (e.g. messages read from a bag, rejected ones
+  /// included) that checkpoints store, so a resumed caller knows where to continue.
+  void setInputCursor(std::int64_t position);
+  /// \brief The last setInputCursor() value (also from the checkpoint); envSteps() if never set.
+  std::int64_t inputCursor() const;
 
   long episodes() const;
   double lastReturn() const;        ///< NaN before the first finished episode

@@ -49,8 +49,20 @@ class LearnerNode {
     cfg.legs = P::get<int>(pnh_, "legs", cfg.legs, "an even integer >= 4", [](const int& v) { return v >= 4 && v % 2 == 0; });
     cfg.method = P::get<std::string>(pnh_, "method", cfg.method, "baseline | agsp (leg modules; centralized runs only in agsp_train)",
                                      [](const std::string& m) { return m == "baseline" || m == "agsp"; });
-    cfg.seed = static_cast<std::uint64_t>(P::get<int>(pnh_, "seed", static_cast<int>(cfg.seed), "an integer >= 0", [](const int& v) { return v >= 0; }));
-    cfg.steps = P::get<int>(pnh_, "steps", static_cast<int>(cfg.steps), "an integer >= 1", [](const int& v) { return v >= 1; });
+    // ~config or a resumed run's config.yaml may hold any agsp_train method: the leg nodelets run
+    // only these.
+    if (cfg.method != "baseline" && cfg.method != "agsp") {
+      throw P::ParamError("method '" + cfg.method + "' (from ~config or " + run_dir_ +
+                          "/config.yaml) cannot be learned here: expected baseline | agsp");
+    }
+    // Only when set: the config's 64-bit values must not pass through the parameter server's int.
+    if (pnh_.hasParam("seed")) {
+      cfg.seed = static_cast<std::uint64_t>(
+          P::require<int>(pnh_, "seed", "an integer >= 0", [](const int& v) { return v >= 0; }));
+    }
+    if (pnh_.hasParam("steps"))
+      cfg.steps =
+          P::require<int>(pnh_, "steps", "an integer >= 1", [](const int& v) { return v >= 1; });
     policy_every_ = P::get<int>(pnh_, "policy_every", 1000, "an integer >= 1 (env steps between PolicyUpdates)", [](const int& v) { return v >= 1; });
     status_every_ = P::get<int>(pnh_, "status_every", 1000, "an integer >= 1 (env steps between TrainingStatus)", [](const int& v) { return v >= 1; });
     bag_ = P::get<std::string>(pnh_, "bag", "", "a rosbag file with agsp_msgs/Transition messages");
@@ -61,6 +73,7 @@ class LearnerNode {
     useSingleThread();
     trainer_ = std::make_unique<Trainer>(cfg, run_dir_, resume, &log_);
     legs_ = cfg.legs;
+    foot_force_ = cfg.method == "agsp" && cfg.agsp_foot_force;
     warmup_ = cfg.warmup_steps;
     status_pub_ = nh_.advertise<agsp_msgs::TrainingStatus>("learner/status", 10, true);
     policy_pub_ = nh_.advertise<agsp_msgs::PolicyUpdate>("learner/policy_update", 2, true);
@@ -89,20 +102,34 @@ class LearnerNode {
       ros::WallDuration(0.05).sleep();
     }
     long used = 0, skipped = 0;
-    // A resumed run already holds the bag's first envSteps() transitions: skip them.
-    long skip = trainer_->envSteps();
-    if (skip > 0) ROS_INFO("learner: resumed at %ld env steps: skipping the bag's first %ld transitions", skip, skip);
+    // A resumed run has read the bag up to its checkpoint's cursor (rejected messages included).
+    const std::int64_t start = trainer_->inputCursor();
+    if (start > 0) {
+      ROS_INFO("learner: resumed at %ld env steps: skipping the bag's first %ld transitions",
+               trainer_->envSteps(), static_cast<long>(start));
+    }
     try {
       rosbag::View view(bag, rosbag::TypeQuery("agsp_msgs/Transition"));
       if (view.size() == 0) ROS_WARN("learner: bag '%s' has no agsp_msgs/Transition messages", bag_.c_str());
+      std::int64_t index = 0;
       for (const rosbag::MessageInstance& m : view) {
         if (!ros::ok() || trainer_->finished()) break;
-        if (skip > 0) {
-          --skip;
-          continue;
-        }
-        const auto t = m.instantiate<agsp_msgs::Transition>();
-        if (!t || !consume(*t)) {
+        if (index++ < start) continue;
+        trainer_->setInputCursor(
+            index);  // a checkpoint written while learning from it counts it as read
+        try {
+          // One damaged record (a bad array length, a short payload) is skipped, not the rest of
+          // the bag.
+          const auto t = m.instantiate<agsp_msgs::Transition>();
+          if (!t || !consume(*t)) {
+            ++skipped;
+            continue;
+          }
+        } catch (const rosbag::BagException&) {
+          throw;
+        } catch (const std::exception& e) {
+          ROS_ERROR_THROTTLE(1.0, "learner: bag message %ld cannot be read: %s (skipped)",
+                             static_cast<long>(index - 1), e.what());
           ++skipped;
           continue;
         }
@@ -127,6 +154,16 @@ class LearnerNode {
     sub_ = nh_.subscribe("transitions", 256, &LearnerNode::onTransition, this, ros::TransportHints().tcpNoDelay());
     timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { publishStatus(); });
     ros::spin();
+    // Shut down (Ctrl-C, roslaunch) before the last step: keep what was learned since the last
+    // checkpoint.
+    if (!trainer_->finished() && trainer_->envSteps() > steps_at_start_) {
+      trainer_->checkpointNow();
+      trainer_->exportNow();
+      ROS_INFO(
+          "learner: stopped at %ld env steps: checkpoint written to %s (resume with the same "
+          "run_dir)",
+          trainer_->envSteps(), run_dir_.c_str());
+    }
   }
 
  private:
@@ -144,7 +181,7 @@ class LearnerNode {
   }
 
   bool consume(const agsp_msgs::Transition& t) {
-    const std::string err = validateTransition(t, legs_);
+    const std::string err = validateTransition(t, legs_, foot_force_);
     if (!err.empty()) {
       ROS_ERROR_THROTTLE(1.0, "learner: transition rejected: %s", err.c_str());
       return false;
@@ -202,6 +239,7 @@ class LearnerNode {
   std::unique_ptr<Trainer> trainer_;
   TransitionFeeder feeder_;
   int legs_ = 4, policy_every_ = 1000, status_every_ = 1000;
+  bool foot_force_ = false;
   double wait_subscribers_ = 0.0;
   long warmup_ = 0, steps_at_start_ = 0;
   std::int64_t updates_at_start_ = 0;

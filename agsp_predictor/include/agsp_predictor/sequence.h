@@ -58,6 +58,7 @@ class SequenceBuffer {
 class RunningStats {
  public:
   explicit RunningStats(int dim = 0);
+  /// \brief Throws std::invalid_argument (and changes nothing) when a value is not finite.
   void add(const float* x);
   int dim() const { return static_cast<int>(mean_.size()); }
   std::int64_t count() const { return count_; }

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Record transitions of a live sim into a bag; the learner node learns from it (critic loss
-falls), refuses a corrupt bag, and resumes from its checkpoint after being killed."""
+falls), refuses a corrupt bag, skips a damaged record, and resumes from its checkpoint after being killed."""
+import io
 import math
 import os
 import re
@@ -46,6 +47,7 @@ class BagLearner(unittest.TestCase):
         with rosbag.Bag(BAG, 'w') as bag:
             for t in got[:N]:
                 bag.write('/transitions', t)
+        cls.transitions = got[:N]
 
     def test_1_learns_from_the_bag(self):
         run_dir = os.path.join(TMP, 'from_bag')
@@ -68,8 +70,27 @@ class BagLearner(unittest.TestCase):
             f.write(b'#ROSBAG V2.0\n' + os.urandom(4096))
         p = subprocess.run(learner_cmd(os.path.join(TMP, 'corrupt_run'), N, bag=bad, name='corrupt_learner'),
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=120)
-        self.assertNotEqual(p.returncode, 0)
-        self.assertIn('bag', p.stdout.decode())
+        out = p.stdout.decode()
+        self.assertEqual(p.returncode, 1, out)  # a clean error exit, not a crash
+        self.assertRegex(out, r"cannot read bag|is corrupt after \d+ transitions")
+
+    def test_2b_a_damaged_record_is_skipped_not_the_rest_of_the_bag(self):
+        damaged_bag = os.path.join(TMP, 'one_damaged.bag')
+        buf = io.BytesIO()
+        self.transitions[300].serialize(buf)
+        short = buf.getvalue()[:len(buf.getvalue()) // 2]  # its arrays now run past the record's end
+        with rosbag.Bag(damaged_bag, 'w') as bag:
+            for t in self.transitions[:300]:
+                bag.write('/transitions', t)
+            bag.write('/transitions', (Transition._type, short, Transition._md5sum, Transition), raw=True)
+            for t in self.transitions[300:600]:
+                bag.write('/transitions', t)
+        p = subprocess.run(learner_cmd(os.path.join(TMP, 'damaged_run'), 600, bag=damaged_bag, name='damaged_learner'),
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=120)
+        out = p.stdout.decode()
+        self.assertEqual(p.returncode, 0, out)
+        self.assertIn('bag message 300 cannot be read', out)
+        self.assertIn('bag done: 600 transitions learned from, 1 skipped', out)
 
     def test_3_killed_learner_resumes_from_its_checkpoint(self):
         run_dir = os.path.join(TMP, 'killed')
