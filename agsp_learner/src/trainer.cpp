@@ -467,43 +467,42 @@ void Trainer::checkpoint() {
   State& s = *s_;
   const std::string path = dir_ + "/checkpoint.bin", tmp = path + ".tmp";
   std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-  {
-    putPod(o, kCheckpointMagic);
-    putPod(o, kCheckpointVersion);
-    TrainConfig no_steps = config_;
-    no_steps.steps = 0;
-    putString(o, toYaml(no_steps));
-    putPod(o, s.env_steps);
-    putPod(o, s.episode);
-    putPod(o, static_cast<std::uint8_t>(s.running));
-    for (double v : {s.ep.ret, s.ep.forward, s.ep.healthy, s.ep.ctrl, s.ep.contact, s.ep.wall_start - s.wall()}) {
-      putPod(o, v);
-    }
-    putPod(o, s.ep.updates);
-    putPod(o, s.wall());
-    std::ostringstream rng;
-    rng << s.rng;
-    putString(o, rng.str());
-    const auto snap = s.env.snapshot();
-    putString(o, std::string(snap.begin(), snap.end()));
-    putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/metrics.csv")));
-    putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
-    s.td3.save(o);
-    s.replay.save(o);
-    putPod(o, static_cast<std::uint8_t>(s.predictor ? 1 : 0));
-    if (s.predictor) {
-      s.predictor->save(o);
-      s.feed->save(o);
-      putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/prediction.csv")));
-    }
-    // Saved, not recomputed on resume: at a schedule point its dV came from the predictor before
-    // that step's training (or hand-over), which the loaded predictor no longer is.
-    putPod(o, static_cast<std::uint64_t>(s.obs.size()));
-    o.write(reinterpret_cast<const char*>(s.obs.data()),
-            static_cast<std::streamsize>(s.obs.size() * sizeof(float)));
-    putPod(o, s.input_cursor);
-    putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
+  putPod(o, kCheckpointMagic);
+  putPod(o, kCheckpointVersion);
+  TrainConfig no_steps = config_;
+  no_steps.steps = 0;
+  putString(o, toYaml(no_steps));
+  putPod(o, s.env_steps);
+  putPod(o, s.episode);
+  putPod(o, static_cast<std::uint8_t>(s.running));
+  for (double v : {s.ep.ret, s.ep.forward, s.ep.healthy, s.ep.ctrl, s.ep.contact,
+                   s.ep.wall_start - s.wall()}) {
+    putPod(o, v);
   }
+  putPod(o, s.ep.updates);
+  putPod(o, s.wall());
+  std::ostringstream rng;
+  rng << s.rng;
+  putString(o, rng.str());
+  const auto snap = s.env.snapshot();
+  putString(o, std::string(snap.begin(), snap.end()));
+  putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/metrics.csv")));
+  putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
+  s.td3.save(o);
+  s.replay.save(o);
+  putPod(o, static_cast<std::uint8_t>(s.predictor ? 1 : 0));
+  if (s.predictor) {
+    s.predictor->save(o);
+    s.feed->save(o);
+    putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/prediction.csv")));
+  }
+  // Saved, not recomputed on resume: at a schedule point its dV came from the predictor before
+  // that step's training (or hand-over), which the loaded predictor no longer is.
+  putPod(o, static_cast<std::uint64_t>(s.obs.size()));
+  o.write(reinterpret_cast<const char*>(s.obs.data()),
+          static_cast<std::streamsize>(s.obs.size() * sizeof(float)));
+  putPod(o, s.input_cursor);
+  putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   commitFile(o, tmp, path);  // atomic: the old checkpoint stays valid until this point
 }
 

@@ -115,8 +115,8 @@ class LearnerNode {
       for (const rosbag::MessageInstance& m : view) {
         if (!ros::ok() || trainer_->finished()) break;
         if (index++ < start) continue;
-        trainer_->setInputCursor(
-            index);  // a checkpoint written while learning from it counts it as read
+        // A checkpoint written while learning from this message counts it as read.
+        trainer_->setInputCursor(index);
         try {
           // One damaged record (a bad array length, a short payload) is skipped, not the rest of
           // the bag.

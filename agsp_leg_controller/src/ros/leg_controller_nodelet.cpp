@@ -52,8 +52,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
     const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory or policy.json");
     controller_ = std::make_unique<LegController>(o);
     if (!policy.empty()) {
-      std::string
-          why;  // refused at start-up (also a policy for another ~legs): the nodelet fails to load
+      // Refused at start-up (also a policy for another ~legs): the nodelet fails to load.
+      std::string why;
       if (!load(policy, &why))
         throw P::ParamError(pnh.resolveName("policy") + " '" + policy + "' cannot be used: " + why);
       NODELET_INFO("leg %d: policy %s (%d legs)", o.leg, policy.c_str(), controller_->policy()->runtime->info().legs);
@@ -88,8 +88,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
     const std::string err = agsp::msgs::validate(*s, expected);
     if (!err.empty()) {
       NODELET_ERROR_THROTTLE(1.0, "leg %d: rejected state (%s): zero torque", controller_->options().leg, err.c_str());
-      pending_.reset();  // an older state still waiting for its prediction must not be answered
-                         // after the zero
+      // An older state still waiting for its prediction must not be answered after the zero.
+      pending_.reset();
       publish(*s, 0.0, 0.0);
       return;
     }

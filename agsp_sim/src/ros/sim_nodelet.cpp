@@ -212,10 +212,11 @@ class SimNodelet : public nodelet::Nodelet {
           "the sim stopped after its ~max_episodes (" + std::to_string(max_episodes_) + ")";
       return true;
     }
-    // The last completed step is a transition (it only waited for the next prediction); the episode
-    // ends after it, so it is sent as truncated. The step interrupted now never ran.
+    // The last completed step is a transition (it only waited for the next prediction; a terminal
+    // one is sent at once by doStep); the episode ends after it, so it is sent as truncated. The
+    // step interrupted now never ran.
     if (pending_) {
-      if (!pending_->terminated) pending_->truncated = true;
+      pending_->truncated = true;
       publishPending();
     }
     ++episode_;
