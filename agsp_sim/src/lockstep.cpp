@@ -12,7 +12,8 @@ LockstepGate::LockstepGate(int legs, double timeout_s)
   if (!(timeout_s >= 0.0)) throw std::invalid_argument("LockstepGate: timeout must be >= 0 s");
 }
 
-void LockstepGate::begin(std::uint32_t step, double now) {
+void LockstepGate::begin(std::uint32_t episode, std::uint32_t step, double now) {
+  episode_ = episode;
   step_ = step;
   opened_ = now;
   received_ = 0;
@@ -20,8 +21,10 @@ void LockstepGate::begin(std::uint32_t step, double now) {
   std::fill(action_.begin(), action_.end(), 0.0);
 }
 
-LockstepGate::Verdict LockstepGate::command(int leg, std::uint32_t step, double hip, double knee) {
+LockstepGate::Verdict LockstepGate::command(int leg, std::uint32_t episode, std::uint32_t step,
+                                            double hip, double knee) {
   if (leg < 0 || leg >= legs_) return Verdict::kBadLeg;
+  if (episode != episode_) return Verdict::kWrongEpisode;
   if (step != step_) return Verdict::kWrongStep;
   if (!std::isfinite(hip) || !std::isfinite(knee)) return Verdict::kNotFinite;
   if (have_[leg]) return Verdict::kDuplicate;

@@ -94,19 +94,19 @@ TEST(Validate, RejectsWrongSizesAndNonFiniteValues) {
 
 TEST(LockstepGate, WaitsForEveryLegOfTheStep) {
   agsp::sim::LockstepGate g(4, 0.5);
-  g.begin(10, 100.0);
+  g.begin(2, 10, 100.0);
   EXPECT_FALSE(g.ready(100.1));
   using V = agsp::sim::LockstepGate::Verdict;
-  EXPECT_EQ(g.command(0, 10, 0.5, -0.5), V::kAccepted);
-  EXPECT_EQ(g.command(1, 9, 0.5, 0.5), V::kWrongStep);  // an old step's command
-  EXPECT_EQ(g.command(4, 10, 0.5, 0.5), V::kBadLeg);
-  EXPECT_EQ(g.command(2, 10, std::nan(""), 0.0), V::kNotFinite);
-  EXPECT_EQ(g.command(0, 10, 0.1, 0.1), V::kDuplicate);
+  EXPECT_EQ(g.command(0, 2, 10, 0.5, -0.5), V::kAccepted);
+  EXPECT_EQ(g.command(1, 2, 9, 0.5, 0.5), V::kWrongStep);  // an old step's command
+  EXPECT_EQ(g.command(4, 2, 10, 0.5, 0.5), V::kBadLeg);
+  EXPECT_EQ(g.command(2, 2, 10, std::nan(""), 0.0), V::kNotFinite);
+  EXPECT_EQ(g.command(0, 2, 10, 0.1, 0.1), V::kDuplicate);
   EXPECT_EQ(g.missing(), "1, 2, 3");
-  EXPECT_EQ(g.command(1, 10, 2.0, -3.0), V::kAccepted);  // clamped
-  EXPECT_EQ(g.command(2, 10, 0.0, 0.0), V::kAccepted);
+  EXPECT_EQ(g.command(1, 2, 10, 2.0, -3.0), V::kAccepted);  // clamped
+  EXPECT_EQ(g.command(2, 2, 10, 0.0, 0.0), V::kAccepted);
   EXPECT_FALSE(g.complete());
-  EXPECT_EQ(g.command(3, 10, 0.25, 0.75), V::kAccepted);
+  EXPECT_EQ(g.command(3, 2, 10, 0.25, 0.75), V::kAccepted);
   EXPECT_TRUE(g.complete());
   EXPECT_TRUE(g.ready(100.0));
   const std::vector<double> expect{0.5, -0.5, 1.0, -1.0, 0.0, 0.0, 0.25, 0.75};
@@ -115,17 +115,35 @@ TEST(LockstepGate, WaitsForEveryLegOfTheStep) {
 
 TEST(LockstepGate, TimeoutGivesZeroTorqueToMissingLegs) {
   agsp::sim::LockstepGate g(4, 0.5);
-  g.begin(3, 10.0);
-  g.command(2, 3, 0.5, 0.5);
+  g.begin(0, 3, 10.0);
+  g.command(2, 0, 3, 0.5, 0.5);
   EXPECT_FALSE(g.ready(10.49));
   EXPECT_TRUE(g.ready(10.5));
   const std::vector<double> expect{0, 0, 0, 0, 0.5, 0.5, 0, 0};
   EXPECT_EQ(g.action(), expect);
-  g.begin(4, 11.0);  // the next step starts empty
+  g.begin(0, 4, 11.0);  // the next step starts empty
   for (double v : g.action()) EXPECT_EQ(v, 0.0);
   EXPECT_EQ(g.missing(), "0, 1, 2, 3");
   EXPECT_THROW(agsp::sim::LockstepGate(0, 1.0), std::invalid_argument);
   EXPECT_THROW(agsp::sim::LockstepGate(4, -1.0), std::invalid_argument);
+}
+
+// A reset right after a reset (or at start-up) opens step 0 again: the old episode's step-0
+// answers, still in flight, must not drive the new episode's first step.
+TEST(LockstepGate, RefusesAnAnswerToTheSameStepOfAnotherEpisode) {
+  using V = agsp::sim::LockstepGate::Verdict;
+  agsp::sim::LockstepGate g(2, 0.5);
+  g.begin(7, 0, 1.0);
+  EXPECT_EQ(g.command(0, 7, 0, 0.5, 0.5), V::kAccepted);
+  g.begin(8, 0, 1.1);  // reset at step 0
+  EXPECT_EQ(g.command(1, 7, 0, 0.9, 0.9), V::kWrongEpisode);
+  EXPECT_EQ(g.command(0, 7, 0, 0.9, 0.9), V::kWrongEpisode);
+  EXPECT_EQ(g.missing(), "0, 1");
+  EXPECT_EQ(g.episode(), 8u);
+  EXPECT_EQ(g.command(0, 8, 0, -0.25, 0.25), V::kAccepted);
+  EXPECT_EQ(g.command(1, 8, 0, 0.5, -0.5), V::kAccepted);
+  const std::vector<double> expect{-0.25, 0.25, 0.5, -0.5};
+  EXPECT_EQ(g.action(), expect);
 }
 
 TEST(EpisodeSeed, MatchesTheInProcessTrainer) {

@@ -156,6 +156,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
     c->header.stamp = s.header.stamp;
     c->header.frame_id = s.header.frame_id;
     c->leg_index = static_cast<std::uint16_t>(controller_->options().leg);
+    c->episode = s.episode;
     c->step = s.step;
     // Last line of defence: std::clamp passes NaN through.
     c->hip_effort = std::isfinite(hip) ? std::clamp(hip, -1.0, 1.0) : 0.0;

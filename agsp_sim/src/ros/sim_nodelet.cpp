@@ -148,7 +148,7 @@ class SimNodelet : public nodelet::Nodelet {
     msg->header.stamp = simTime();
     msg->header.frame_id = frame_;
     current_ = msg;
-    gate_->begin(msg->step, now());
+    gate_->begin(msg->episode, msg->step, now());
     dv_ = {0, 0, 0};
     have_dv_ = false;
     if (publish_clock_) {
@@ -181,7 +181,7 @@ class SimNodelet : public nodelet::Nodelet {
     latest_[2 * c->leg_index + 1] = std::clamp(c->knee_effort, -1.0, 1.0);
     latest_time_[c->leg_index] = now();
     if (!lockstep_) return;
-    if (gate_->command(c->leg_index, c->step, c->hip_effort, c->knee_effort) ==
+    if (gate_->command(c->leg_index, c->episode, c->step, c->hip_effort, c->knee_effort) ==
         LockstepGate::Verdict::kAccepted) {
       tryStep();
     }
@@ -271,7 +271,7 @@ class SimNodelet : public nodelet::Nodelet {
           NODELET_INFO_THROTTLE(5.0, "waiting for the controllers of leg(s) %s",
                                 gate_->missing().c_str());
           state_pub_.publish(current_);
-          gate_->begin(current_->step, t);
+          gate_->begin(current_->episode, current_->step, t);
         }
         return;
       }

@@ -27,6 +27,7 @@ def ant_state(step, nan=False):
     s = AntState()
     s.header.stamp = rospy.Time.now()
     s.header.frame_id = 'odom'
+    s.episode = 3
     s.step = step
     s.legs = LEGS
     s.torso_pose.position.z = 0.55
@@ -63,6 +64,7 @@ class Safety(unittest.TestCase):
         got = self.commands.wait_for(lambda m: any(c.step == 24 and c.leg_index == 1 for c in m), 5.0)
         self.assertIsNotNone(got, 'leg 1 did not answer the states')
         answered = [c for c in got if c.step == 24 and c.leg_index == 1][0]
+        self.assertEqual(answered.episode, 3, 'a command names the episode of the state it answers')
         self.assertGreater(abs(answered.hip_effort) + abs(answered.knee_effort), 0.0)
         stop = time.time()
         # No more state: within its watchdog timeout (0.3 s) the controller commands zero torque.

@@ -33,6 +33,7 @@ class Legs(object):
             c = LegCommand()
             c.header.stamp = s.header.stamp
             c.leg_index = i
+            c.episode = s.episode
             c.step = s.step
             c.hip_effort = 0.1
             c.knee_effort = -0.1
