@@ -7,6 +7,7 @@ usage: scripts/summarize_results.py [results_dir]
 """
 import csv
 import json
+import math
 import pathlib
 import statistics
 import sys
@@ -56,6 +57,9 @@ def summarize(run):
         if p:
             row["pred_normalized_error"] = p["normalized_error"]
             row["pred_within_30"] = p["within_30"]
+            if "within_30_l2" in p:  # agsp_eval since session 14; older evaluations lack it
+                row["pred_within_30_l2"] = p["within_30_l2"]
+                row["pred_scored_steps"] = p["scored_steps"]
             row["pred_r2_mean"] = round(sum(p["r2"]) / 3, 4)
             row["zero_r2_mean"] = p["zero"]["r2_mean"]
             row["last_r2_mean"] = p["last"]["r2_mean"]
@@ -68,16 +72,21 @@ def summarize(run):
 def dv_trace_stats(path, min_change=1e-3):
     """Distribution of the thesis's normalized error (L1 error / L1 true change, steps with a true
     change >= min_change as in agsp_predictor::PredictionMetrics) over a run's dv_trace.csv
-    (agsp_eval --dv-trace: the first evaluation episode)."""
+    (agsp_eval --dv-trace: the first evaluation episode); trace_within_30_l2 divides by the
+    Euclidean norm of the true change instead (the same steps), trace_scored the fraction of the
+    episode's steps that are scored."""
     if not path.exists():
         return None
-    errs = []
+    errs, errs_l2, total = [], [], 0
     for r in read_csv(path):
+        total += 1
         t = [float(r[f"true_dv{a}"]) for a in "xyz"]
         p = [float(r[f"pred_dv{a}"]) for a in "xyz"]
         l1 = sum(abs(v) for v in t)
         if l1 >= min_change:
-            errs.append((sum(abs(a - b) for a, b in zip(p, t)) / l1, l1))
+            e1 = sum(abs(a - b) for a, b in zip(p, t))
+            errs.append((e1 / l1, l1))
+            errs_l2.append(e1 / math.sqrt(sum(v * v for v in t)))
     if not errs:
         return None
     ne = sorted(e for e, _ in errs)
@@ -86,7 +95,8 @@ def dv_trace_stats(path, min_change=1e-3):
     frac = lambda xs, th: round(sum(1 for x in xs if x <= th) / len(xs), 3)
     return {"trace_steps": len(ne), "trace_within_30": frac(ne, 0.3), "trace_within_50": frac(ne, 0.5),
             "trace_within_100": frac(ne, 1.0), "trace_median_error": round(statistics.median(ne), 3),
-            "trace_within_30_larger_half": frac(big, 0.3)}
+            "trace_within_30_larger_half": frac(big, 0.3), "trace_within_30_l2": frac(errs_l2, 0.3),
+            "trace_scored": round(len(ne) / total, 3)}
 
 
 # The thesis's figures and this suite's goals (issue 6), by leg count and method family.
@@ -157,11 +167,12 @@ def main(root):
                        ["legs", "method", "seed", "best100_policy_env_steps", "best100_mean_return",
                         "best100_failure_rate", "best100_early_termination_rate", "best100_mean_forward_velocity"])
     pred_table = table([r for r in rows if "pred_r2_mean" in r],
-                       ["legs", "method", "seed", "pred_normalized_error", "pred_within_30", "pred_r2_mean",
-                        "zero_r2_mean", "last_r2_mean"])
+                       ["legs", "method", "seed", "pred_normalized_error", "pred_within_30", "pred_within_30_l2",
+                        "pred_scored_steps", "pred_r2_mean", "zero_r2_mean", "last_r2_mean"])
     trace_table = table([r for r in rows if "trace_steps" in r],
                         ["legs", "method", "seed", "trace_steps", "trace_median_error", "trace_within_30",
-                         "trace_within_50", "trace_within_100", "trace_within_30_larger_half"])
+                         "trace_within_50", "trace_within_100", "trace_within_30_larger_half", "trace_within_30_l2",
+                         "trace_scored"])
     groups = {}
     for r in rows:
         groups.setdefault((r["legs"], r["method"]), []).append(r)

@@ -61,16 +61,21 @@ int main(int argc, char** argv) {
     if (r.has_prediction) {
       const auto& p = r.prediction;
       const auto r2 = p.r2(), mae = p.mae();
-      char buf[1024];
-      std::snprintf(buf, sizeof(buf),
-                    ", \"prediction\": {\"predictor\": \"%s\", \"steps\": %ld, \"normalized_error\": %.4f, "
-                    "\"within_30\": %.4f, \"r2\": [%.4f, %.4f, %.4f], \"mae\": [%.5f, %.5f, %.5f], "
-                    "\"zero\": {\"normalized_error\": %.4f, \"within_30\": %.4f, \"r2_mean\": %.4f}, "
-                    "\"last\": {\"normalized_error\": %.4f, \"within_30\": %.4f, \"r2_mean\": %.4f}}",
-                    predictor->kind().c_str(), static_cast<long>(p.steps()), p.normalizedError(), p.within30(), r2[0],
-                    r2[1], r2[2], mae[0], mae[1], mae[2], r.zero_prediction.normalizedError(),
-                    r.zero_prediction.within30(), r.zero_prediction.meanR2(), r.last_prediction.normalizedError(),
-                    r.last_prediction.within30(), r.last_prediction.meanR2());
+      char buf[2048];
+      std::snprintf(
+          buf, sizeof(buf),
+          ", \"prediction\": {\"predictor\": \"%s\", \"steps\": %ld, \"scored_steps\": %ld, "
+          "\"normalized_error\": %.4f, \"within_30\": %.4f, \"normalized_error_l2\": %.4f, "
+          "\"within_30_l2\": %.4f, \"r2\": [%.4f, %.4f, %.4f], \"mae\": [%.5f, %.5f, %.5f], "
+          "\"zero\": {\"normalized_error\": %.4f, \"within_30\": %.4f, \"r2_mean\": %.4f}, "
+          "\"last\": {\"normalized_error\": %.4f, \"within_30\": %.4f, \"within_30_l2\": %.4f, "
+          "\"r2_mean\": %.4f}}",
+          predictor->kind().c_str(), static_cast<long>(p.steps()),
+          static_cast<long>(p.scoredSteps()), p.normalizedError(), p.within30(),
+          p.normalizedErrorL2(), p.within30L2(), r2[0], r2[1], r2[2], mae[0], mae[1], mae[2],
+          r.zero_prediction.normalizedError(), r.zero_prediction.within30(),
+          r.zero_prediction.meanR2(), r.last_prediction.normalizedError(),
+          r.last_prediction.within30(), r.last_prediction.within30L2(), r.last_prediction.meanR2());
       pred = buf;
     }
     std::printf(

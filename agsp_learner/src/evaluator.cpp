@@ -47,7 +47,8 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
       act(obs.data(), agent.rows(), a.data());
       agent.toEnv(a.data(), env_action.data());
       const auto step = env.step(env_action);
-      if (feed) {
+      // A diverged step's "true" dV is the reset's, not physics: the trainer drops it, so do we.
+      if (feed && !step.non_finite) {
         feed->advance(a.data(), s);
         r.prediction.add(dv, feed->lastTargetWorld());
         r.zero_prediction.add(zero, feed->lastTargetWorld());

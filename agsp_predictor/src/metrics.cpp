@@ -11,7 +11,7 @@ void PredictionMetrics::add(const float* pred, const float* truth) {
 
 void PredictionMetrics::add(const double* pred, const double* truth) {
   ++n_;
-  double l1_err = 0, l1_true = 0;
+  double l1_err = 0, l1_true = 0, l2_true_sq = 0;
   for (int i = 0; i < 3; ++i) {
     const double e = pred[i] - truth[i];
     abs_err_[i] += std::fabs(e);
@@ -20,17 +20,27 @@ void PredictionMetrics::add(const double* pred, const double* truth) {
     sum_sq_[i] += truth[i] * truth[i];
     l1_err += std::fabs(e);
     l1_true += std::fabs(truth[i]);
+    l2_true_sq += truth[i] * truth[i];
   }
   if (l1_true >= min_change_) {
     const double ne = l1_err / l1_true;
     ++n_norm_;
     norm_err_sum_ += ne;
     n_within_ += ne <= 0.3 ? 1 : 0;
+    const double ne_l2 = l1_err / std::sqrt(l2_true_sq);  // > 0: l1_true > 0
+    norm_err_l2_sum_ += ne_l2;
+    n_within_l2_ += ne_l2 <= 0.3 ? 1 : 0;
   }
 }
 
 double PredictionMetrics::normalizedError() const { return n_norm_ ? norm_err_sum_ / n_norm_ : 0.0; }
 double PredictionMetrics::within30() const { return n_norm_ ? static_cast<double>(n_within_) / n_norm_ : 0.0; }
+double PredictionMetrics::normalizedErrorL2() const {
+  return n_norm_ ? norm_err_l2_sum_ / n_norm_ : 0.0;
+}
+double PredictionMetrics::within30L2() const {
+  return n_norm_ ? static_cast<double>(n_within_l2_) / n_norm_ : 0.0;
+}
 
 std::array<double, 3> PredictionMetrics::mae() const {
   std::array<double, 3> m{};

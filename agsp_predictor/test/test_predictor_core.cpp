@@ -95,6 +95,22 @@ TEST(PredictionMetrics, PerfectZeroAndHandCase) {
   EXPECT_NEAR(hand.mae()[0], 0.1, 1e-6);
 }
 
+// The two readings of "divided by |dV|": the L1 norm (the default columns) or the Euclidean norm
+// (the l2 columns), over the same scored steps; a change below min_change is not scored.
+TEST(PredictionMetrics, L1AndEuclideanDenominatorsOverTheSameScoredSteps) {
+  PredictionMetrics m;
+  const double t[3] = {0.3, 0.4, 0.0}, p[3] = {0.42, 0.46, 0.0};  // errors 0.12 + 0.06 = 0.18
+  m.add(p, t);
+  const double tiny[3] = {1e-4, 0.0, 0.0}, off[3] = {1.0, 1.0, 1.0};
+  m.add(off, tiny);
+  EXPECT_EQ(m.steps(), 2);
+  EXPECT_EQ(m.scoredSteps(), 1);
+  EXPECT_NEAR(m.normalizedError(), 0.18 / 0.7, 1e-12);  // within 30% on the L1 reading
+  EXPECT_EQ(m.within30(), 1.0);
+  EXPECT_NEAR(m.normalizedErrorL2(), 0.18 / 0.5, 1e-12);  // not on the Euclidean one
+  EXPECT_EQ(m.within30L2(), 0.0);
+}
+
 TEST(KalmanPredictor, ExactOnALinearSystem) {
   const int f = 10;
   KalmanPredictor kf(f, 1.0, 1e-9);
