@@ -130,10 +130,9 @@ void toWorld(const Data& d, int i, const float* h, float* w) {
 void report(const char* name, const PredictionMetrics& m, bool last_row) {
   const auto r2 = m.r2(), mae = m.mae();
   std::printf(
-      "    {\"predictor\": \"%s\", \"steps\": %ld, \"scored_steps\": %ld, \"normalized_error\": "
-      "%.4f, "
-      "\"within_30\": %.4f, \"within_30_l2\": %.4f, \"r2\": [%.4f, %.4f, %.4f], \"r2_mean\": %.4f, "
-      "\"mae\": [%.5f, %.5f, %.5f]}%s\n",
+      "    {\"predictor\": \"%s\", \"steps\": %ld, \"scored_steps\": %ld, "
+      "\"normalized_error\": %.4f, \"within_30\": %.4f, \"within_30_l2\": %.4f, "
+      "\"r2\": [%.4f, %.4f, %.4f], \"r2_mean\": %.4f, \"mae\": [%.5f, %.5f, %.5f]}%s\n",
       name, static_cast<long>(m.steps()), static_cast<long>(m.scoredSteps()), m.normalizedError(),
       m.within30(), m.within30L2(), r2[0], r2[1], r2[2], m.meanR2(), mae[0], mae[1], mae[2],
       last_row ? "" : ",");

@@ -17,10 +17,11 @@ void PredictionMetrics::add(const double* pred, const double* truth) {
     abs_err_[i] += std::fabs(e);
     sq_err_[i] += e * e;
     sum_[i] += truth[i];
-    sum_sq_[i] += truth[i] * truth[i];
+    const double t2 = truth[i] * truth[i];
+    sum_sq_[i] += t2;
     l1_err += std::fabs(e);
     l1_true += std::fabs(truth[i]);
-    l2_true_sq += truth[i] * truth[i];
+    l2_true_sq += t2;
   }
   if (l1_true >= min_change_) {
     const double ne = l1_err / l1_true;
