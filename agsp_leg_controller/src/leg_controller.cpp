@@ -30,6 +30,24 @@ std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, 
   return p;
 }
 
+void LoadedPolicy::requirePredictionInput(const PolicyInfo& info, bool use_prediction,
+                                          const std::string& path) {
+  const bool agsp = info.method == "agsp";
+  if (agsp && !use_prediction) {
+    throw std::runtime_error(
+        path +
+        ": an agsp policy (trained on the AGSP prediction in its observation) but this controller "
+        "does not use the prediction (~use_prediction false): start the predictor (method:=agsp)");
+  }
+  if (!agsp && use_prediction) {
+    throw std::runtime_error(
+        path + ": a '" + info.method +
+        "' policy (trained with zeros in the prediction slots) but this "
+        "controller feeds it the AGSP prediction (~use_prediction true): use method:=" +
+        info.method);
+  }
+}
+
 LegController::LegController(const Options& o) : options_(o), rng_(o.seed) {
   if (o.leg < 0) throw std::invalid_argument("LegController: leg index must be >= 0");
   if (!(o.exploration_noise >= 0.0)) throw std::invalid_argument("LegController: exploration noise must be >= 0");

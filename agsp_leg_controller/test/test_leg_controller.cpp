@@ -22,6 +22,9 @@ namespace {
 
 // A committed 4-leg module policy (results/ant4/baseline-joint/seed2).
 const std::string kPolicy = std::string(AGSP_REPO_DIR) + "/results/ant4/baseline-joint/seed2";
+// A committed 4-leg agsp policy (its modules expect the AGSP prediction).
+const std::string kAgspPolicy =
+    std::string(AGSP_REPO_DIR) + "/results/ant4/agsp-joint-pred2000-d64-ema/seed1";
 
 RobotState standing() {
   RobotState s;
@@ -176,6 +179,22 @@ TEST(LoadedPolicy, RefusesWrongLegsAndDimensions) {
     FAIL() << "a policy with the wrong dimensions was accepted";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("policy"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LoadedPolicy, RequiresThePredictionInputItsMethodWasTrainedOn) {
+  const auto baseline = LoadedPolicy::load(kPolicy, 0);
+  EXPECT_NO_THROW(LoadedPolicy::requirePredictionInput(baseline->runtime->info(), false, kPolicy));
+  EXPECT_THROW(LoadedPolicy::requirePredictionInput(baseline->runtime->info(), true, kPolicy),
+               std::runtime_error);
+  const auto agsp = LoadedPolicy::load(kAgspPolicy, 0);
+  ASSERT_EQ(agsp->runtime->info().method, "agsp");
+  EXPECT_NO_THROW(LoadedPolicy::requirePredictionInput(agsp->runtime->info(), true, kAgspPolicy));
+  try {
+    LoadedPolicy::requirePredictionInput(agsp->runtime->info(), false, kAgspPolicy);
+    FAIL() << "an agsp policy was accepted without its prediction";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("use_prediction"), std::string::npos) << e.what();
   }
 }
 

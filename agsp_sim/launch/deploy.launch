@@ -1,7 +1,8 @@
 <!-- On the robot: state aggregator (JointState + Odometry -> AntState), the predictor (agsp) and
      N controller nodelets with a trained policy; nothing simulated. Commands: leg_commands
      (agsp_msgs/LegCommand, normalized efforts: scale by your actuators' torque limits).
-       roslaunch agsp_sim deploy.launch policy:=/path/to/run legs:=8 method:=agsp -->
+       roslaunch agsp_sim deploy.launch policy:=/path/to/run legs:=8 method:=agsp
+     The controllers refuse a policy whose method is not the launch's method. -->
 <launch>
   <arg name="policy" doc="run directory (or policy.json) of a trained baseline or agsp run"/>
   <arg name="legs" default="8" doc="number of legs"/>
@@ -10,10 +11,15 @@
   <arg name="odom" default="/odom" doc="nav_msgs/Odometry topic of the torso (twist in the body frame)"/>
   <arg name="joint_names" default="$(find agsp_sim)/config/joint_names_$(arg legs).yaml" doc="YAML with hip_joints, knee_joints, knee_sign_flip"/>
   <arg name="watchdog_timeout" default="0.1" doc="seconds without state before the controllers command zero torque"/>
+  <arg name="control_period" default="0.05" doc="seconds per control step (the policies' 0.05 s); 0 = one step per JointState"/>
   <arg name="use_prediction" value="$(eval arg('method') == 'agsp')"/>
+  <!-- Wall-clock time on the robot: a /use_sim_time left on the parameter server by eval.launch
+       would freeze ros::Time without a /clock and blind the aggregator's stale-odometry check. -->
+  <param name="/use_sim_time" value="false"/>
   <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen"/>
   <node pkg="nodelet" type="nodelet" name="aggregator" args="load agsp_leg_controller/StateAggregatorNodelet manager" output="screen">
     <param name="legs" value="$(arg legs)"/>
+    <param name="control_period" value="$(arg control_period)"/>
     <rosparam command="load" file="$(arg joint_names)"/>
     <remap from="joint_states" to="$(arg joint_states)"/>
     <remap from="odom" to="$(arg odom)"/>

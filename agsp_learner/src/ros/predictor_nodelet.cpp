@@ -87,6 +87,25 @@ class PredictorNodelet : public nodelet::Nodelet {
       NODELET_ERROR_THROTTLE(1.0, "predictor: state rejected (%s)", err.c_str());
       return;
     }
+    // The controllers share this process: an exception must not take them down with it. The
+    // step gets no valid prediction (the modules act on zeros) and the next state starts a new
+    // window.
+    try {
+      predict(m);
+    } catch (const std::exception& e) {
+      NODELET_ERROR_THROTTLE(1.0, "predictor: step %u failed (%s): no prediction", m->step,
+                             e.what());
+      running_ = false;
+      auto out = boost::make_shared<agsp_msgs::PredictedDv>();
+      out->header = m->header;
+      out->episode = m->episode;
+      out->step = m->step;
+      out->valid = false;
+      pub_.publish(out);
+    }
+  }
+
+  void predict(const agsp_msgs::AntState::ConstPtr& m) {
     {
       std::lock_guard<std::mutex> lock(swap_mutex_);
       if (next_feed_) {

@@ -18,6 +18,12 @@ struct LoadedPolicy {
   /// std::runtime_error for a centralized policy, a leg index outside the policy's legs, or
   /// an observation size other than the module view's (11 + 4N + 3).
   static std::shared_ptr<const LoadedPolicy> load(const std::string& path, int leg);
+  /// \brief Throws std::runtime_error unless the policy's method fits how the controller feeds
+  /// its prediction slots: an agsp policy was trained on the AGSP prediction there (zeros only
+  /// until the first prediction of an episode), a baseline policy on zeros, so running either
+  /// with the other input is a gait it never learned.
+  static void requirePredictionInput(const PolicyInfo& info, bool use_prediction,
+                                     const std::string& path);
 };
 
 /// \brief One leg module's control law, without ROS: observation -> shared actor -> command.

@@ -27,11 +27,13 @@ namespace agsp::leg_controller {
 /// \brief The same class is loaded once per leg with `~leg_index`.
 ///
 /// Subscribes `state` (agsp_msgs/AntState) and, with `~use_prediction`, `predicted_dv`
-/// (waits up to `~prediction_timeout` for the prediction of the same step, then uses zeros);
-/// publishes `leg_commands` (agsp_msgs/LegCommand). `policy_update` (agsp_msgs/PolicyUpdate)
-/// loads new weights on a thread of its own and swaps a pointer (the control callback never
-/// waits for a load); the `~load_policy` service loads synchronously on the multi-threaded
-/// queue and answers whether the file was accepted. Watchdog: no state for
+/// (waits up to `~prediction_timeout` for the prediction of the same step, then uses zeros; the
+/// wait runs from the first unanswered state, so states arriving faster than the timeout while
+/// the predictor is silent still get answers); publishes `leg_commands` (agsp_msgs/LegCommand).
+/// A policy whose method does not fit `~use_prediction` (agsp <-> true) is refused. `policy_update`
+/// (agsp_msgs/PolicyUpdate) loads new weights on a thread of its own and swaps a pointer (the
+/// control callback never waits for a load); the `~load_policy` service loads synchronously on the
+/// multi-threaded queue and answers whether the file was accepted. Watchdog: no state for
 /// `~watchdog_timeout` wall seconds -> zero-torque commands and a throttled warning.
 /// `~latency` (std_msgs/Float64MultiArray: p50, p99, max in microseconds, count) every 5 s.
 class LegControllerNodelet : public nodelet::Nodelet {
@@ -50,6 +52,10 @@ class LegControllerNodelet : public nodelet::Nodelet {
     prediction_timeout_ = P::get<double>(pnh, "prediction_timeout", 0.05, "seconds > 0", [](const double& v) { return v > 0; });
     watchdog_timeout_ = P::get<double>(pnh, "watchdog_timeout", 0.5, "seconds > 0", [](const double& v) { return v > 0; });
     const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory or policy.json");
+    if (legs_ > 0 && o.leg >= legs_) {
+      throw P::ParamError(pnh.resolveName("leg_index") + " is " + std::to_string(o.leg) +
+                          ": expected an integer in [0, ~legs " + std::to_string(legs_) + ")");
+    }
     controller_ = std::make_unique<LegController>(o);
     if (!policy.empty()) {
       // Refused at start-up (also a policy for another ~legs): the nodelet fails to load.
@@ -94,12 +100,17 @@ class LegControllerNodelet : public nodelet::Nodelet {
       return;
     }
     if (controller_->options().leg >= s->legs) {
-      NODELET_ERROR_THROTTLE(1.0, "leg %d: the state has only %u legs", controller_->options().leg, s->legs);
+      NODELET_ERROR_THROTTLE(1.0, "leg %d: the state has only %u legs: zero torque",
+                             controller_->options().leg, s->legs);
       pending_.reset();
+      publish(*s, 0.0, 0.0);
       return;
     }
+    // A newer state replaces one still waiting for its prediction (that one is stale now), but
+    // the wait keeps running from the first unanswered state: otherwise a silent predictor and
+    // states faster than ~prediction_timeout would leave the leg without any command.
+    if (!pending_) pending_since_ = last_state_wall_;
     pending_ = s;
-    pending_since_ = last_state_wall_;
     if (!use_prediction_) {
       act(nullptr);
     } else if (dv_ && dv_->step == s->step && dv_->episode == s->episode) {
@@ -167,6 +178,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
   bool load(const std::string& path, std::string* why) {
     try {
       auto p = LoadedPolicy::load(path, controller_->options().leg);
+      LoadedPolicy::requirePredictionInput(p->runtime->info(), use_prediction_, path);
       if (legs_ > 0 && p->runtime->info().legs != legs_) {
         throw std::runtime_error(path + " is a " + std::to_string(p->runtime->info().legs) + "-leg policy, this controller has ~legs " + std::to_string(legs_));
       }

@@ -17,11 +17,16 @@ namespace agsp::leg_controller {
 ///
 /// Parameters: `~legs` (even >= 4), `~hip_joints` / `~knee_joints` (JointState names in the
 /// suite's leg order, default hip_<i> / knee_<i>), `~knee_sign_flip` (list of +-1 to convert a
-/// robot's knee convention to the model's, default all +1), `~odom_timeout` (s). One AntState per
-/// JointState, stamped with it; the torso pose and twist come from the latest Odometry (its twist
-/// is in the body frame: the linear part is rotated into the world frame, the angular part kept).
+/// robot's knee convention to the model's, default all +1), `~odom_timeout` (s),
+/// `~control_period` (s, default 0.05: the policies' step, Ant-v2's dt; 0 = every JointState).
+/// At most one AntState per control period (by JointState stamp, or arrival time when
+/// unstamped), stamped with its JointState: a driver publishing at 100-1000 Hz would otherwise
+/// run the modules and the predictor's window at a step they were never trained on. The torso
+/// pose and twist come from the latest Odometry (its twist is in the body frame: the linear part
+/// is rotated into the world frame, the angular part kept).
 /// A JointState that lacks a configured joint or has a non-finite value, or a stale or
-/// non-finite Odometry, is rejected with a throttled error and no AntState.
+/// non-finite Odometry, is rejected with a throttled error and no AntState. AntState.foot_force
+/// stays empty (no contact sensing here): a predictor whose tokens need it refuses the states.
 class StateAggregatorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
@@ -49,6 +54,9 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
     // The policies were trained on measured joint velocities: zeros instead is a degraded mode,
     // opt-in.
     allow_missing_velocity_ = P::get<bool>(pnh, "allow_missing_velocity", false, "true | false");
+    control_period_ =
+        P::get<double>(pnh, "control_period", 0.05, "seconds >= 0 (0: one AntState per JointState)",
+                       [](const double& v) { return v >= 0 && std::isfinite(v); });
     last_action_.assign(2 * legs_, 0.0);
     pub_ = nh.advertise<agsp_msgs::AntState>("state", 4);
     joint_sub_ = nh.subscribe("joint_states", 4, &StateAggregatorNodelet::onJoints, this, ros::TransportHints().tcpNoDelay());
@@ -106,6 +114,13 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
           1.0, "Odometry orientation is not a unit quaternion (norm %.4f): no AntState", q_norm);
       return;
     }
+    // Control period: a schedule of due times (not "period since the last one"), so a fast
+    // driver gives the period on average; a tenth of a period early is on time (jitter).
+    // A clock that jumps back (a looped bag, a restarted sim) starts a new schedule.
+    const double t =
+        j->header.stamp.isZero() ? ros::WallTime::now().toSec() : j->header.stamp.toSec();
+    const bool restart = !have_due_ || t < next_due_ - 2 * control_period_;
+    if (control_period_ > 0 && !restart && t < next_due_ - 0.1 * control_period_) return;
     index_.clear();
     for (std::size_t k = 0; k < j->name.size(); ++k) index_[j->name[k]] = k;
     auto msg = boost::make_shared<agsp_msgs::AntState>();
@@ -143,7 +158,6 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
     msg->linear_velocity.y = 2 * (x * y + w * z) * v.x + (1 - 2 * (x * x + z * z)) * v.y + 2 * (y * z - w * x) * v.z;
     msg->linear_velocity.z = 2 * (x * z - w * y) * v.x + 2 * (y * z + w * x) * v.y + (1 - 2 * (x * x + y * y)) * v.z;
     msg->angular_velocity = odom_->twist.twist.angular;
-    msg->foot_force.assign(legs_, 0.0);
     msg->last_action = last_action_;
     for (double val : msg->hip_position) {
       if (!std::isfinite(val)) return rejectNonFinite();
@@ -159,6 +173,11 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
     for (double val : body) {
       if (!std::isfinite(val)) return rejectNonFinite();
     }
+    if (control_period_ > 0) {  // only a published state moves the schedule on
+      next_due_ = restart || t > next_due_ + control_period_ ? t + control_period_
+                                                             : next_due_ + control_period_;
+      have_due_ = true;
+    }
     pub_.publish(msg);
   }
 
@@ -169,6 +188,8 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
   std::vector<double> flip_, last_action_;
   double odom_timeout_ = 0.2;
   bool allow_missing_velocity_ = false;
+  double control_period_ = 0.05, next_due_ = 0.0;
+  bool have_due_ = false;
   ros::Time odom_received_;
   std::uint32_t step_ = 0;
   nav_msgs::Odometry::ConstPtr odom_;

@@ -165,23 +165,25 @@ class SimNodelet : public nodelet::Nodelet {
   void onCommand(const agsp_msgs::LegCommand::ConstPtr& c) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!current_) return;
-    if (!std::isfinite(c->hip_effort) || !std::isfinite(c->knee_effort)) {
-      NODELET_ERROR_THROTTLE(1.0, "leg %u sent a non-finite command: treated as zero torque",
-                             c->leg_index);
-      ++rejected_commands_;
-      return;
-    }
     if (c->leg_index >= env_->numLegs()) {  // both modes
       NODELET_ERROR_THROTTLE(1.0, "LegCommand for leg %u, but the sim has %d legs", c->leg_index,
                              env_->numLegs());
       ++rejected_commands_;
       return;
     }
-    latest_[2 * c->leg_index] = std::clamp(c->hip_effort, -1.0, 1.0);
-    latest_[2 * c->leg_index + 1] = std::clamp(c->knee_effort, -1.0, 1.0);
+    double hip = c->hip_effort, knee = c->knee_effort;
+    if (!std::isfinite(hip) || !std::isfinite(knee)) {
+      // Zero torque from now on, not the leg's previous command until ~command_timeout.
+      NODELET_ERROR_THROTTLE(1.0, "leg %u sent a non-finite command: treated as zero torque",
+                             c->leg_index);
+      ++rejected_commands_;
+      hip = knee = 0.0;
+    }
+    latest_[2 * c->leg_index] = std::clamp(hip, -1.0, 1.0);
+    latest_[2 * c->leg_index + 1] = std::clamp(knee, -1.0, 1.0);
     latest_time_[c->leg_index] = now();
     if (!lockstep_) return;
-    if (gate_->command(c->leg_index, c->episode, c->step, c->hip_effort, c->knee_effort) ==
+    if (gate_->command(c->leg_index, c->episode, c->step, hip, knee) ==
         LockstepGate::Verdict::kAccepted) {
       tryStep();
     }

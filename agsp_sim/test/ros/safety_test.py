@@ -165,8 +165,53 @@ class Safety(unittest.TestCase):
             self.assertFalse(load('/nonexistent/run').success)
             r = load(u.POLICY4)
             self.assertTrue(r.success, r.message)
+            # An agsp policy in a controller that feeds it no prediction: refused, named.
+            r = load(u.AGSP_POLICY4)
+            self.assertFalse(r.success)
+            self.assertIn('use_prediction', r.message)
+            self.assertTrue(load(u.POLICY4).success)
         finally:
             shutil.rmtree(d)
+
+    def test_5_silent_predictor_still_gets_commands(self):
+        # States every 10 ms, faster than the 50 ms prediction timeout, and no predictor: each
+        # wait runs from the first unanswered state, so the legs keep answering (on zeros).
+        rospy.wait_for_service('/robot_agsp/leg_2/load_policy', 10.0)
+        commands = u.Collector('/robot_agsp/leg_commands', LegCommand, queue_size=10000)
+        pub = rospy.Publisher('/robot_agsp/state', AntState, queue_size=10)
+        self.assertTrue(u.wait_for_subscribers(pub))
+        time.sleep(0.3)
+        for k in range(100):
+            pub.publish(ant_state(1000 + k))
+            time.sleep(0.01)
+        got = commands.wait_for(lambda m: len([c for c in m if c.leg_index == 2 and c.step >= 1000 and
+                                               c.step != LegCommand.NO_STATE]) >= 5, 5.0)
+        self.assertIsNotNone(got, 'leg 2 answered fewer than 5 of 100 states without a predictor')
+        # (The throttle of that warning is shared by the nodelets of one process: any leg's.)
+        self.assertIsNotNone(self.rosout.wait_for(
+            lambda m: any(': no prediction for step' in x.msg for x in m), 5.0))
+        pub.unregister()
+
+    def test_6_aggregator_keeps_the_control_period(self):
+        # 20 JointStates stamped 10 ms apart: with ~control_period 0.05 exactly those stamped
+        # 0, 50, 100 and 150 ms after the first become AntStates (stamps, not arrival times).
+        names = ['hip_%d' % i for i in range(LEGS)] + ['knee_%d' % i for i in range(LEGS)]
+        t0 = rospy.Time.now() + rospy.Duration(10.0)  # after every earlier JointState's stamp
+        odom = self._odom()
+        odom.header.stamp = t0 + rospy.Duration(0.1)
+        self.odom_pub.publish(odom)
+        time.sleep(0.1)
+        n0 = len(self.aggregated.snapshot())
+        for k in range(20):
+            j = self._joints(names)
+            j.header.stamp = t0 + rospy.Duration(0.01 * k)
+            j.position = [0.4] * len(names)
+            self.joint_pub.publish(j)
+            time.sleep(0.01)
+        time.sleep(0.5)
+        own = [s for s in self.aggregated.snapshot()[n0:] if list(s.hip_position) == [0.4] * LEGS]
+        self.assertEqual([round((s.header.stamp - t0).to_sec(), 3) for s in own], [0.0, 0.05, 0.1, 0.15])
+        self.assertEqual([len(s.foot_force) for s in own], [0] * 4, 'the aggregator measures no contact forces')
 
 
 if __name__ == '__main__':
