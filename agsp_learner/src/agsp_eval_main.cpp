@@ -29,8 +29,10 @@ int main(int argc, char** argv) {
     agsp::leg_controller::PolicyRuntime policy(args.str("run"));
     const auto& info = policy.info();
     const int legs = args.has("legs") ? static_cast<int>(args.integer("legs", 4)) : info.legs;
-    agsp::sim::AntEnvConfig env;
-    env.model.legs = legs;
+    // The run's own environment (episode length, control cost) and success threshold.
+    const agsp::learner::EvalSetup setup = agsp::learner::evalSetup(args.str("run"), legs);
+    const agsp::sim::AntEnvConfig& env = setup.env;
+    const double success_threshold = setup.success_threshold;
     const auto kind = agsp::learner::agentKindOf(info.method);
     agsp::sim::AntEnv probe(env);
     const agsp::learner::AgentInterface agent(probe.legs(), kind);
@@ -56,7 +58,8 @@ int main(int argc, char** argv) {
     }
     const auto r = agsp::learner::evaluate(
         env, kind, [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); },
-        episodes, static_cast<std::uint64_t>(seed), 1500.0, predictor.get(), trace.get());
+        episodes, static_cast<std::uint64_t>(seed), success_threshold, predictor.get(),
+        trace.get());
     std::string pred = "";
     if (r.has_prediction) {
       const auto& p = r.prediction;
@@ -79,14 +82,19 @@ int main(int argc, char** argv) {
       pred = buf;
     }
     std::printf(
-        "{\"run\": \"%s\", \"method\": \"%s\", \"legs\": %d, \"policy_env_steps\": %ld, \"episodes\": %d, "
-        "\"seed\": %ld, \"mean_return\": %.3f, \"std_return\": %.3f, \"min_return\": %.3f, \"max_return\": %.3f, "
-        "\"failure_rate\": %.4f, \"early_termination_rate\": %.4f, \"mean_forward_velocity\": %.4f, "
-        "\"mean_forward\": %.3f, \"mean_healthy\": %.3f, \"mean_ctrl\": %.3f, \"mean_contact\": %.3f, "
-        "\"mean_length\": %.2f, \"success_threshold\": 1500%s}\n",
-        args.str("run").c_str(), info.method.c_str(), legs, info.env_steps, r.episodes, seed, r.mean_return,
-        r.std_return, r.min_return, r.max_return, r.failure_rate, r.early_termination_rate, r.mean_forward_velocity,
-        r.mean_forward, r.mean_healthy, r.mean_ctrl, r.mean_contact, r.mean_length, pred.c_str());
+        "{\"run\": \"%s\", \"method\": \"%s\", \"legs\": %d, \"policy_env_steps\": %ld, "
+        "\"episodes\": %d, "
+        "\"seed\": %ld, \"mean_return\": %.3f, \"std_return\": %.3f, \"min_return\": %.3f, "
+        "\"max_return\": %.3f, "
+        "\"failure_rate\": %.4f, \"early_termination_rate\": %.4f, \"mean_forward_velocity\": "
+        "%.4f, "
+        "\"mean_forward\": %.3f, \"mean_healthy\": %.3f, \"mean_ctrl\": %.3f, \"mean_contact\": "
+        "%.3f, "
+        "\"mean_length\": %.2f, \"success_threshold\": %g%s}\n",
+        args.str("run").c_str(), info.method.c_str(), legs, info.env_steps, r.episodes, seed,
+        r.mean_return, r.std_return, r.min_return, r.max_return, r.failure_rate,
+        r.early_termination_rate, r.mean_forward_velocity, r.mean_forward, r.mean_healthy,
+        r.mean_ctrl, r.mean_contact, r.mean_length, success_threshold, pred.c_str());
     return 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "agsp_eval: error: " << e.what() << "\n" << usage << "\n";

@@ -4,8 +4,11 @@
 
 #include <functional>
 #include <map>
+#include <regex>
+#include <set>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace agsp::learner {
 namespace {
@@ -28,6 +31,13 @@ struct FieldTable {
   void add(const std::string& key, T* field, const char* expected) {
     read[key] = [key, field, expected](const YAML::Node& n) {
       try {
+        // yaml-cpp reads 0300000 as octal and 0x10 as hex: a config integer is plain decimal.
+        if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+          if (!n.IsScalar() || !std::regex_match(n.Scalar(), std::regex("[+-]?(0|[1-9][0-9]*)")))
+            throw std::invalid_argument("config field '" + key + "' is malformed: expected " +
+                                        expected + " (decimal digits), got '" +
+                                        (n.IsScalar() ? n.Scalar() : "?") + "'");
+        }
         *field = n.as<T>();
       } catch (const YAML::Exception&) {
         throw std::invalid_argument("config field '" + key + "' is malformed: expected " + expected);
@@ -166,8 +176,12 @@ void applyNode(const YAML::Node& root, const std::string& path, TrainConfig* c) 
   if (root.IsNull()) return;
   if (!root.IsMap()) throw std::invalid_argument("config file '" + path + "' must be a YAML mapping of key: value");
   auto t = table(c);
+  std::set<std::string> seen;
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
+    // yaml-cpp keeps both of a repeated key and the last would silently win.
+    if (!seen.insert(key).second)
+      throw std::invalid_argument("config file '" + path + "': key '" + key + "' appears twice");
     auto it = t.read.find(key);
     if (it == t.read.end()) throw std::invalid_argument("config file '" + path + "': unknown key '" + key + "'");
     it->second(kv.second);

@@ -1,6 +1,7 @@
 #include "agsp_learner/trainer.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -41,14 +42,6 @@ const char* kEvalHeader =
     "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
     "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,wall_s\n";
 
-sim::AntEnvConfig envConfig(const TrainConfig& c) {
-  sim::AntEnvConfig e;
-  e.model.legs = c.legs;
-  e.max_steps = c.max_episode_steps;
-  e.ctrl_cost_mode = sim::parseCtrlCostMode(c.ctrl_cost_mode);
-  return e;
-}
-
 std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000ULL; }
 
 template <typename T>
@@ -66,7 +59,13 @@ void putString(std::ostream& o, const std::string& s) {
 std::string getString(std::istream& i) {
   std::uint64_t n = 0;
   getPod(i, n);
-  if (!i || n > (1ULL << 34)) throw std::runtime_error("checkpoint is corrupt (bad string length)");
+  // Against the bytes left: a damaged length must not allocate gigabytes before failing.
+  const auto here = i.tellg();
+  i.seekg(0, std::ios::end);
+  const auto end = i.tellg();
+  i.seekg(here);
+  if (!i || here < 0 || end < here || n > static_cast<std::uint64_t>(end - here))
+    throw std::runtime_error("checkpoint is corrupt (bad string length)");
   std::string s(n, '\0');
   i.read(s.data(), static_cast<std::streamsize>(n));
   return s;
@@ -205,6 +204,28 @@ struct Trainer::State {
   }
 };
 
+sim::AntEnvConfig envConfig(const TrainConfig& c) {
+  sim::AntEnvConfig e;
+  e.model.legs = c.legs;
+  e.max_steps = c.max_episode_steps;
+  e.ctrl_cost_mode = sim::parseCtrlCostMode(c.ctrl_cost_mode);
+  return e;
+}
+
+EvalSetup evalSetup(const std::string& run, int legs) {
+  const fs::path run_path(run);
+  const fs::path dir = fs::is_directory(run_path) ? run_path : run_path.parent_path();
+  EvalSetup e;
+  e.success_threshold = TrainConfig{}.success_threshold;
+  if (fs::exists(dir / "config.yaml")) {
+    const TrainConfig c = loadRunConfig(dir.string());
+    e.env = envConfig(c);
+    e.success_threshold = c.success_threshold;
+  }
+  if (legs > 0) e.env.model.legs = legs;
+  return e;
+}
+
 TrainConfig loadRunConfig(const std::string& run_dir) {
   TrainConfig c;
   applyYamlFile(run_dir + "/config.yaml", &c);
@@ -219,9 +240,22 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
     throw std::runtime_error("run directory '" + dir_ + "' already holds a run; pass --resume or choose another --out");
   }
   fs::create_directories(dir_);
+  // Two trainers on one run directory would interleave their CSV rows and checkpoints.
+  lock_.fd = ::open((dir_ + "/.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_.fd < 0) throw std::runtime_error("cannot create " + dir_ + "/.lock");
+  if (::flock(lock_.fd, LOCK_EX | LOCK_NB) != 0) {
+    throw std::runtime_error("run directory '" + dir_ + "' is in use by another trainer (" + dir_ +
+                             "/.lock is held)");
+  }
   s_ = std::make_unique<State>(config_, envConfig(config_), agentKindOf(config_.method));
   if (resume && fs::exists(ckpt)) {
-    loadCheckpoint(ckpt);
+    try {
+      loadCheckpoint(ckpt);
+    } catch (const std::runtime_error&) {
+      throw;
+    } catch (const std::exception& e) {  // a damaged field that a parser refused
+      throw std::runtime_error(ckpt + " is corrupt: " + e.what());
+    }
   } else {
     if (resume && log_) *log_ << "[agsp_train] no checkpoint in " << dir_ << ": starting a new run\n";
     std::ofstream(dir_ + "/metrics.csv", std::ios::trunc) << kMetricsHeader;
@@ -232,6 +266,10 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
 }
 
 Trainer::~Trainer() = default;
+
+Trainer::RunLock::~RunLock() {
+  if (fd >= 0) ::close(fd);  // releases the flock (also when the constructor throws)
+}
 
 long Trainer::envSteps() const { return s_->env_steps; }
 const Td3& Trainer::td3() const { return s_->td3; }
@@ -486,6 +524,11 @@ void Trainer::checkpoint() {
   putString(o, rng.str());
   const auto snap = s.env.snapshot();
   putString(o, std::string(snap.begin(), snap.end()));
+  // The sizes recorded here must be on disk before the checkpoint that refers to them (else a
+  // power loss leaves CSVs shorter than their checkpoint, which resume refuses).
+  for (const char* f : {"/metrics.csv", "/eval.csv", "/prediction.csv"}) {
+    if (std::string(f) != "/prediction.csv" || s.predictor) fsyncPath(dir_ + f);
+  }
   putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/metrics.csv")));
   putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
   s.td3.save(o);

@@ -155,6 +155,71 @@ TEST(Trainer, RefusesAnExistingRunAndAMismatchedResume) {
   EXPECT_THROW(Trainer(bad, freshDir("oracle"), false, nullptr), std::invalid_argument);
 }
 
+TEST(EvalSetup, ARunIsEvaluatedInItsOwnEnvironment) {
+  // small(): 150-step episodes and another success threshold, where the defaults are 1000 / 1500.
+  TrainConfig c = small();
+  c.steps = 400;  // the evaluation at 400 exports policy.json
+  c.success_threshold = 200.0;
+  const std::string d = freshDir("eval_setup");
+  Trainer(c, d, false, nullptr).run();
+  for (const std::string& run : {d, d + "/policy.json"}) {
+    const agsp::learner::EvalSetup e = agsp::learner::evalSetup(run, 0);
+    EXPECT_EQ(e.env.max_steps, 150) << run;
+    EXPECT_EQ(e.env.model.legs, c.legs) << run;
+    EXPECT_EQ(e.success_threshold, 200.0) << run;
+  }
+  agsp::leg_controller::PolicyRuntime policy(d);
+  const auto r = agsp::learner::evaluate(
+      agsp::learner::evalSetup(d, 0).env, agsp::learner::agentKindOf(c.method),
+      [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); }, 2, 7);
+  EXPECT_LE(r.mean_length, 150.0);
+  // Without a config.yaml (a bare exported policy): the defaults.
+  const std::string bare = freshDir("eval_setup_bare");
+  fs::create_directories(bare);
+  fs::copy_file(d + "/policy.json", bare + "/policy.json");
+  const agsp::learner::EvalSetup e = agsp::learner::evalSetup(bare, 4);
+  EXPECT_EQ(e.env.max_steps, agsp::sim::AntEnvConfig{}.max_steps);
+  EXPECT_EQ(e.success_threshold, 1500.0);
+  EXPECT_EQ(e.env.model.legs, 4);
+}
+
+TEST(Trainer, OneTrainerPerRunDirectory) {
+  TrainConfig c = small();
+  c.steps = 300;
+  const std::string d = freshDir("locked");
+  {
+    Trainer first(c, d, false, nullptr);
+    try {
+      Trainer second(c, d, true, nullptr);
+      FAIL() << "a second trainer took a run directory in use";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("in use by another trainer"), std::string::npos)
+          << e.what();
+    }
+    first.run();
+  }
+  EXPECT_NO_THROW(Trainer(c, d, true, nullptr));  // released with the first trainer
+}
+
+TEST(Trainer, ACheckpointWithADamagedLengthIsRefusedBeforeAllocating) {
+  TrainConfig c = small();
+  c.steps = 300;
+  const std::string d = freshDir("damaged_length");
+  Trainer(c, d, false, nullptr).run();
+  // The config string's length (after magic and version) claims 1 GiB in a file of a few MB.
+  std::fstream f(d + "/checkpoint.bin", std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(2 * sizeof(std::uint32_t));
+  const std::uint64_t huge = 1ULL << 30;
+  f.write(reinterpret_cast<const char*>(&huge), sizeof(huge));
+  f.close();
+  try {
+    Trainer(c, d, true, nullptr);
+    FAIL() << "a damaged checkpoint was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad string length"), std::string::npos) << e.what();
+  }
+}
+
 // The thesis's schedule: exactly predictor_updates updates after every predictor_interval
 // policy learning steps (learning starts after the warm-up), none in between.
 TEST(Trainer, PredictorTrainsOnSchedule) {
@@ -395,6 +460,21 @@ TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {
   }
   std::ofstream(f) << "batch: many\n";
   EXPECT_THROW(agsp::learner::applyYamlFile(f, &c), std::invalid_argument);
+  // Integers are decimal (yaml-cpp alone reads 0300000 as octal 98304), keys appear once.
+  for (const char* text :
+       {"steps: 0300000\n", "steps: 0x10\n", "steps: 3.0e5\n", "batch: 64\nbatch: 32\n"}) {
+    std::ofstream(f) << text;
+    try {
+      agsp::learner::applyYamlFile(f, &c);
+      FAIL() << "accepted: " << text;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string(text).substr(0, 5)), std::string::npos)
+          << e.what();
+    }
+  }
+  std::ofstream(f) << "steps: 300000\n";
+  agsp::learner::applyYamlFile(f, &c);
+  EXPECT_EQ(c.steps, 300000);
   c = TrainConfig();
   c.legs = 5;
   EXPECT_THROW(agsp::learner::validate(c), std::invalid_argument);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "agsp_learner/train_config.h"
+#include "agsp_sim/ant_env.h"
 
 namespace agsp::learner {
 
@@ -93,10 +94,27 @@ class Trainer {
   std::string dir_;
   std::ostream* log_;
   long stop_after_ = -1;
+  struct RunLock {  // flock on <run_dir>/.lock while this trainer owns the run
+    int fd = -1;
+    ~RunLock();
+  } lock_;
   std::unique_ptr<State> s_;
 };
 
 /// \brief Reads <run_dir>/config.yaml (the resolved config of a run).
 TrainConfig loadRunConfig(const std::string& run_dir);
+
+/// \brief The environment a run trains and is evaluated in: legs, max_episode_steps,
+/// ctrl_cost_mode of its config.
+sim::AntEnvConfig envConfig(const TrainConfig& c);
+
+/// \brief What an evaluation of an exported policy runs in.
+struct EvalSetup {
+  sim::AntEnvConfig env;
+  double success_threshold = 1500.0;
+};
+/// \brief The run's own environment and success threshold when `run` (a run directory, or the
+/// policy.json in one) has a config.yaml; else the defaults. `legs` > 0 overrides the legs.
+EvalSetup evalSetup(const std::string& run, int legs);
 
 }  // namespace agsp::learner

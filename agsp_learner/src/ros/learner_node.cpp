@@ -110,7 +110,11 @@ class LearnerNode {
     }
     try {
       rosbag::View view(bag, rosbag::TypeQuery("agsp_msgs/Transition"));
-      if (view.size() == 0) ROS_WARN("learner: bag '%s' has no agsp_msgs/Transition messages", bag_.c_str());
+      if (view.size() == 0) {
+        ROS_ERROR("learner: bag '%s' has no agsp_msgs/Transition messages", bag_.c_str());
+        finish();
+        return 1;
+      }
       std::int64_t index = 0;
       for (const rosbag::MessageInstance& m : view) {
         if (!ros::ok() || trainer_->finished()) break;
@@ -121,7 +125,17 @@ class LearnerNode {
           // One damaged record (a bad array length, a short payload) is skipped, not the rest of
           // the bag.
           const auto t = m.instantiate<agsp_msgs::Transition>();
-          if (!t || !consume(*t)) {
+          if (!t) {
+            // Recorded with another definition of the message (an older agsp_msgs).
+            ROS_ERROR_THROTTLE(1.0,
+                               "learner: bag message %ld is an agsp_msgs/Transition of another "
+                               "definition (MD5 %s, this build %s): skipped",
+                               static_cast<long>(index - 1), m.getMD5Sum().c_str(),
+                               ros::message_traits::md5sum<agsp_msgs::Transition>());
+            ++skipped;
+            continue;
+          }
+          if (!consume(*t)) {
             ++skipped;
             continue;
           }
@@ -142,6 +156,11 @@ class LearnerNode {
     }
     ROS_INFO("learner: bag done: %ld transitions learned from, %ld skipped", used, skipped);
     finish();
+    if (used == 0 && skipped > 0) {
+      ROS_ERROR("learner: nothing in bag '%s' could be learned from (%ld transitions skipped)",
+                bag_.c_str(), skipped);
+      return 1;
+    }
     return 0;
   }
 

@@ -92,6 +92,22 @@ class BagLearner(unittest.TestCase):
         self.assertIn('bag message 300 cannot be read', out)
         self.assertIn('bag done: 600 transitions learned from, 1 skipped', out)
 
+    def test_2c_a_bag_of_another_message_definition_is_an_error(self):
+        # Transitions recorded with another agsp_msgs (another MD5): none can be read, and the
+        # learner says so and exits 1 instead of reporting an empty run as done.
+        old_bag = os.path.join(TMP, 'other_md5.bag')
+        with rosbag.Bag(old_bag, 'w') as bag:
+            for t in self.transitions[:50]:
+                buf = io.BytesIO()
+                t.serialize(buf)
+                bag.write('/transitions', (Transition._type, buf.getvalue(), '0' * 32, Transition), raw=True)
+        p = subprocess.run(learner_cmd(os.path.join(TMP, 'other_md5_run'), 50, bag=old_bag, name='other_md5_learner'),
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=120)
+        out = p.stdout.decode()
+        self.assertEqual(p.returncode, 1, out)
+        self.assertIn('of another definition (MD5 ' + '0' * 32, out)
+        self.assertIn('nothing in bag', out)
+
     def test_3_killed_learner_resumes_from_its_checkpoint(self):
         run_dir = os.path.join(TMP, 'killed')
         ckpt = os.path.join(run_dir, 'checkpoint.bin')
