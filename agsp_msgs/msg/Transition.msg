@@ -8,7 +8,7 @@ AntState state                  # state at which the action was taken
 float64[] action                # normalized env actions applied (2N: hip_0, knee_0, ...), in [-1, 1]
 float64[3] predicted_dv         # AGSP prediction the modules saw at state, world frame [m/s]; zeros if none
 AntState next_state             # state after the step (the terminal state when terminated or truncated)
-float64[3] next_predicted_dv    # prediction at next_state [m/s]; zeros at the end of an episode
+float64[3] next_predicted_dv    # prediction at next_state [m/s]; zeros after a terminal step (and after a truncated one in free mode)
 float64[3] true_dv              # next_state.linear_velocity - state.linear_velocity [m/s], world frame
 float64 reward                  # forward + healthy - ctrl - contact (gym Ant-v2)
 float64 forward                 # forward reward: torso dx / dt [m/s]

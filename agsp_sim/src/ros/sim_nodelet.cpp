@@ -139,6 +139,7 @@ class SimNodelet : public nodelet::Nodelet {
     env_->reset(seed ? *seed : episodeSeed(seed_ + 7919ULL * env_id_, episode_));
     path_.clear();
     have_dv_ = false;
+    final_wait_ = false;
     publishState(nullptr);
   }
 
@@ -278,6 +279,15 @@ class SimNodelet : public nodelet::Nodelet {
         return;
       }
     }
+    if (final_wait_) {
+      // A truncated episode's last state only waits for its prediction (the learner bootstraps
+      // from it, as agsp_train does); the legs' answers to it are never stepped.
+      if (!have_dv_ && !gate_->timedOut(t)) return;
+      final_wait_ = false;
+      publishPending();
+      endEpisode();
+      return;
+    }
     if (!gate_->ready(t)) return;
     if (wait_dv_ && !have_dv_ && !gate_->timedOut(t)) return;
     if (!gate_->complete() && !warned_step_) {
@@ -404,18 +414,28 @@ class SimNodelet : public nodelet::Nodelet {
     tr->header.stamp = simTime();
     pending_ = tr;
     if (env_->done()) {
-      dv_ = {0, 0, 0};
-      publishPending();  // an episode's last transition does not wait for a next prediction
-      ++episode_;
-      if (max_episodes_ > 0 && episode_ >= static_cast<std::uint32_t>(max_episodes_)) {
-        NODELET_INFO("agsp sim: %d episodes done, stopping", max_episodes_);
-        stopped_ = true;
+      if (lockstep_ && wait_dv_ && r.truncated && !r.terminated) {
+        // Bootstrapped: its next observation needs the prediction of that state.
+        final_wait_ = true;
+        publishState(action.data());
         return;
       }
-      startEpisode(nullptr);
+      dv_ = {0, 0, 0};
+      publishPending();  // a terminal transition is never bootstrapped: no prediction to wait for
+      endEpisode();
     } else {
       publishState(action.data());
     }
+  }
+
+  void endEpisode() {
+    ++episode_;
+    if (max_episodes_ > 0 && episode_ >= static_cast<std::uint32_t>(max_episodes_)) {
+      NODELET_INFO("agsp sim: %d episodes done, stopping", max_episodes_);
+      stopped_ = true;
+      return;
+    }
+    startEpisode(nullptr);
   }
 
   void publishViz(const agsp_msgs::AntState& s) {
@@ -496,6 +516,7 @@ class SimNodelet : public nodelet::Nodelet {
   double rtf_ = 1.0, timeout_ = 0.5, ack_timeout_ = 10.0;
   int learner_lag_ = 0, viz_every_ = 1, path_length_ = 300, max_episodes_ = 0;
   bool all_seen_ = false;  // every leg has answered once
+  bool final_wait_ = false;  // lock-step: a truncated episode's last state awaits its prediction
   bool wait_dv_ = false, publish_clock_ = true, publish_tf_ = true, stopped_ = false,
        warned_step_ = false;
   std::string frame_;
