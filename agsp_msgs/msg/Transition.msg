@@ -17,3 +17,4 @@ float64 ctrl                    # control cost (subtracted)
 float64 contact                 # contact cost (subtracted)
 bool terminated                 # unhealthy: episode ended, no bootstrapping
 bool truncated                  # time limit reached: episode ended, bootstrapped
+bool non_finite                 # MuJoCo diverged on this step (terminated; next_state is no sample of the dynamics)

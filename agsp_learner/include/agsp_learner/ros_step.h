@@ -13,13 +13,15 @@
 namespace agsp::learner {
 
 /// \brief Checks a transition for a run with `legs` legs; empty when valid, else what is wrong.
+/// The next state of a diverged step (non_finite) is not checked: the trainer does not use it.
 inline std::string validateTransition(const agsp_msgs::Transition& t, int legs,
                                       bool needs_foot_force = false) {
   std::string e = agsp::msgs::validate(t.state, legs);
-  if (e.empty()) e = agsp::msgs::validate(t.next_state, legs);
+  if (e.empty() && !t.non_finite) e = agsp::msgs::validate(t.next_state, legs);
   if (!e.empty()) return e;
   // A run whose tokens hold the feet's contact forces (agsp_foot_force) cannot learn without them.
-  if (needs_foot_force && (t.state.foot_force.empty() || t.next_state.foot_force.empty())) {
+  if (needs_foot_force &&
+      (t.state.foot_force.empty() || (!t.non_finite && t.next_state.foot_force.empty()))) {
     return "Transition states carry no foot_force, which this run's predictor tokens need "
            "(agsp_foot_force)";
   }
@@ -43,7 +45,14 @@ struct TransitionFeeder {
   /// \brief Feeds a validated transition to `trainer`.
   void feed(const agsp_msgs::Transition& t, Trainer* trainer) {
     sim::fromMsg(t.state, &state);
-    sim::fromMsg(t.next_state, &next);
+    if (t.non_finite) {
+      // A diverged step: ends its episode as a terminal transition whose next observation is its
+      // own and gives the predictor no pair (Trainer::addStep); only the step count is used.
+      next = state;
+      next.step = t.next_state.step;
+    } else {
+      sim::fromMsg(t.next_state, &next);
+    }
     result.reward = t.reward;
     result.forward = t.forward;
     result.healthy = t.healthy;
@@ -51,6 +60,7 @@ struct TransitionFeeder {
     result.contact = t.contact;
     result.terminated = t.terminated;
     result.truncated = t.truncated;
+    result.non_finite = t.non_finite;
     trainer->addStep(t.env_id, state, t.predicted_dv.data(), t.action.data(), next, t.next_predicted_dv.data(), result);
   }
 };

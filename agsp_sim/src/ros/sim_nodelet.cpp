@@ -408,6 +408,7 @@ class SimNodelet : public nodelet::Nodelet {
     tr->contact = r.contact;
     tr->terminated = r.terminated;
     tr->truncated = r.truncated;
+    tr->non_finite = r.non_finite;
     toMsg(env_->state(), episode_, action.data(), &tr->next_state);
     tr->next_state.header.stamp = simTime();
     tr->next_state.header.frame_id = frame_;
