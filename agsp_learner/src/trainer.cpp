@@ -111,6 +111,9 @@ std::string jsonList(const std::vector<double>& v) {
 // Running sums of the current episode.
 struct EpisodeStats {
   double ret = 0, forward = 0, healthy = 0, ctrl = 0, contact = 0;
+  // The env step this trainer first saw of the episode: an external episode joined after a gap or
+  // a resume starts late, and its row counts only the steps whose rewards it summed.
+  int first_step = 0;
   long updates = 0;
   double wall_start = 0;
 };
@@ -367,9 +370,9 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
     const double wall = s.wall();
     const double ep_wall = wall - ep.wall_start;
     char row[512];
-    std::snprintf(row, sizeof(row), "%ld,%ld,%.6f,%d,%.6f,%.6f,%.6f,%.6f,%d,%.3f,%.1f\n", s.episode, s.env_steps,
-                  ep.ret, next.step, ep.forward, ep.healthy, ep.ctrl, ep.contact, r.terminated ? 1 : 0, wall,
-                  ep_wall > 0 ? ep.updates / ep_wall : 0.0);
+    std::snprintf(row, sizeof(row), "%ld,%ld,%.6f,%d,%.6f,%.6f,%.6f,%.6f,%d,%.3f,%.1f\n", s.episode,
+                  s.env_steps, ep.ret, next.step - ep.first_step, ep.forward, ep.healthy, ep.ctrl,
+                  ep.contact, r.terminated ? 1 : 0, wall, ep_wall > 0 ? ep.updates / ep_wall : 0.0);
     metrics << row;
     metrics.flush();
     s.last_return = ep.ret;
@@ -378,9 +381,10 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
       const double eta = (c.steps - s.env_steps) / std::max(1e-9, rate);
       char line[256];
       std::snprintf(line, sizeof(line),
-                    "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d%s  %6.0f steps/s  ETA %5.1f min\n",
-                    s.episode, s.env_steps, c.steps, ep.ret, next.step, r.terminated ? " (fell)" : "", rate,
-                    eta / 60.0);
+                    "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d%s  %6.0f steps/s  "
+                    "ETA %5.1f min\n",
+                    s.episode, s.env_steps, c.steps, ep.ret, next.step - ep.first_step,
+                    r.terminated ? " (fell)" : "", rate, eta / 60.0);
       *log_ << line << std::flush;
     }
     ++s.episode;
@@ -404,6 +408,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
             << ": counting a new episode from here\n";
     }
     x.ep = EpisodeStats{};
+    x.ep.first_step = state.step;
     x.ep.wall_start = s.wall();
     x.running = true;
     if (x.feed) {

@@ -688,6 +688,33 @@ TEST(TrainerExternal, ADivergedStepReachesNeitherTheCriticNorThePredictor) {
   EXPECT_TRUE(std::isfinite(t.predictor()->lastLoss())) << t.predictor()->lastLoss();
 }
 
+TEST(TrainerExternal, AnEpisodeJoinedLateCountsOnlyItsFedSteps) {
+  // A learner that joins a sim's episode late (after a gap or a resume) sums the rewards of the
+  // steps it is fed: its metrics row must give that many steps, not the env step it ended at.
+  TrainConfig c = small();
+  c.steps = 400;
+  c.max_episode_steps = 100;
+  const std::string dir = freshDir("external_late");
+  Trainer t(c, dir, false, nullptr);
+  ExternalRun run(c);
+  run.env.reset(5);
+  const std::vector<double> zero(run.env.actionDim(), 0.0);
+  for (int k = 0; k < 60; ++k) run.env.step(zero);
+  ASSERT_FALSE(run.env.done());
+  int fed = 0;
+  while (!run.env.done()) {
+    run.step(&t);
+    ++fed;
+  }
+  const auto rows = lines(dir + "/metrics.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  std::stringstream row(rows[1]);
+  std::string field;
+  for (int k = 0; k < 4; ++k) std::getline(row, field, ',');  // episode, env_steps, return, length
+  EXPECT_EQ(std::stoi(field), fed) << rows[1];
+  EXPECT_LE(fed, 40);
+}
+
 TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
   TrainConfig c = small();
   c.method = "agsp";
