@@ -2,8 +2,9 @@
 # The main job: installs what is missing, builds, and trains the 8-leg ant with AGSP headless on
 # the suite's defaults (A-CTDE shared TD3 actor + the transformer global state predictor,
 # 500k env steps, module critics that see every leg's action). A second run continues the same run from its checkpoint (or finishes at
-# once when it is complete). Extra arguments go to agsp_train (e.g. --steps 100000 --seed 1,
-# --config agsp_learner/config/joint_critic.yaml).
+# once when it is complete). Extra arguments go to agsp_train; a resumed run accepts only a new
+# --steps, so another seed or config needs its own directory:
+#   AGSP_RUN_DIR=runs/ant8_agsp_seed1 scripts/train.sh --seed 1
 set -eo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "${REPO}/scripts/setup.sh"

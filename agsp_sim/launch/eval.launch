@@ -9,6 +9,8 @@
   <arg name="real_time_factor" default="1.0" doc="free mode: sim seconds per wall second"/>
   <arg name="episodes" default="0" doc="stop the sim after this many episodes (0 = run forever)"/>
   <arg name="rviz" default="false" doc="start rviz (needs a display)"/>
+  <!-- Paths given relative to the shell's directory (nodes run in ROS_HOME, not there). -->
+  <arg name="policy_path" value="$(eval arg('policy') if arg('policy')[:1] in ('/', '') else env('PWD') + '/' + arg('policy'))"/>
   <param name="/use_sim_time" value="true"/>
   <group ns="env0">
     <param name="robot_description" command="rosrun agsp_sim agsp_env --legs $(arg legs) --urdf"/>
@@ -20,7 +22,7 @@
       <arg name="mode" value="$(arg mode)"/>
       <arg name="real_time_factor" value="$(arg real_time_factor)"/>
       <arg name="training" value="false"/>
-      <arg name="policy" value="$(arg policy)"/>
+      <arg name="policy" value="$(arg policy_path)"/>
       <arg name="max_episodes" value="$(arg episodes)"/>
     </include>
   </group>

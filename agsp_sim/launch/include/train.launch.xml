@@ -14,10 +14,13 @@
   <arg name="sim_machine" doc="machine tag to run the sims on ('' = local; see README)"/>
   <arg name="policy_every" doc="env steps between PolicyUpdates (the controllers act with weights at most this old)"/>
 
+  <!-- Paths given relative to the shell's directory (nodes run in ROS_HOME, not there). -->
+  <arg name="run_dir_path" value="$(eval arg('run_dir') if arg('run_dir')[:1] in ('/', '') else env('PWD') + '/' + arg('run_dir'))"/>
+  <arg name="config_path" value="$(eval arg('config') if arg('config')[:1] in ('/', '') else env('PWD') + '/' + arg('config'))"/>
   <param name="/use_sim_time" value="$(arg rviz)"/>
   <node pkg="agsp_learner" type="learner_node" name="learner" output="screen" required="true" launch-prefix="stdbuf -oL">
-    <param name="run_dir" value="$(arg run_dir)"/>
-    <param name="config" value="$(arg config)"/>
+    <param name="run_dir" value="$(arg run_dir_path)"/>
+    <param name="config" value="$(arg config_path)"/>
     <param name="legs" value="$(arg legs)"/>
     <param name="method" value="$(arg method)"/>
     <param name="seed" value="$(arg seed)"/>
@@ -40,5 +43,5 @@
     <arg name="legs" value="$(arg legs)"/>
     <arg name="publish_description" value="false"/>
   </include>
-  <node if="$(arg record)" pkg="rosbag" type="record" name="record" args="-O $(arg run_dir)/train.bag /transitions /learner/status /learner/policy_update"/>
+  <node if="$(arg record)" pkg="rosbag" type="record" name="record" args="-O $(arg run_dir_path)/train.bag /transitions /learner/status /learner/policy_update"/>
 </launch>
