@@ -45,9 +45,11 @@ int main(int argc, char** argv) {
     // Method agsp: the run's predictor fills the modules' dV slots, as in training.
     std::unique_ptr<agsp::learner::GlobalPredictor> predictor;
     if (info.method == "agsp") {
-      const auto run_config = agsp::learner::loadRunConfig(args.str("run"));
-      const agsp::learner::PredictorFeed feed(agent.view(), run_config);
-      predictor = agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
+      if (!setup.config)
+        throw std::runtime_error(args.str("run") + ": method agsp needs the run's config.yaml");
+      const agsp::learner::PredictorFeed feed(agent.view(), *setup.config);
+      predictor =
+          agsp::learner::GlobalPredictor::fromRun(setup.dir, *setup.config, feed.tokenDim());
     }
     // --dv-trace: true vs predicted dV of the first episode (agsp runs), for plots.
     std::unique_ptr<std::ofstream> trace;

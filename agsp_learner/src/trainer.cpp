@@ -217,13 +217,15 @@ sim::AntEnvConfig envConfig(const TrainConfig& c) {
 
 EvalSetup evalSetup(const std::string& run, int legs) {
   const fs::path run_path(run);
-  const fs::path dir = fs::is_directory(run_path) ? run_path : run_path.parent_path();
+  fs::path dir = fs::is_directory(run_path) ? run_path : run_path.parent_path();
+  if (dir.empty()) dir = ".";  // a bare policy.json in the working directory
   EvalSetup e;
+  e.dir = dir.string();
   e.success_threshold = TrainConfig{}.success_threshold;
   if (fs::exists(dir / "config.yaml")) {
-    const TrainConfig c = loadRunConfig(dir.string());
-    e.env = envConfig(c);
-    e.success_threshold = c.success_threshold;
+    e.config = loadRunConfig(dir.string());
+    e.env = envConfig(*e.config);
+    e.success_threshold = e.config->success_threshold;
   }
   if (legs > 0) e.env.model.legs = legs;
   return e;
@@ -531,9 +533,9 @@ void Trainer::checkpoint() {
   putString(o, std::string(snap.begin(), snap.end()));
   // The sizes recorded here must be on disk before the checkpoint that refers to them (else a
   // power loss leaves CSVs shorter than their checkpoint, which resume refuses).
-  for (const char* f : {"/metrics.csv", "/eval.csv", "/prediction.csv"}) {
-    if (std::string(f) != "/prediction.csv" || s.predictor) fsyncPath(dir_ + f);
-  }
+  std::vector<std::string> written = {"/metrics.csv", "/eval.csv"};
+  if (s.predictor) written.push_back("/prediction.csv");
+  for (const auto& f : written) fsyncPath(dir_ + f);
   putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/metrics.csv")));
   putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
   s.td3.save(o);

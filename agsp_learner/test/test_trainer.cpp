@@ -167,6 +167,9 @@ TEST(EvalSetup, ARunIsEvaluatedInItsOwnEnvironment) {
     EXPECT_EQ(e.env.max_steps, 150) << run;
     EXPECT_EQ(e.env.model.legs, c.legs) << run;
     EXPECT_EQ(e.success_threshold, 200.0) << run;
+    EXPECT_EQ(e.dir, d) << run;
+    ASSERT_TRUE(e.config.has_value()) << run;
+    EXPECT_EQ(e.config->method, c.method) << run;
   }
   agsp::leg_controller::PolicyRuntime policy(d);
   const auto r = agsp::learner::evaluate(
@@ -181,6 +184,7 @@ TEST(EvalSetup, ARunIsEvaluatedInItsOwnEnvironment) {
   EXPECT_EQ(e.env.max_steps, agsp::sim::AntEnvConfig{}.max_steps);
   EXPECT_EQ(e.success_threshold, 1500.0);
   EXPECT_EQ(e.env.model.legs, 4);
+  EXPECT_FALSE(e.config.has_value());
 }
 
 TEST(Trainer, OneTrainerPerRunDirectory) {

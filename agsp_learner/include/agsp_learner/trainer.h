@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "agsp_learner/train_config.h"
@@ -112,6 +113,10 @@ sim::AntEnvConfig envConfig(const TrainConfig& c);
 struct EvalSetup {
   sim::AntEnvConfig env;
   double success_threshold = 1500.0;
+  /// The run directory (`run` itself, or the directory of the policy.json it names).
+  std::string dir;
+  /// The run's config.yaml, parsed once (empty when the run has none).
+  std::optional<TrainConfig> config;
 };
 /// \brief The run's own environment and success threshold when `run` (a run directory, or the
 /// policy.json in one) has a config.yaml; else the defaults. `legs` > 0 overrides the legs.
