@@ -89,7 +89,8 @@ Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uin
       policy.act(obs.data(), agent.rows(), act.data());
       for (auto& a : act) a = std::clamp(a + static_cast<float>(noise) * g(rng), -1.0f, 1.0f);
       agent.toEnv(act.data(), env_action.data());
-      env.step(env_action);
+      // A diverged step (MuJoCo reset the state) has no true dV: not a pair, as in training.
+      if (env.step(env_action).non_finite) break;
       agent.view().envToLegActions(env_action.data(), legs.data());
       // toWorld before advance uses step t's yaw: recover it from a unit x vector.
       const float ex[3] = {1, 0, 0};

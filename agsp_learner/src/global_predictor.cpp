@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <fstream>
@@ -134,6 +135,12 @@ void GlobalPredictor::predict(const float* window, float* dv) const {
     impl_->model->predict(window, 1, dv);
   } else {
     impl_->kalman->predict(window, dv);
+  }
+  // Inputs are validated before they reach a window, so only diverged weights get here: stop
+  // rather than write NaN into every module's observation (and the replay buffer).
+  if (!std::isfinite(dv[0]) || !std::isfinite(dv[1]) || !std::isfinite(dv[2])) {
+    throw std::runtime_error("predictor (" + kind_ +
+                             ") produced a non-finite dV: its weights diverged");
   }
 }
 
@@ -295,6 +302,20 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
   }
   if (p["token_dim"].as<int>() != token_dim || p["kind"].as<std::string>() != run_config.predictor) {
     throw std::runtime_error(json + ": the predictor does not match the run's config or leg count");
+  }
+  // Shapes alone do not tell 8 heads from 4: the architecture recorded at export must be the
+  // config's (older exports without these fields are checked by their weights' shapes only).
+  if (run_config.predictor == "agsp") {
+    for (const auto& [key, want] : {std::pair<const char*, int>{"seq_len", run_config.agsp_seq_len},
+                                    {"d_model", run_config.agsp_d_model},
+                                    {"layers", run_config.agsp_layers},
+                                    {"heads", run_config.agsp_heads},
+                                    {"expansion", run_config.agsp_expansion}}) {
+      if (p[key] && p[key].as<int>() != want) {
+        throw std::runtime_error(json + ": predictor." + key + " is " + p[key].as<std::string>() +
+                                 ", the run's config has agsp_" + key + " " + std::to_string(want));
+      }
+    }
   }
   // Evaluation only predicts: no pair buffer (ant8: ~240 MB at the default size), no trainer.
   TrainConfig predict_only = run_config;

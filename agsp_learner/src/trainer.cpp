@@ -458,11 +458,22 @@ void Trainer::evaluateAndExport() {
   if (e.has_prediction) {
     const auto& p = e.prediction;
     const auto r2 = p.r2(), mae = p.mae();
-    std::snprintf(row, sizeof(row), "%ld,%ld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%ld\n",
-                  s.env_steps, static_cast<long>(p.steps()), p.normalizedError(), p.within30(), r2[0], r2[1], r2[2],
-                  mae[0], mae[1], mae[2], e.zero_prediction.normalizedError(), e.zero_prediction.within30(),
-                  e.zero_prediction.meanR2(), e.last_prediction.normalizedError(), e.last_prediction.within30(),
-                  e.last_prediction.meanR2(), static_cast<long>(s.predictor->updates()));
+    // With no step's |dV| large enough to score (a robot standing still), the normalized error
+    // is undefined: nan, not a 0 that reads as a perfect prediction.
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const auto scored = [nan](const predictor::PredictionMetrics& m, double v) {
+      return m.scoredSteps() ? v : nan;
+    };
+    const auto& z = e.zero_prediction;
+    const auto& l = e.last_prediction;
+    std::snprintf(
+        row, sizeof(row),
+        "%ld,%ld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%ld\n",
+        s.env_steps, static_cast<long>(p.steps()), scored(p, p.normalizedError()),
+        scored(p, p.within30()), r2[0], r2[1], r2[2], mae[0], mae[1], mae[2],
+        scored(z, z.normalizedError()), scored(z, z.within30()), z.meanR2(),
+        scored(l, l.normalizedError()), scored(l, l.within30()), l.meanR2(),
+        static_cast<long>(s.predictor->updates()));
     std::ofstream(dir_ + "/prediction.csv", std::ios::app) << row;
   }
   if (log_) {

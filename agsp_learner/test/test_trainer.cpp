@@ -435,6 +435,16 @@ TEST(Trainer, FootForceRunExportsAndReloads) {
   const agsp::learner::PredictorFeed feet(view, back), plain(view, back.agsp_seq_len);
   EXPECT_THROW(agsp::learner::GlobalPredictor::fromRun(d, back, plain.tokenDim()),
                std::runtime_error);
+  // Another head count has the same weight shapes: the architecture in policy.json refuses it.
+  TrainConfig heads = back;
+  heads.agsp_heads = back.agsp_heads / 2;
+  try {
+    agsp::learner::GlobalPredictor::fromRun(d, heads, feet.tokenDim());
+    ADD_FAILURE() << "a predictor exported with " << back.agsp_heads << " heads loaded as "
+                  << heads.agsp_heads;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("predictor.heads"), std::string::npos) << e.what();
+  }
   const auto p = agsp::learner::GlobalPredictor::fromRun(d, back, feet.tokenDim());
   ASSERT_TRUE(p->ready());
   agsp::leg_controller::PolicyRuntime policy(d);

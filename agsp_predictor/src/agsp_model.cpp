@@ -8,6 +8,9 @@
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "agsp_net.h"
 #include "agsp_predictor/sequence.h"
@@ -49,6 +52,63 @@ void readArchive(std::istream& in, torch::serialize::InputArchive& a) {
   if (!in) throw std::runtime_error("AGSP state is truncated");
   std::istringstream s(bytes);
   a.load_from(s);
+}
+
+// Module::load replaces each tensor with the stored one whatever its shape, so a file of another
+// width or depth would load and then be indexed with this config's sizes: compare every shape.
+void loadChecked(torch::nn::Module& module, torch::serialize::InputArchive& a,
+                 const std::string& what) {
+  std::vector<std::pair<std::string, std::vector<std::int64_t>>> before;
+  for (const auto& p : module.named_parameters(true))
+    before.emplace_back(p.key(), p.value().sizes().vec());
+  for (const auto& b : module.named_buffers(true))
+    before.emplace_back(b.key(), b.value().sizes().vec());
+  module.load(a);
+  const auto shape = [](const std::vector<std::int64_t>& v) {
+    std::string out;
+    for (std::size_t i = 0; i < v.size(); ++i) out += (i ? "x" : "") + std::to_string(v[i]);
+    return out.empty() ? std::string("scalar") : out;
+  };
+  std::size_t i = 0;
+  for (const auto& p : module.named_parameters(true)) {
+    if (p.value().sizes().vec() != before[i].second) {
+      throw std::runtime_error(what + ": '" + p.key() + "' has shape " +
+                               shape(p.value().sizes().vec()) + ", this config needs " +
+                               shape(before[i].second));
+    }
+    ++i;
+  }
+  for (const auto& b : module.named_buffers(true)) {
+    if (b.value().sizes().vec() != before[i].second) {
+      throw std::runtime_error(what + ": '" + b.key() + "' has shape " +
+                               shape(b.value().sizes().vec()) + ", this config needs " +
+                               shape(before[i].second));
+    }
+    ++i;
+  }
+}
+
+// The converse: a stored tensor or module this network lacks (a file with more layers) would be
+// ignored by Module::load. `skip` names top-level entries that are not the module's (norm.*).
+void refuseExtra(torch::nn::Module& module, torch::serialize::InputArchive& a,
+                 const std::string& prefix, const std::string& what, const std::string& skip = "") {
+  const auto params = module.named_parameters(false);
+  const auto buffers = module.named_buffers(false);
+  const auto children = module.named_children();
+  for (const std::string& key : a.keys()) {
+    if (!skip.empty() && key.rfind(skip, 0) == 0) continue;
+    if (params.contains(key) || buffers.contains(key)) continue;
+    if (children.contains(key)) {
+      torch::serialize::InputArchive sub;
+      if (a.try_read(key, sub)) {
+        refuseExtra(*children[key], sub, prefix + key + ".", what);
+        continue;
+      }
+    }
+    throw std::runtime_error(
+        what + ": holds '" + prefix + key +
+        "', which this config's network does not have (another depth or layout)");
+  }
 }
 
 // Batch-1 inference (one prediction per control step) in plain C++ on weights copied out of
@@ -399,14 +459,14 @@ void AgspModel::load(std::istream& in) {
   readArchive(in, c);
   readArchive(in, o);
   readArchive(in, co);
-  m.net->load(a);
-  m.critic->load(c);
+  loadChecked(*m.net, a, "AGSP state (predictor)");
+  loadChecked(*m.critic, c, "AGSP state (critic)");
   m.opt->load(o);
   m.critic_opt->load(co);
   if (m.avg) {
     torch::serialize::InputArchive v;
     readArchive(in, v);
-    m.avg->load(v);
+    loadChecked(*m.avg, v, "AGSP state (averaged predictor)");
   }
   for (Tensor* t : {&m.in_mean, &m.in_std, &m.out_mean, &m.out_std}) {
     in.read(reinterpret_cast<char*>(t->data_ptr<float>()),
@@ -442,7 +502,8 @@ void AgspModel::importFrom(const std::string& path) {
   torch::serialize::InputArchive a;
   try {
     a.load_from(path);
-    m.net->load(a);
+    loadChecked(*m.net, a, "AGSP weights '" + path + "'");
+    refuseExtra(*m.net, a, "", "AGSP weights '" + path + "'", "norm.");
     if (m.avg) Impl::copyWeights(m.net, m.avg);
   } catch (const c10::Error& e) {
     throw std::runtime_error(
@@ -456,7 +517,16 @@ void AgspModel::importFrom(const std::string& path) {
     Tensor v;
     if (!a.try_read(name, v) || v.numel() != t->numel())
       throw std::runtime_error("AGSP weights '" + path + "' lack " + name);
-    t->copy_(v);
+    v = v.to(torch::kFloat32).contiguous();
+    const bool is_std = std::string(name).find("_std") != std::string::npos;
+    const float* d = v.data_ptr<float>();
+    for (std::int64_t i = 0; i < v.numel(); ++i) {
+      if (!std::isfinite(d[i]) || (is_std && d[i] <= 0.0f))
+        throw std::runtime_error("AGSP weights '" + path + "': " + name + " holds " +
+                                 std::to_string(d[i]) +
+                                 (is_std ? " (needs finite > 0)" : " (needs finite)"));
+    }
+    t->copy_(v.view_as(*t));
   }
   std::lock_guard<std::mutex> lock(m.fast_mutex);
   m.fast_stale = true;

@@ -171,6 +171,45 @@ TEST(AgspModel, SaveLoadAndExportRoundTrip) {
   EXPECT_THROW(wrong.importFrom(path), std::runtime_error);
 }
 
+// Module::load takes any stored shape: a file of another width or depth must be refused by
+// name, not indexed with this config's sizes (the batch-1 path) or silently cut down.
+TEST(AgspModel, WeightsOfAnotherArchitectureAreRefused) {
+  const AgspConfig c = small(4);
+  const std::string path = testing::TempDir() + "agsp_arch.pt";
+  AgspModel(c).exportTo(path);
+  const auto refusal = [&path](const AgspConfig& other) {
+    AgspModel m(other);
+    try {
+      m.importFrom(path);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  AgspConfig wider = c, narrower = c, shallower = c, deeper = c, wider_ema = c;
+  wider.d_model = 64;
+  narrower.d_model = 16;
+  shallower.layers = 1;
+  deeper.layers = 3;
+  wider_ema.d_model = 64;
+  wider_ema.ema = 0.999;
+  for (const AgspConfig& o : {wider, narrower, wider_ema}) {
+    const std::string why = refusal(o);
+    EXPECT_NE(why.find("has shape"), std::string::npos)
+        << "d_model " << o.d_model << ": '" << why << "'";
+  }
+  const std::string why_shallow = refusal(shallower);  // the file has a layer this one lacks
+  EXPECT_NE(why_shallow.find("does not have"), std::string::npos) << why_shallow;
+  EXPECT_FALSE(refusal(deeper).empty());  // a layer the file lacks
+  EXPECT_TRUE(refusal(c).empty()) << refusal(c);
+  // The checkpoint path (load) checks the same way.
+  AgspModel a(c);
+  std::stringstream state;
+  a.save(state);
+  AgspModel w(wider);
+  EXPECT_THROW(w.load(state), std::runtime_error);
+}
+
 // The supervised update runs a hand-written forward/backward and a fused Adam step; training
 // with it must follow training with LibTorch autograd + torch::optim::Adam (the reference), and
 // a saved model must continue it exactly (resumed runs).

@@ -71,7 +71,7 @@ void validate(const AntModelSpec& spec) {
   if (!(spec.knee_min_deg < spec.knee_max_deg)) {
     throw std::invalid_argument("AntModelSpec.knee_min_deg must be < knee_max_deg");
   }
-  if (!std::isfinite(spec.first_leg_deg)) {
+  if (spec.first_leg_deg && !std::isfinite(*spec.first_leg_deg)) {
     throw std::invalid_argument("AntModelSpec.first_leg_deg must be finite");
   }
 }
@@ -79,8 +79,9 @@ void validate(const AntModelSpec& spec) {
 std::vector<LegInfo> legLayout(const AntModelSpec& spec) {
   validate(spec);
   std::vector<LegInfo> legs(spec.legs);
+  const double first = spec.first_leg_deg.value_or(spec.legs % 4 == 0 ? 45.0 : 180.0 / spec.legs);
   for (int i = 0; i < spec.legs; ++i) {
-    double a = spec.first_leg_deg - i * 360.0 / spec.legs;
+    double a = first - i * 360.0 / spec.legs;
     a = std::fmod(a, 360.0);
     if (a <= -180.0) a += 360.0;
     if (a > 180.0) a -= 360.0;

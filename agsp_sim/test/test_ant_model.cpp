@@ -2,6 +2,7 @@
 #include <mujoco/mujoco.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -141,6 +142,28 @@ TEST(AntModel, EightLegsAddCardinalLegsInTheGaps) {
   // gym's sign convention: forward legs +1, rearward -1, lateral +1.
   const double signs[8] = {1, 1, 1, 1, -1, -1, -1, 1};
   for (int i = 0; i < 8; ++i) EXPECT_EQ(legs[i].knee_sign, signs[i]) << i;
+}
+
+// Every default body is mirror-symmetric about the walking axis: a leg at theta has a twin at
+// -theta with the same knee sign (the forward reward must not favour a side).
+TEST(AntModel, EveryLegCountIsMirrorSymmetricAboutTheWalkingAxis) {
+  for (int n : {4, 6, 8, 10, 12}) {
+    const auto legs = agsp::sim::legLayout(spec(n));
+    for (const auto& leg : legs) {
+      const auto twin = std::find_if(legs.begin(), legs.end(), [&leg](const agsp::sim::LegInfo& o) {
+        const double d = std::fmod(std::fabs(o.angle_deg + leg.angle_deg), 360.0);
+        return d < 1e-9 || std::fabs(d - 360.0) < 1e-9;
+      });
+      ASSERT_NE(twin, legs.end()) << n << " legs: no mirror of the leg at " << leg.angle_deg;
+      EXPECT_EQ(twin->knee_sign, leg.knee_sign) << n << " legs, leg at " << leg.angle_deg;
+    }
+  }
+  const auto hexapod = agsp::sim::legLayout(spec(6));
+  const double expected[6] = {30, -30, -90, -150, 150, 90};
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(hexapod[i].angle_deg, expected[i], 1e-9) << i;
+  agsp::sim::AntModelSpec turned = spec(6);
+  turned.first_leg_deg = 0.0;  // an explicit angle is kept
+  EXPECT_NEAR(agsp::sim::legLayout(turned)[1].angle_deg, -60.0, 1e-9);
 }
 
 // The URDF that rviz draws and the MJCF that MuJoCo simulates describe the same tree.

@@ -15,7 +15,8 @@ namespace agsp::learner {
 /// Until its first training (after predictor_interval policy learning steps) it is not ready
 /// and predicts zeros, so modules see zeros early in training. The transformer then gets
 /// predictor_updates updates every predictor_interval learning steps, with input and target
-/// statistics refreshed before each training; the Kalman baseline adds every pair to its
+/// statistics refreshed before each training (a learning step is one env step after the
+/// warm-up, whatever updates_per_step); the Kalman baseline adds every pair to its
 /// statistics and re-solves its weights on the same schedule.
 ///
 /// With predictor_async (transformer only) each schedule point hands the weights trained since

@@ -35,6 +35,10 @@ namespace agsp::learner {
 class PredictorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
+    agsp::params::reportStartupErrors(getName(), [this] { setUp(); });
+  }
+
+  void setUp() {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     namespace P = agsp::params;
@@ -126,8 +130,21 @@ class PredictorNodelet : public nodelet::Nodelet {
     const bool continues = running_ && m->episode == episode_ && m->step == step_ + 1;
     if (!continues) {
       feed_->start(state_);
+      unknown_actions_ = 0;
     } else {
-      if (!m->last_action.empty()) view_->envToLegActions(m->last_action.data(), actions_.data());
+      if (!m->last_action.empty()) {
+        view_->envToLegActions(m->last_action.data(), actions_.data());
+      } else {
+        // The actions that led here are unknown: zeros in this token (not the previous step's),
+        // and no prediction while a window holds it.
+        std::fill(actions_.begin(), actions_.end(), 0.0f);
+        unknown_actions_ = seq_len_;
+        NODELET_WARN_THROTTLE(
+            5.0,
+            "predictor: AntState.last_action is empty; no prediction (valid = false) "
+            "for the %d steps whose window holds those unknown actions",
+            seq_len_);
+      }
       feed_->advance(actions_.data(), state_);
     }
     running_ = true;
@@ -140,7 +157,9 @@ class PredictorNodelet : public nodelet::Nodelet {
     const auto p = std::atomic_load(&predictor_);
     // A predictor swapped in after this state's feed was chosen may want other tokens: skip
     // one step (valid = false); the next state builds the matching feed.
-    if (p && p->ready() && p->accepts(*feed_)) {
+    const bool actions_known = unknown_actions_ == 0;
+    if (unknown_actions_ > 0) --unknown_actions_;
+    if (actions_known && p && p->ready() && p->accepts(*feed_)) {
       float dv[3];
       p->predictWorld(*feed_, dv);
       out->valid = std::isfinite(dv[0]) && std::isfinite(dv[1]) && std::isfinite(dv[2]);
@@ -170,6 +189,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::mutex swap_mutex_;
   bool next_feed_ = false, running_ = false;
   std::uint32_t episode_ = 0, step_ = 0;
+  int unknown_actions_ = 0;  // steps left whose window holds a token of unknown actions
   sim::AntState state_;
   std::vector<float> actions_;
   ros::Publisher pub_;

@@ -39,6 +39,10 @@ namespace agsp::leg_controller {
 class LegControllerNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
+    agsp::params::reportStartupErrors(getName(), [this] { setUp(); });
+  }
+
+  void setUp() {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     namespace P = agsp::params;

@@ -1,8 +1,10 @@
 #pragma once
 // Start-up parameter reading for the suite's nodes and nodelets: every value is read once, and a
 // missing or malformed one throws an error naming the parameter and the expected form.
+#include <ros/console.h>
 #include <ros/node_handle.h>
 
+#include <exception>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -42,6 +44,19 @@ T require(const ros::NodeHandle& nh, const std::string& name, const std::string&
           const std::function<bool(const T&)>& valid = nullptr) {
   if (!nh.hasParam(name)) throw ParamError(detail::describe<T>(nh, name) + " is missing: expected " + form);
   return get<T>(nh, name, T{}, form, valid);
+}
+
+/// \brief Runs a nodelet's start-up and logs why it failed before rethrowing: the nodelet
+/// loader swallows the exception (it logs only "Failed to load nodelet"), so without this the
+/// ParamError naming the parameter would never reach the user.
+template <typename F>
+void reportStartupErrors(const std::string& nodelet_name, F&& init) {
+  try {
+    init();
+  } catch (const std::exception& e) {
+    ROS_FATAL("%s: %s", nodelet_name.c_str(), e.what());
+    throw;
+  }
 }
 
 }  // namespace agsp::params

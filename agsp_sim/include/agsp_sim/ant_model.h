@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,13 +10,15 @@ namespace agsp::sim {
 /// \brief Torso and leg specification of an N-leg ant. Defaults are gym's Ant-v2 (ant.xml).
 ///
 /// Legs are mounted on the torso at angles theta_i = first_leg_deg - i * 360 / N (degrees,
-/// counter-clockwise from +x seen from above), so leg indices increase clockwise. Every leg is
+/// counter-clockwise from +x seen from above), so leg indices increase clockwise. By default
+/// leg 0 is at 45 degrees when 4 divides N (gym's ant at N = 4) and at 180 / N otherwise (30 for
+/// a hexapod): either way the body is mirror-symmetric about the walking axis +x. Every leg is
 /// a chain torso -> aux link (rigid) -> hip joint (vertical axis) -> thigh -> knee joint
 /// (horizontal axis perpendicular to the leg) -> shin. Lengths are radial lengths of the
 /// capsules; for 45-degree legs gym writes them as fromto offsets (0.2, 0.2), (0.4, 0.4).
 struct AntModelSpec {
   int legs = 4;                          ///< even, >= 4
-  double first_leg_deg = 45.0;           ///< mount angle of leg 0 (front-left)
+  std::optional<double> first_leg_deg;   ///< mount angle of leg 0 (front-left); empty: default
   double torso_radius = 0.25;            ///< torso sphere radius [m]
   double torso_height = 0.75;            ///< initial torso z [m]
   double limb_radius = 0.08;             ///< capsule radius of every link [m]

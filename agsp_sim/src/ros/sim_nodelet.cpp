@@ -47,6 +47,10 @@ class SimNodelet : public nodelet::Nodelet {
 
  private:
   void onInit() override {
+    agsp::params::reportStartupErrors(getName(), [this] { setUp(); });
+  }
+
+  void setUp() {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     namespace P = agsp::params;
@@ -146,7 +150,13 @@ class SimNodelet : public nodelet::Nodelet {
   void publishState(const double* last_action) {
     auto msg = boost::make_shared<agsp_msgs::AntState>();
     toMsg(env_->state(), episode_, last_action, msg.get());
+    // A reset publishes its first state without a physics step: one dt more on the clock, so
+    // every AntState, TF and /clock stamp increases (tf2 drops a repeated stamp, and rviz would
+    // show the last pose of the previous episode).
+    if (have_stamp_ && simTime() <= last_stamp_) ++reset_ticks_;
     msg->header.stamp = simTime();
+    last_stamp_ = msg->header.stamp;
+    have_stamp_ = true;
     msg->header.frame_id = frame_;
     current_ = msg;
     gate_->begin(msg->episode, msg->step, now());
@@ -161,7 +171,7 @@ class SimNodelet : public nodelet::Nodelet {
     if (total_steps_ % viz_every_ == 0) publishViz(*msg);
   }
 
-  ros::Time simTime() const { return ros::Time(1.0 + total_steps_ * env_->dt()); }
+  ros::Time simTime() const { return ros::Time(1.0 + (total_steps_ + reset_ticks_) * env_->dt()); }
 
   void onCommand(const agsp_msgs::LegCommand::ConstPtr& c) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -523,6 +533,9 @@ class SimNodelet : public nodelet::Nodelet {
   std::string frame_;
   std::uint32_t episode_ = 0;
   long total_steps_ = 0;
+  long reset_ticks_ = 0;  // clock ticks of resets that followed a published state directly
+  ros::Time last_stamp_;
+  bool have_stamp_ = false;
   std::uint64_t published_ = 0, acked_ = 0;
   double last_ack_wall_ = 0.0;
   // Diagnostics counters since start, and their values at the last report.

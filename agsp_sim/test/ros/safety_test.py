@@ -9,9 +9,10 @@ import tempfile
 import time
 import unittest
 
+import rospkg
 import rospy
 import rostest
-from agsp_msgs.msg import AntState, LegCommand
+from agsp_msgs.msg import AntState, LegCommand, PredictedDv
 from agsp_msgs.srv import LoadPolicy
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
@@ -190,6 +191,57 @@ class Safety(unittest.TestCase):
         # (The throttle of that warning is shared by the nodelets of one process: any leg's.)
         self.assertIsNotNone(self.rosout.wait_for(
             lambda m: any(': no prediction for step' in x.msg for x in m), 5.0))
+        pub.unregister()
+
+    def test_4b_a_malformed_parameter_is_named_in_the_log(self):
+        # The nodelet loader swallows onInit's exception; the nodelet itself must log it. The
+        # line may precede this node's /rosout subscription: rosout.log of the run holds it too.
+        def named(text):
+            return "'/robot_bad/leg_0/legs'" in text and 'expected' in text
+        log = os.path.join(rospkg.get_log_dir(), rospy.get_param('/run_id'), 'rosout.log')
+        end = time.time() + 20.0
+        found = False
+        while not found and time.time() < end:
+            found = any(named(x.msg) for x in self.rosout.snapshot())
+            if not found and os.path.exists(log):
+                with open(log, errors='replace') as f:
+                    found = any(named(line) for line in f)
+            time.sleep(0.2)
+        self.assertTrue(found, 'no log line names the malformed parameter /robot_bad/leg_0/legs')
+
+    def test_5b_predictor_refuses_to_predict_on_unknown_actions(self):
+        # Steps 0-9 of one episode; step 4 lacks last_action: the windows of steps 4-8 hold that
+        # token (sequence length 5), so exactly those are answered valid = false.
+        predictions = u.Collector('/robot_pred/predicted_dv', PredictedDv, queue_size=1000)
+        pub = rospy.Publisher('/robot_pred/state', AntState, queue_size=20)
+        self.assertTrue(u.wait_for_subscribers(pub))
+        end = time.time() + 20.0
+        while predictions.sub.get_num_connections() < 1 and time.time() < end:
+            time.sleep(0.05)
+        # The policy loads in the background: an episode of full states until one is predicted.
+        warm = None
+        for k in range(400):
+            s = ant_state(k)
+            s.episode = 8
+            s.last_action = [0.3] * (2 * LEGS)
+            pub.publish(s)
+            time.sleep(0.05)
+            warm = [p for p in predictions.snapshot() if p.episode == 8 and p.valid]
+            if warm:
+                break
+        self.assertTrue(warm, 'the predictor never answered a full state with a prediction')
+        for k in range(10):
+            s = ant_state(k)
+            s.episode = 9
+            s.last_action = [] if k == 4 else [0.3] * (2 * LEGS)
+            pub.publish(s)
+            time.sleep(0.05)
+        got = predictions.wait_for(lambda m: len([p for p in m if p.episode == 9]) >= 10, 10.0)
+        self.assertIsNotNone(got, 'the predictor answered fewer than 10 states')
+        valid = {p.step: p.valid for p in got if p.episode == 9}
+        self.assertEqual([k for k in range(10) if not valid[k]], [4, 5, 6, 7, 8])
+        self.assertIsNotNone(self.rosout.wait_for(
+            lambda m: any('last_action is empty' in x.msg for x in m), 5.0))
         pub.unregister()
 
     def test_6_aggregator_keeps_the_control_period(self):

@@ -26,7 +26,10 @@ class Truncation(unittest.TestCase):
         cmd_pub = rospy.Publisher('/env1/leg_commands', LegCommand, queue_size=100, tcp_nodelay=True)
         dv_pub = rospy.Publisher('/env1/predicted_dv', PredictedDv, queue_size=100, tcp_nodelay=True)
 
+        stamps = []
+
         def on_state(s):
+            stamps.append((s.episode, s.step, s.header.stamp.to_sec()))
             d = PredictedDv()
             d.header = s.header
             d.episode = s.episode
@@ -56,6 +59,13 @@ class Truncation(unittest.TestCase):
                 self.assertEqual(tuple(round(x, 6) for x in t.next_predicted_dv), fake_dv(t.next_state.step))
         after = [t for t in got if t.state.episode == truncated[0].state.episode + 1]
         self.assertTrue(after and after[0].state.step == 0, 'the next episode did not start at step 0')
+        # The last state of a truncated episode and the next episode's first state are both
+        # published without a step between them: their stamps must still differ (tf2 drops a
+        # repeated stamp), so every AntState stamp increases.
+        seen = list(stamps)
+        self.assertGreater(len({e for e, _, _ in seen}), 1)
+        repeats = [(a, b) for a, b in zip(seen, seen[1:]) if b[2] <= a[2]]
+        self.assertEqual(repeats, [], 'AntState stamps that do not increase')
 
 
 if __name__ == '__main__':
