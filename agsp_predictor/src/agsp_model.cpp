@@ -54,37 +54,36 @@ void readArchive(std::istream& in, torch::serialize::InputArchive& a) {
   a.load_from(s);
 }
 
+using Shapes = std::vector<std::pair<std::string, std::vector<std::int64_t>>>;
+
+// Every parameter's and buffer's name and shape, in the module's order.
+Shapes shapesOf(torch::nn::Module& module) {
+  Shapes out;
+  for (const auto& p : module.named_parameters(true))
+    out.emplace_back(p.key(), p.value().sizes().vec());
+  for (const auto& b : module.named_buffers(true))
+    out.emplace_back(b.key(), b.value().sizes().vec());
+  return out;
+}
+
 // Module::load replaces each tensor with the stored one whatever its shape, so a file of another
 // width or depth would load and then be indexed with this config's sizes: compare every shape.
 void loadChecked(torch::nn::Module& module, torch::serialize::InputArchive& a,
                  const std::string& what) {
-  std::vector<std::pair<std::string, std::vector<std::int64_t>>> before;
-  for (const auto& p : module.named_parameters(true))
-    before.emplace_back(p.key(), p.value().sizes().vec());
-  for (const auto& b : module.named_buffers(true))
-    before.emplace_back(b.key(), b.value().sizes().vec());
+  const Shapes before = shapesOf(module);
   module.load(a);
+  const Shapes after = shapesOf(module);
   const auto shape = [](const std::vector<std::int64_t>& v) {
     std::string out;
     for (std::size_t i = 0; i < v.size(); ++i) out += (i ? "x" : "") + std::to_string(v[i]);
     return out.empty() ? std::string("scalar") : out;
   };
-  std::size_t i = 0;
-  for (const auto& p : module.named_parameters(true)) {
-    if (p.value().sizes().vec() != before[i].second) {
-      throw std::runtime_error(what + ": '" + p.key() + "' has shape " +
-                               shape(p.value().sizes().vec()) + ", this config needs " +
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    if (after[i].second != before[i].second) {
+      throw std::runtime_error(what + ": '" + after[i].first + "' has shape " +
+                               shape(after[i].second) + ", this config needs " +
                                shape(before[i].second));
     }
-    ++i;
-  }
-  for (const auto& b : module.named_buffers(true)) {
-    if (b.value().sizes().vec() != before[i].second) {
-      throw std::runtime_error(what + ": '" + b.key() + "' has shape " +
-                               shape(b.value().sizes().vec()) + ", this config needs " +
-                               shape(before[i].second));
-    }
-    ++i;
   }
 }
 
