@@ -61,8 +61,12 @@ class Truncation(unittest.TestCase):
         self.assertTrue(after and after[0].state.step == 0, 'the next episode did not start at step 0')
         # The last state of a truncated episode and the next episode's first state are both
         # published without a step between them: their stamps must still differ (tf2 drops a
-        # repeated stamp), so every AntState stamp increases.
-        seen = list(stamps)
+        # repeated stamp), so every AntState stamp increases. (The sim re-sends the open state,
+        # same stamp, while the controllers have not answered yet at start-up: one per state.)
+        seen = []
+        for x in list(stamps):
+            if not seen or x[:2] != seen[-1][:2]:
+                seen.append(x)
         self.assertGreater(len({e for e, _, _ in seen}), 1)
         repeats = [(a, b) for a, b in zip(seen, seen[1:]) if b[2] <= a[2]]
         self.assertEqual(repeats, [], 'AntState stamps that do not increase')
