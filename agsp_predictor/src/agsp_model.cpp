@@ -509,23 +509,26 @@ void AgspModel::importFrom(const std::string& path) {
         "AGSP weights '" + path +
         "' do not match the config or are corrupt: " + e.what_without_backtrace());
   }
-  for (auto [name, t] : {std::pair{"norm.in_mean", &m.in_mean},
-                         {"norm.in_std", &m.in_std},
-                         {"norm.out_mean", &m.out_mean},
-                         {"norm.out_std", &m.out_std}}) {
+  struct Stat {
+    const char* name;
+    Tensor* t;
+    bool positive;  // a standard deviation: divided by
+  };
+  for (const Stat& st :
+       {Stat{"norm.in_mean", &m.in_mean, false}, Stat{"norm.in_std", &m.in_std, true},
+        Stat{"norm.out_mean", &m.out_mean, false}, Stat{"norm.out_std", &m.out_std, true}}) {
     Tensor v;
-    if (!a.try_read(name, v) || v.numel() != t->numel())
-      throw std::runtime_error("AGSP weights '" + path + "' lack " + name);
+    if (!a.try_read(st.name, v) || v.numel() != st.t->numel())
+      throw std::runtime_error("AGSP weights '" + path + "' lack " + st.name);
     v = v.to(torch::kFloat32).contiguous();
-    const bool is_std = std::string(name).find("_std") != std::string::npos;
     const float* d = v.data_ptr<float>();
     for (std::int64_t i = 0; i < v.numel(); ++i) {
-      if (!std::isfinite(d[i]) || (is_std && d[i] <= 0.0f))
-        throw std::runtime_error("AGSP weights '" + path + "': " + name + " holds " +
+      if (!std::isfinite(d[i]) || (st.positive && d[i] <= 0.0f))
+        throw std::runtime_error("AGSP weights '" + path + "': " + st.name + " holds " +
                                  std::to_string(d[i]) +
-                                 (is_std ? " (needs finite > 0)" : " (needs finite)"));
+                                 (st.positive ? " (needs finite > 0)" : " (needs finite)"));
     }
-    t->copy_(v.view_as(*t));
+    st.t->copy_(v.view_as(*st.t));
   }
   std::lock_guard<std::mutex> lock(m.fast_mutex);
   m.fast_stale = true;

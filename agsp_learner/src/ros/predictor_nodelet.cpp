@@ -154,20 +154,19 @@ class PredictorNodelet : public nodelet::Nodelet {
     out->header = m->header;
     out->episode = m->episode;
     out->step = m->step;
-    const auto p = std::atomic_load(&predictor_);
-    // A predictor swapped in after this state's feed was chosen may want other tokens: skip
-    // one step (valid = false); the next state builds the matching feed.
     const bool actions_known = unknown_actions_ == 0;
     if (unknown_actions_ > 0) --unknown_actions_;
+    const auto p = std::atomic_load(&predictor_);
+    // A predictor swapped in after this state's feed was chosen may want other tokens: skip
+    // one step (valid = false); the next state builds the matching feed. A non-finite
+    // prediction throws in predictWorld and is answered by onState's handler.
     if (actions_known && p && p->ready() && p->accepts(*feed_)) {
       float dv[3];
       p->predictWorld(*feed_, dv);
-      out->valid = std::isfinite(dv[0]) && std::isfinite(dv[1]) && std::isfinite(dv[2]);
-      if (out->valid) {
-        out->dv.x = dv[0];
-        out->dv.y = dv[1];
-        out->dv.z = dv[2];
-      }
+      out->valid = true;
+      out->dv.x = dv[0];
+      out->dv.y = dv[1];
+      out->dv.z = dv[2];
     }
     pub_.publish(out);
   }

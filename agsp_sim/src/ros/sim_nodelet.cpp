@@ -153,10 +153,9 @@ class SimNodelet : public nodelet::Nodelet {
     // A reset publishes its first state without a physics step: one dt more on the clock, so
     // every AntState, TF and /clock stamp increases (tf2 drops a repeated stamp, and rviz would
     // show the last pose of the previous episode).
-    if (have_stamp_ && simTime() <= last_stamp_) ++reset_ticks_;
+    if (simTime() <= last_stamp_) ++reset_ticks_;
     msg->header.stamp = simTime();
     last_stamp_ = msg->header.stamp;
-    have_stamp_ = true;
     msg->header.frame_id = frame_;
     current_ = msg;
     gate_->begin(msg->episode, msg->step, now());
@@ -534,8 +533,7 @@ class SimNodelet : public nodelet::Nodelet {
   std::uint32_t episode_ = 0;
   long total_steps_ = 0;
   long reset_ticks_ = 0;  // clock ticks of resets that followed a published state directly
-  ros::Time last_stamp_;
-  bool have_stamp_ = false;
+  ros::Time last_stamp_;  // of the last AntState; 0 before the first (sim time starts at 1 s)
   std::uint64_t published_ = 0, acked_ = 0;
   double last_ack_wall_ = 0.0;
   // Diagnostics counters since start, and their values at the last report.

@@ -218,7 +218,7 @@ class Safety(unittest.TestCase):
         end = time.time() + 20.0
         while predictions.sub.get_num_connections() < 1 and time.time() < end:
             time.sleep(0.05)
-        # The policy loads in the background: an episode of full states until one is predicted.
+        # Messages on a just-made connection can be lost: full states until one is predicted.
         warm = None
         for k in range(400):
             s = ant_state(k)
