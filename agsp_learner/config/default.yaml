@@ -10,6 +10,7 @@ tau: 0.005
 policy_noise: 0.2
 noise_clip: 0.5
 policy_delay: 2
+actor_preact_l2: 0         # actor loss + this * sum z^2, z = pre-tanh output (0: plain TD3)
 exploration_noise: 0.1
 warmup_steps: 10000
 updates_per_step: 1

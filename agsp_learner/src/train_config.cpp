@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <functional>
 #include <map>
 #include <regex>
@@ -64,6 +65,7 @@ FieldTable table(TrainConfig* c) {
   t.add("policy_noise", &c->policy_noise, "a non-negative number");
   t.add("noise_clip", &c->noise_clip, "a non-negative number");
   t.add("policy_delay", &c->policy_delay, "a positive integer");
+  t.add("actor_preact_l2", &c->actor_preact_l2, "a non-negative number");
   t.add("exploration_noise", &c->exploration_noise, "a non-negative number");
   t.add("warmup_steps", &c->warmup_steps, "a non-negative integer");
   t.add("updates_per_step", &c->updates_per_step, "a non-negative integer");
@@ -115,6 +117,8 @@ void validate(const TrainConfig& c) {
   need(c.policy_noise >= 0, "policy_noise", c.policy_noise, "a non-negative number");
   need(c.noise_clip >= 0, "noise_clip", c.noise_clip, "a non-negative number");
   need(c.policy_delay > 0, "policy_delay", c.policy_delay, "a positive integer");
+  need(c.actor_preact_l2 >= 0 && std::isfinite(c.actor_preact_l2), "actor_preact_l2",
+       c.actor_preact_l2, "a non-negative number");
   need(c.exploration_noise >= 0, "exploration_noise", c.exploration_noise, "a non-negative number");
   need(c.warmup_steps >= 0, "warmup_steps", c.warmup_steps, "a non-negative integer");
   need(c.updates_per_step >= 0, "updates_per_step", c.updates_per_step, "a non-negative integer");

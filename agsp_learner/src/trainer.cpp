@@ -197,6 +197,7 @@ struct Trainer::State {
     t.policy_noise = c.policy_noise;
     t.noise_clip = c.noise_clip;
     t.policy_delay = c.policy_delay;
+    t.actor_preact_l2 = c.actor_preact_l2;
     t.seed = c.seed;
     t.joint_legs = (c.critic == "joint" && a.kind() == AgentKind::kModules) ? a.rows() : 1;
     return t;

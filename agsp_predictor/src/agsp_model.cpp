@@ -85,6 +85,12 @@ void loadChecked(torch::nn::Module& module, torch::serialize::InputArchive& a,
                                shape(before[i].second));
     }
   }
+  // A file written from diverged weights (or damaged in a float) would predict NaN on every
+  // step: refuse it here, naming the tensor, not at the first prediction.
+  for (const auto& p : module.named_parameters(true)) {
+    if (!torch::isfinite(p.value()).all().item<bool>())
+      throw std::runtime_error(what + ": '" + p.key() + "' holds non-finite values");
+  }
 }
 
 // The converse: a stored tensor or module this network lacks (a file with more layers) would be

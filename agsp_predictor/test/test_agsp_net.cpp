@@ -5,6 +5,7 @@
 #include <string>
 
 #include "agsp_net.h"
+#include "agsp_predictor/agsp_model.h"
 
 using agsp::predictor::AgspConfig;
 using agsp::predictor::AgspNet;
@@ -142,4 +143,68 @@ TEST(FusedAdamStep, ContinuesTorchAdamExactly) {
   for (std::size_t i = 0; i < pa.size(); ++i)
     max_change = std::max(max_change, (pa[i] - pf[i]).abs().max().item<double>());
   EXPECT_GT(max_change, 1e-2);
+}
+
+namespace {
+
+// Copies an archive (nested sub-archives too); the tensor named `target` (a dotted path, or
+// "first-weight" for the first parameter of the first sub-module) gets `value` in element 0.
+bool copyArchive(torch::serialize::InputArchive& in, torch::serialize::OutputArchive& out,
+                 const std::string& prefix, const std::string& target, float value, bool done) {
+  for (const std::string& key : in.keys()) {
+    torch::Tensor t;
+    torch::serialize::InputArchive sub;
+    if (in.try_read(key, t)) {
+      const bool hit =
+          !done && (prefix + key == target || (target == "first-weight" && !prefix.empty()));
+      if (hit) {
+        t = t.clone();
+        t.view(-1)[0] = value;
+        done = true;
+      }
+      out.write(key, t);
+    } else if (in.try_read(key, sub)) {
+      torch::serialize::OutputArchive o;
+      done = copyArchive(sub, o, prefix + key + ".", target, value, done);
+      out.write(key, o);
+    }
+  }
+  return done;
+}
+
+}  // namespace
+
+// An exported predictor whose weights or statistics are not finite (written from diverged
+// weights, or damaged) would turn every prediction into NaN, and a zero std divides by zero:
+// importFrom refuses each by name; an untouched copy of the same file loads.
+TEST(AgspModel, ImportRefusesNonFiniteWeightsAndInvalidStatistics) {
+  AgspConfig c = config(2);
+  const std::string good = testing::TempDir() + "agsp_finite.pt",
+                    bad = testing::TempDir() + "agsp_bad.pt";
+  agsp::predictor::AgspModel(c).exportTo(good);
+  const float nan = std::nanf(""), inf = INFINITY;
+  const auto refusal = [&](const std::string& target, float value) {
+    torch::serialize::InputArchive in;
+    in.load_from(good);
+    torch::serialize::OutputArchive out;
+    EXPECT_TRUE(copyArchive(in, out, "", target, value, false) || target.empty()) << target;
+    out.save_to(bad);
+    agsp::predictor::AgspModel m(c);
+    try {
+      m.importFrom(bad);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(refusal("", 0.0f), "");  // the copy itself is a valid file
+  const std::string weight = refusal("first-weight", nan);
+  EXPECT_NE(weight.find("non-finite"), std::string::npos) << weight;
+  for (const auto& [name, value] : std::map<std::string, float>{{"norm.in_std", 0.0f},
+                                                                {"norm.out_std", -1.0f},
+                                                                {"norm.in_mean", nan},
+                                                                {"norm.out_mean", inf}}) {
+    const std::string why = refusal(name, value);
+    EXPECT_NE(why.find(name), std::string::npos) << name << ": '" << why << "'";
+  }
 }

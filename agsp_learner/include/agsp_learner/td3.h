@@ -33,12 +33,17 @@ struct Td3Config {
   /// target uses the target actor on every leg's next observation, and the actor step varies
   /// only the own action (a centralized critic for decentralized actors; needs sampleJoint).
   int joint_legs = 1;
+  /// Actor loss term actor_preact_l2 * mean over the batch of sum_j z_j^2, z the actor's
+  /// pre-tanh outputs (0: plain TD3). Unlike a penalty on the action, its gradient does not
+  /// vanish where tanh saturates, so an actor pushed to the action bounds is pulled back.
+  double actor_preact_l2 = 0.0;
 };
 
 /// \brief Losses of one update.
 struct Td3Losses {
   double critic = 0.0;
-  double actor = 0.0;           ///< last actor loss (-Q1), valid when actor_updated
+  double actor =
+      0.0;  ///< last actor loss (-Q1 + the pre-activation term), valid when actor_updated
   bool actor_updated = false;
 };
 

@@ -28,6 +28,7 @@ struct TrainConfig {
   double policy_noise = Td3Config().policy_noise;
   double noise_clip = Td3Config().noise_clip;
   int policy_delay = Td3Config().policy_delay;
+  double actor_preact_l2 = Td3Config().actor_preact_l2;  ///< see Td3Config
   double exploration_noise = 0.1;
   long warmup_steps = 10000;        ///< uniform random actions, no updates
   int updates_per_step = 1;
