@@ -416,6 +416,40 @@ TEST(PredictorFeed, FootForceTokens) {
   EXPECT_THROW(feet.start(bad), std::invalid_argument);
 }
 
+// A prediction that is not finite (here a linear model on a finite but huge window; in training
+// only diverged weights) must stop the run, not enter every module's observation and the replay
+// buffer as NaN.
+TEST(GlobalPredictor, NonFinitePredictionIsAnError) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.predictor = "kalman";
+  c.predictor_interval = 10;
+  const int token_dim = 4, window = token_dim * c.agsp_seq_len;
+  agsp::learner::GlobalPredictor g(c, token_dim);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  std::vector<float> w(window), y(3);
+  for (int i = 0; i < 200; ++i) {
+    for (float& v : w) v = n(rng);
+    for (int k = 0; k < 3; ++k) y[k] = 2.0f * w[k] + 1.5f * w[window - 1 - k];
+    g.observeToken(w.data());
+    g.addPair(w.data(), y.data());
+  }
+  for (int i = 0; i < c.predictor_interval; ++i) g.learningStep();
+  ASSERT_TRUE(g.ready());
+  float dv[3];
+  g.predict(w.data(), dv);  // an ordinary window predicts
+  for (float v : dv) EXPECT_TRUE(std::isfinite(v));
+  std::vector<float> huge(window, 3e38f);
+  try {
+    g.predict(huge.data(), dv);
+    ADD_FAILURE() << "a non-finite prediction was returned: " << dv[0] << " " << dv[1] << " "
+                  << dv[2];
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("non-finite dV"), std::string::npos) << e.what();
+  }
+}
+
 // A foot-force run exports a predictor that agsp_eval's path (loadRunConfig + fromRun +
 // evaluate) reloads with the same tokens, and a plain feed's token size is refused.
 TEST(Trainer, FootForceRunExportsAndReloads) {
