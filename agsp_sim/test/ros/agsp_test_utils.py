@@ -40,7 +40,7 @@ class Collector(object):
 
 
 class RosoutWatcher(Collector):
-    """Collects /rosout_agg lines (level >= WARN)."""
+    """Collects /rosout lines (every level; rostest runs no rosout node, so no /rosout_agg)."""
 
     def __init__(self):
         Collector.__init__(self, '/rosout', Log)

@@ -4,12 +4,12 @@ import json
 import math
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
 import unittest
 
-import rospkg
 import rospy
 import rostest
 from agsp_msgs.msg import AntState, LegCommand, PredictedDv
@@ -194,20 +194,20 @@ class Safety(unittest.TestCase):
         pub.unregister()
 
     def test_4b_a_malformed_parameter_is_named_in_the_log(self):
-        # The nodelet loader swallows onInit's exception; the nodelet itself must log it. The
-        # line may precede this node's /rosout subscription: rosout.log of the run holds it too.
+        # The nodelet loader swallows onInit's exception; the nodelet itself must log it. The load
+        # runs here, not at launch: by now this node's /rosout subscription is connected to the
+        # manager, so the line cannot be published before anyone listens.
         def named(text):
             return "'/robot_bad/leg_0/legs'" in text and 'expected' in text
-        log = os.path.join(rospkg.get_log_dir(), rospy.get_param('/run_id'), 'rosout.log')
-        end = time.time() + 20.0
-        found = False
-        while not found and time.time() < end:
-            found = any(named(x.msg) for x in self.rosout.snapshot())
-            if not found and os.path.exists(log):
-                with open(log, errors='replace') as f:
-                    found = any(named(line) for line in f)
-            time.sleep(0.2)
-        self.assertTrue(found, 'no log line names the malformed parameter /robot_bad/leg_0/legs')
+        loader = subprocess.Popen(['rosrun', 'nodelet', 'nodelet', 'load', 'agsp_leg_controller/LegControllerNodelet',
+                                   '/robot_bad/manager', '__name:=leg_0', '__ns:=/robot_bad'],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            found = self.rosout.wait_for(lambda m: any(named(x.msg) for x in m), 30.0)
+        finally:
+            loader.terminate()
+            loader.wait(10.0)
+        self.assertIsNotNone(found, 'no log line names the malformed parameter /robot_bad/leg_0/legs')
 
     def test_5b_predictor_refuses_to_predict_on_unknown_actions(self):
         # Steps 0-9 of one episode; step 4 lacks last_action: the windows of steps 4-8 hold that
