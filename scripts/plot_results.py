@@ -14,6 +14,7 @@ import collections
 import csv
 import json
 import pathlib
+import textwrap
 import sys
 
 import matplotlib
@@ -144,7 +145,7 @@ def dv_trace(path, out, title):
         ax.plot(steps, [float(r["pred_dv" + c]) for r in rows], "r-", lw=1, label="AGSP")
         ax.set_ylabel("dv%s [m/s]" % c)
     axes[0].legend(fontsize=8)
-    axes[0].set_title(title)
+    axes[0].set_title(textwrap.fill(title, 80), fontsize=10)  # long run tags would be cut off
     axes[-1].set_xlabel("control step")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
