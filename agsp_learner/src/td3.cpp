@@ -207,7 +207,7 @@ struct Td3::Impl {
         c.joint_legs < 1) {
       throw std::invalid_argument("Td3Config: obs_dim, act_dim, batch, hidden and policy_delay must be positive");
     }
-    if (!(c.actor_preact_l2 >= 0.0) || !std::isfinite(c.actor_preact_l2)) {
+    if (c.actor_preact_l2 < 0.0 || !std::isfinite(c.actor_preact_l2)) {
       throw std::invalid_argument("Td3Config.actor_preact_l2 must be a finite non-negative number");
     }
     for (int h : c.hidden) {

@@ -42,8 +42,8 @@ struct Td3Config {
 /// \brief Losses of one update.
 struct Td3Losses {
   double critic = 0.0;
-  double actor =
-      0.0;  ///< last actor loss (-Q1 + the pre-activation term), valid when actor_updated
+  /// Last actor loss (-Q1 plus the pre-activation term), valid when actor_updated.
+  double actor = 0.0;
   bool actor_updated = false;
 };
 
