@@ -20,7 +20,8 @@ include_directories(include ${catkin_INCLUDE_DIRS})
 
 # ROS-free core. Only td3.cpp includes LibTorch (compiling it costs tens of seconds).
 add_library(agsp_learner_core
-  src/env_adapter.cpp src/evaluator.cpp src/global_predictor.cpp src/predictor_feed.cpp src/replay_buffer.cpp
+  src/env_adapter.cpp src/evaluator.cpp src/global_predictor.cpp src/predictor_feed.cpp
+  src/predictor_refine.cpp src/replay_buffer.cpp
   src/td3.cpp src/train_config.cpp
   src/trainer.cpp)
 target_link_libraries(agsp_learner_core PUBLIC ${catkin_LIBRARIES} PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
@@ -31,6 +32,8 @@ add_executable(agsp_eval src/agsp_eval_main.cpp)
 target_link_libraries(agsp_eval agsp_learner_core)
 add_executable(agsp_predictor_study src/agsp_predictor_study_main.cpp)
 target_link_libraries(agsp_predictor_study agsp_learner_core)
+add_executable(agsp_refine_predictor src/agsp_refine_predictor_main.cpp)
+target_link_libraries(agsp_refine_predictor agsp_learner_core)
 add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp src/bench/bench_td3.cpp
   src/bench/bench_predictor.cpp src/bench/bench_ros.cpp)
 target_include_directories(agsp_bench PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
@@ -50,6 +53,7 @@ install(TARGETS learner_node agsp_predictor_nodelet
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 install(TARGETS agsp_learner_core agsp_train agsp_eval agsp_bench agsp_predictor_study
+  agsp_refine_predictor
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -63,7 +67,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_td3 test/test_td3.cpp)
   target_link_libraries(test_td3 GTest::gtest_main agsp_learner_core)
   catkin_add_gtest(test_trainer test/test_trainer.cpp)
-  target_link_libraries(test_trainer GTest::gtest_main agsp_learner_core ${TORCH_LIBRARIES})
+  target_link_libraries(test_trainer GTest::gtest_main agsp_learner_core ${TORCH_LIBRARIES} yaml-cpp)
   catkin_add_gtest(test_ros_step test/test_ros_step.cpp)
   target_include_directories(test_ros_step PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
   target_link_libraries(test_ros_step GTest::gtest_main agsp_learner_core ${AGSP_ROS_LIBRARIES})

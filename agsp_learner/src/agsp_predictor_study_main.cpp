@@ -10,6 +10,9 @@
 // the rollouts are the gait the policy was trained for (without it an agsp policy sees zeros
 // there, off its training distribution), and that predictor is scored on the held-out steps
 // next to the ones trained here (row "run_predictor").
+// --fine-tune (with --run-predictor): the transformers start from the run's exported predictor
+// (its weights and normalization, its architecture from the run's config) instead of fresh
+// weights, so the rows measure what training on the final policy's gait adds to it.
 // --ema D scores the Polyak average of the predictor's weights (AgspConfig::ema, `agsp_ema`).
 // --foot-force gives every token the legs' contact forces (PredictorFeed, `agsp_foot_force`).
 // --oracle-action is a diagnostic, not a usable predictor: every token carries the action of its
@@ -29,6 +32,7 @@
 #include "agsp_learner/env_adapter.h"
 #include "agsp_learner/global_predictor.h"
 #include "agsp_learner/predictor_feed.h"
+#include "agsp_learner/predictor_refine.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/train_config.h"
 #include "agsp_learner/trainer.h"
@@ -43,82 +47,7 @@ namespace {
 
 using agsp::predictor::PredictionMetrics;
 
-struct Data {
-  std::vector<float> windows, targets;  // targets in the heading frame of the window's last step
-  std::vector<float> world;             // the same dV in the world frame
-  std::vector<float> run_pred;  // the run's own predictor's world-frame dV (--run-predictor)
-  std::vector<float> yaw_cs;            // cos, sin of that step's yaw (to rotate predictions back)
-  std::vector<int> episode_start;  // row index of each episode's first pair
-  int rows() const { return static_cast<int>(targets.size() / 3); }
-};
-
-// run_predictor (may be null): fills the policy's dV slots from its own feed, as agsp_eval does.
-Data collect(agsp::leg_controller::PolicyRuntime& policy, int episodes, std::uint64_t seed,
-             double noise, bool oracle_action, bool foot_force,
-             const agsp::learner::GlobalPredictor* run_predictor) {
-  const auto& info = policy.info();
-  agsp::sim::AntEnvConfig cfg;
-  cfg.model.legs = info.legs;
-  agsp::sim::AntEnv env(cfg);
-  agsp::learner::AgentInterface agent(env.legs(), agsp::learner::agentKindOf(info.method));
-  agsp::learner::PredictorFeed feed(agent.view(), 5, foot_force);
-  std::unique_ptr<agsp::learner::PredictorFeed> run_feed;
-  if (run_predictor)
-    run_feed =
-        std::make_unique<agsp::learner::PredictorFeed>(agent.view(), run_predictor->config());
-  float dv[3] = {0, 0, 0};
-  double dvd[3] = {0, 0, 0};
-  std::vector<float> obs(agent.rows() * agent.obsDim()), act(agent.rows() * agent.actDim()), legs(2 * info.legs);
-  std::vector<double> env_action(env.actionDim());
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<float> g(0.0f, 1.0f);
-  Data d;
-  for (int e = 0; e < episodes; ++e) {
-    d.episode_start.push_back(d.rows());
-    env.reset(seed + e);
-    feed.start(env.state());
-    if (run_feed) run_feed->start(env.state());
-    while (!env.done()) {
-      // Without a run predictor the policy sees zeros in its dV slots: this studies the
-      // predictors, not AGSP's effect.
-      if (run_feed) {
-        run_predictor->predictWorld(*run_feed, dv);
-        for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
-      }
-      agent.observe(env.state(), run_feed ? dvd : nullptr, obs.data());
-      policy.act(obs.data(), agent.rows(), act.data());
-      for (auto& a : act) a = std::clamp(a + static_cast<float>(noise) * g(rng), -1.0f, 1.0f);
-      agent.toEnv(act.data(), env_action.data());
-      // A diverged step (MuJoCo reset the state) has no true dV: not a pair, as in training.
-      if (env.step(env_action).non_finite) break;
-      agent.view().envToLegActions(env_action.data(), legs.data());
-      // toWorld before advance uses step t's yaw: recover it from a unit x vector.
-      const float ex[3] = {1, 0, 0};
-      float r[3];
-      feed.toWorld(ex, r);
-      feed.advance(legs.data(), env.state());
-      if (run_feed) {
-        run_feed->advance(legs.data(), env.state());
-        d.run_pred.insert(d.run_pred.end(), dv, dv + 3);
-      }
-      const std::size_t row = d.windows.size();
-      d.windows.insert(d.windows.end(), feed.lastWindow().begin(), feed.lastWindow().end());
-      if (oracle_action) {
-        // Token j of the window gets the action slots of token j+1 (its own step's action);
-        // the last token gets a_t, which the feed just put into its newest token.
-        const int td = feed.tokenDim(), na = agent.view().envActionDim(), seq = feed.windowSize() / td;
-        float* w = &d.windows[row];
-        for (int j = 0; j + 1 < seq; ++j) std::copy_n(w + (j + 1) * td + td - na, na, w + j * td + td - na);
-        std::copy_n(feed.currentToken() + td - na, na, w + (seq - 1) * td + td - na);
-      }
-      d.targets.insert(d.targets.end(), feed.lastTarget(), feed.lastTarget() + 3);
-      d.world.insert(d.world.end(), feed.lastTargetWorld(), feed.lastTargetWorld() + 3);
-      d.yaw_cs.push_back(r[0]);
-      d.yaw_cs.push_back(r[1]);
-    }
-  }
-  return d;
-}
+using Data = agsp::learner::PairSet;
 
 // Heading-frame dV of row i -> world frame (in place allowed).
 void toWorld(const Data& d, int i, const float* h, float* w) {
@@ -146,13 +75,13 @@ int main(int argc, char** argv) {
       "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] "
       "[--updates 2000] [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32] "
       "[--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3] [--batch 256] "
-      "[--objectives supervised,rl] [--ema D] [--run-predictor]";
+      "[--objectives supervised,rl] [--ema D] [--run-predictor [--fine-tune]]";
   try {
     agsp::learner::cli::Args args(
         argc, argv,
         {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "test-noise",
          "d-model", "loss", "lr", "batch", "objectives", "ema"},
-        {"help", "oracle-action", "foot-force", "run-predictor"});
+        {"help", "oracle-action", "foot-force", "run-predictor", "fine-tune"});
     if (args.has("help") || !args.has("run")) {
       std::cout << usage << "\n";
       return args.has("help") ? 0 : 2;
@@ -168,7 +97,7 @@ int main(int argc, char** argv) {
     const double test_noise = args.has("test-noise") ? std::stod(args.str("test-noise")) : noise;
     if (!(noise >= 0) || !(test_noise >= 0))
       throw std::invalid_argument("--noise and --test-noise must be numbers >= 0");
-    const int d_model = args.has("d-model") ? static_cast<int>(args.integer("d-model", 8)) : 32;
+    int d_model = args.has("d-model") ? static_cast<int>(args.integer("d-model", 8)) : 32;
     const std::string loss = args.has("loss") ? args.str("loss") : "mse";
     if (loss != "mse" && loss != "normalized")
       throw std::invalid_argument("--loss must be mse or normalized");
@@ -207,10 +136,25 @@ int main(int argc, char** argv) {
       run_predictor =
           agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
     }
-    const Data train = collect(policy, train_eps, 5000 + seed * 100, noise, oracle, foot_force,
-                               run_predictor.get());
-    const Data test = collect(policy, test_eps, 9000 + seed * 100, test_noise, oracle, foot_force,
-                              run_predictor.get());
+    const bool fine_tune = args.has("fine-tune");
+    if (fine_tune && (!run_predictor || run_predictor->kind() != "agsp" || oracle ||
+                      foot_force != run_predictor->config().agsp_foot_force ||
+                      run_predictor->config().agsp_seq_len != 5))
+      throw std::invalid_argument(
+          "--fine-tune needs --run-predictor on a run whose predictor is agsp, and the run's "
+          "tokens (its agsp_foot_force, 5 steps, no --oracle-action)");
+    if (fine_tune) d_model = run_predictor->config().agsp_d_model;
+    agsp::learner::PairRollout rollout;
+    rollout.oracle_action = oracle;
+    rollout.foot_force = foot_force;
+    rollout.episodes = train_eps;
+    rollout.seed = 5000 + seed * 100;
+    rollout.noise = noise;
+    const Data train = collectPairs(policy, rollout, run_predictor.get());
+    rollout.episodes = test_eps;
+    rollout.seed = 9000 + seed * 100;
+    rollout.noise = test_noise;
+    const Data test = collectPairs(policy, rollout, run_predictor.get());
     const int td = static_cast<int>(train.windows.size() / train.rows() / 5), ws = 5 * td;
 
     agsp::predictor::RunningStats tokens(td), targets(3);
@@ -268,13 +212,14 @@ int main(int argc, char** argv) {
         "{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
         "\"d_model\": %d, \"lr\": %g, \"batch\": %d, \"ema\": %g, \"noise\": %.3f, "
         "\"test_noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"run_predictor\": %s, "
+        "\"fine_tune\": %s, "
         "\"loss\": "
         "\"%s\", \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
         "\"kalman_validation\": [%s], \"results\": [\n",
         args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model,
         lr, batch, ema, noise, test_noise, oracle ? "true" : "false", foot_force ? "true" : "false",
-        run_predictor ? "true" : "false", loss.c_str(), tstd[0], tstd[1], tstd[2], best_ridge,
-        validation.c_str());
+        run_predictor ? "true" : "false", fine_tune ? "true" : "false", loss.c_str(), tstd[0],
+        tstd[1], tstd[2], best_ridge, validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
     report("kalman", kalman, false);
@@ -291,8 +236,19 @@ int main(int argc, char** argv) {
       c.ema = ema;
       c.loss = loss;
       c.seed = static_cast<std::uint64_t>(seed);
+      if (fine_tune) {
+        const auto& rc = run_predictor->config();
+        c.seq_len = rc.agsp_seq_len;
+        c.d_model = rc.agsp_d_model;
+        c.layers = rc.agsp_layers;
+        c.heads = rc.agsp_heads;
+        c.expansion = rc.agsp_expansion;
+      }
       agsp::predictor::AgspModel model(c);
-      model.setNormalization(tokens, targets);
+      if (fine_tune)
+        model.importFrom(args.str("run") + "/predictor.pt");  // its statistics too
+      else
+        model.setNormalization(tokens, targets);
       std::mt19937_64 rng(seed + 1);
       std::uniform_int_distribution<int> pick(0, train.rows() - 1);
       std::vector<float> w(static_cast<std::size_t>(c.batch) * ws), t(3 * c.batch);

@@ -2,12 +2,14 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <fstream>
 #include <istream>
 #include <ostream>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -199,6 +201,30 @@ bool GlobalPredictor::learningStep() {
   }
   ready_ = true;
   return true;
+}
+
+double GlobalPredictor::refine(const float* windows, const float* targets, int rows, int updates,
+                               std::uint64_t seed) {
+  auto& m = *impl_;
+  if (!m.model || !ready_)
+    throw std::invalid_argument("refine needs a trained transformer predictor (predictor: agsp)");
+  if (rows < 1 || updates < 0)
+    throw std::invalid_argument("refine needs at least one pair and updates >= 0");
+  m.finishJob();
+  const int batch = config_.agsp_batch;
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> pick(0, rows - 1);
+  double loss = 0.0;
+  for (int u = 0; u < updates; ++u) {
+    for (int b = 0; b < batch; ++b) {
+      const std::size_t i = static_cast<std::size_t>(pick(rng));
+      std::copy_n(windows + i * m.window, m.window,
+                  m.batch_windows.data() + static_cast<std::size_t>(b) * m.window);
+      std::copy_n(targets + 3 * i, 3, m.batch_targets.data() + 3 * b);
+    }
+    loss = m.model->update(m.batch_windows.data(), m.batch_targets.data(), batch).loss;
+  }
+  return loss;
 }
 
 bool GlobalPredictor::asynchronous() const { return impl_->trainer != nullptr; }

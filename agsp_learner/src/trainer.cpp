@@ -90,14 +90,6 @@ void commitFile(std::ofstream& out, const std::string& tmp, const std::string& p
   fsyncPath(dir.empty() ? "." : dir, true);
 }
 
-// Writes a small text file atomically.
-void writeAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp, std::ios::trunc);
-  out << text;
-  commitFile(out, tmp, path);
-}
-
 std::string jsonList(const std::vector<double>& v) {
   std::ostringstream s;
   s << std::setprecision(10) << "[";
@@ -207,6 +199,13 @@ struct Trainer::State {
     return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 };
+
+void writeAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  std::ofstream out(tmp, std::ios::trunc);
+  out << text;
+  commitFile(out, tmp, path);
+}
 
 sim::AntEnvConfig envConfig(const TrainConfig& c) {
   sim::AntEnvConfig e;

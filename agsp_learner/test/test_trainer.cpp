@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include "agsp_learner/evaluator.h"
 #include "agsp_learner/global_predictor.h"
 #include "agsp_learner/predictor_feed.h"
+#include "agsp_learner/predictor_refine.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/policy_runtime.h"
@@ -796,4 +798,106 @@ TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
   EXPECT_TRUE(resumed.finished());
   ASSERT_NE(resumed.predictor(), nullptr);
   EXPECT_GT(resumed.predictor()->updates(), 0);
+}
+
+namespace {
+
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+// agsp_refine_predictor: a copy of the run's predictor trains on the final policy's own pairs
+// and is written, with the unchanged policy, to a new run that evaluates; the run stays as it was.
+TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 600;
+  const std::string d = freshDir("refine_run"), out = freshDir("refine_out");
+  Trainer(c, d, false, nullptr).run();
+  const std::string run_policy = fileBytes(d + "/policy.json"),
+                    run_predictor = fileBytes(d + "/predictor.pt");
+  agsp::learner::RefineOptions o;
+  o.episodes = 2;
+  o.updates = 300;
+  const auto r = agsp::learner::refinePredictor(d, out, o);
+  EXPECT_EQ(r.episodes, 2);
+  EXPECT_GT(r.pairs, 0);
+  EXPECT_LE(r.pairs, 2L * c.max_episode_steps);  // the run's own episode length
+  EXPECT_GE(r.env_steps, r.pairs);
+  EXPECT_EQ(r.run_updates, 10);  // trainings at learning steps 200 and 400, 5 updates each
+  EXPECT_LT(r.loss_after, 0.9 * r.loss_before) << "the copy did not learn its pairs";
+  EXPECT_EQ(fileBytes(d + "/policy.json"), run_policy);
+  EXPECT_EQ(fileBytes(d + "/predictor.pt"), run_predictor);
+  EXPECT_EQ(fileBytes(out + "/policy.pt"), fileBytes(d + "/policy.pt"));
+  EXPECT_NE(fileBytes(out + "/predictor.pt"), run_predictor);
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+  const YAML::Node j = YAML::LoadFile(out + "/policy.json");
+  EXPECT_EQ(j["predictor"]["updates"].as<int>(), 300);
+  EXPECT_EQ(j["refined"]["episodes"].as<int>(), 2);
+  EXPECT_EQ(j["refined"]["pairs"].as<long>(), r.pairs);
+  EXPECT_EQ(j["refined"]["from"].as<std::string>(), d);
+  EXPECT_EQ(j["seed"].as<int>(), 3);  // the rest of the run's policy.json is kept
+  // The new run evaluates with its refined predictor.
+  const TrainConfig back = agsp::learner::loadRunConfig(out);
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = 50;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const agsp::learner::PredictorFeed feed(view, back);
+  const auto refined = agsp::learner::GlobalPredictor::fromRun(out, back, feed.tokenDim());
+  const auto original = agsp::learner::GlobalPredictor::fromRun(d, back, feed.tokenDim());
+  agsp::leg_controller::PolicyRuntime policy(out);
+  const auto act = [&](const float* obs, int rows, float* a) { policy.act(obs, rows, a); };
+  const auto after = agsp::learner::evaluate(env, agsp::learner::AgentKind::kModules, act, 1, 5,
+                                             1500.0, refined.get());
+  const auto before = agsp::learner::evaluate(env, agsp::learner::AgentKind::kModules, act, 1, 5,
+                                              1500.0, original.get());
+  ASSERT_TRUE(after.has_prediction);
+  EXPECT_GT(after.prediction.steps(), 0);
+  EXPECT_NE(after.prediction.normalizedError(), before.prediction.normalizedError());
+  // Refining the refined run replaces its record (one "refined" key, the newer one).
+  o.updates = 20;
+  const std::string again = freshDir("refine_again");
+  agsp::learner::refinePredictor(out, again, o);
+  const YAML::Node k = YAML::LoadFile(again + "/policy.json");
+  EXPECT_EQ(k["refined"]["from"].as<std::string>(), out);
+  EXPECT_EQ(k["refined"]["run_updates"].as<int>(), 300);
+  const std::string text = fileBytes(again + "/policy.json");
+  EXPECT_EQ(text.find("\"refined\"", text.find("\"refined\"") + 1), std::string::npos);
+}
+
+TEST(PredictorRefine, RefusesWhatItCannotRefine) {
+  TrainConfig c = small();
+  c.steps = 300;
+  const std::string base = freshDir("refine_baseline");
+  Trainer(c, base, false, nullptr).run();
+  const auto refuses = [](const std::string& run, const std::string& out, const std::string& why) {
+    try {
+      agsp::learner::refinePredictor(run, out, agsp::learner::RefineOptions{});
+      ADD_FAILURE() << run << " was refined";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(out + ".partial"));
+  };
+  refuses(base, freshDir("refine_x"), "baseline run");
+  c.method = "agsp";
+  c.predictor = "kalman";
+  c.steps = 600;
+  const std::string kalman = freshDir("refine_kalman");
+  Trainer(c, kalman, false, nullptr).run();
+  refuses(kalman, freshDir("refine_y"), "'kalman'");
+  // Never into a run (or anything else that is not an empty directory).
+  const std::string before = fileBytes(kalman + "/policy.json");
+  refuses(kalman, base, "not an empty directory");
+  refuses(kalman, kalman, "not an empty directory");
+  EXPECT_EQ(fileBytes(kalman + "/policy.json"), before);
+  agsp::learner::RefineOptions none;
+  none.episodes = 0;
+  EXPECT_THROW(agsp::learner::refinePredictor(kalman, freshDir("refine_z"), none),
+               std::invalid_argument);
 }

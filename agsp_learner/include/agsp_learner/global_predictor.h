@@ -52,6 +52,12 @@ class GlobalPredictor {
   /// \brief Counts one policy learning step; trains (or, async, hands over and starts a training)
   /// when the schedule says so. Returns true then.
   bool learningStep();
+  /// \brief Further supervised training of a ready transformer on `rows` given pairs (windows
+  /// of this predictor's tokens, heading-frame targets): `updates` updates of agsp_batch pairs
+  /// drawn uniformly (seeded), normalization unchanged (agsp_refine_predictor). Returns the last
+  /// update's loss. Throws std::invalid_argument for the Kalman baseline or a predictor not ready.
+  double refine(const float* windows, const float* targets, int rows, int updates,
+                std::uint64_t seed);
   /// \brief True if the predictor trains in a second thread (predictor_async, transformer).
   bool asynchronous() const;
   /// \brief Updates behind the weights that predict (async: not the training in flight).

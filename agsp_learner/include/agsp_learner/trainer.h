@@ -102,6 +102,10 @@ class Trainer {
   std::unique_ptr<State> s_;
 };
 
+/// \brief Writes a small text file atomically (temporary file, fsync, rename): a failed write
+/// leaves the previous file in place, never a truncated one. Throws std::runtime_error.
+void writeAtomically(const std::string& path, const std::string& text);
+
 /// \brief Reads <run_dir>/config.yaml (the resolved config of a run).
 TrainConfig loadRunConfig(const std::string& run_dir);
 

@@ -1,0 +1,76 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "agsp_sim/ant_env.h"
+
+namespace agsp::leg_controller {
+class PolicyRuntime;
+}
+
+namespace agsp::learner {
+
+class GlobalPredictor;
+
+/// \brief Causal (window, dV) pairs from rollouts of an exported policy, one per env step.
+struct PairSet {
+  std::vector<float> windows;  ///< rows x (seq_len x token_dim)
+  std::vector<float> targets;  ///< rows x 3, in the heading frame of the window's last step
+  std::vector<float> world;    ///< the same dV in the world frame
+  std::vector<float> run_pred;  ///< the run predictor's world-frame prediction (if one fed the policy)
+  std::vector<float> yaw_cs;    ///< rows x 2: cos, sin of the step's yaw (heading -> world)
+  std::vector<int> episode_start;  ///< row of each episode's first pair
+  long env_steps = 0;              ///< steps simulated (a diverged step makes no pair)
+  int rows() const { return static_cast<int>(targets.size() / 3); }
+};
+
+/// \brief How collectPairs rolls a policy out.
+struct PairRollout {
+  sim::AntEnvConfig env;  ///< episode length etc.; its legs are set to the policy's
+  int episodes = 20;
+  std::uint64_t seed = 0;  ///< episode e starts from env seed `seed + e`
+  double noise = 0.1;      ///< Gaussian exploration on every action (0: the deterministic policy)
+  int seq_len = 5;         ///< steps per window
+  bool foot_force = false;  ///< tokens carry the legs' contact forces (agsp_foot_force)
+  /// Diagnostic only: token j carries the action of its own step (the window holds a_t).
+  bool oracle_action = false;
+};
+
+/// \brief Rolls out `policy` in the environment of its legs and collects the causal pairs.
+/// `run_predictor` (may be null) fills the policy's dV slots from its own feed, as agsp_eval
+/// does (an agsp policy sees zeros there without it, off its training distribution).
+PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& rollout,
+                     const GlobalPredictor* run_predictor);
+
+/// \brief What refinePredictor does.
+struct RefineOptions {
+  int episodes = 50;       ///< rollouts of the run's final policy (with its own predictor)
+  int updates = 8000;      ///< predictor updates on their pairs (the run's batch, lr, averaging)
+  double noise = 0.1;      ///< exploration noise of those rollouts (the training's default)
+  std::uint64_t seed = 0;  ///< rollouts start from env seeds 1000000 + 10000 * seed + e
+};
+
+/// \brief What refinePredictor did (also written to the output's policy.json, "refined").
+struct RefineReport {
+  int episodes = 0;
+  int updates = 0;  ///< this refinement's (the output's predictor.updates counts only these)
+  long pairs = 0, env_steps = 0;
+  std::int64_t run_updates = 0;  ///< the run's predictor updates (its policy.json; -1 if absent)
+  double loss_before = 0, loss_after = 0;  ///< mean supervised loss on the pairs (normalized)
+};
+
+/// \brief Trains an agsp run's exported transformer further on its final policy's own gait
+/// (agsp_refine_predictor). Rolls out the run's policy with the run's predictor in the dV slots,
+/// continues training a copy of that predictor (its weights and normalization, its config's
+/// batch, learning rate and averaging) on the rollouts' pairs, and writes a complete run to
+/// `out_dir` (policy, config, refined predictor; policy.json records what was done) that
+/// agsp_eval evaluates in closed loop. The run directory is not modified. The rollouts' env
+/// seeds (>= 1000000) never overlap agsp_eval's or the trainings' evaluation seeds.
+/// Throws std::invalid_argument for a run that is not agsp with a transformer predictor, or an
+/// out_dir that exists and is not empty; std::runtime_error for unreadable files.
+RefineReport refinePredictor(const std::string& run_dir, const std::string& out_dir,
+                             const RefineOptions& options);
+
+}  // namespace agsp::learner

@@ -1,0 +1,58 @@
+// agsp_refine_predictor: trains an agsp run's predictor further on the run's final gait and
+// writes the result as a new run directory (policy unchanged), for agsp_eval.
+//   agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] [--noise 0.1]
+//                         [--seed S]
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "agsp_learner/predictor_refine.h"
+#include "agsp_learner/td3.h"
+#include "cli_args.h"
+
+int main(int argc, char** argv) {
+  const char* usage =
+      "usage: agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] "
+      "[--noise 0.1] [--seed S]";
+  try {
+    agsp::learner::cli::Args args(argc, argv, {"run", "out", "episodes", "updates", "noise", "seed"},
+                                  {"help"});
+    if (args.has("help")) {
+      std::cout << usage << "\n";
+      return 0;
+    }
+    if (!args.has("run") || !args.has("out"))
+      throw std::invalid_argument("--run DIR and --out DIR are required");
+    agsp::learner::RefineOptions o;
+    if (args.has("episodes")) o.episodes = static_cast<int>(args.integer("episodes", 1));
+    if (args.has("updates")) o.updates = static_cast<int>(args.integer("updates", 0));
+    if (args.has("seed")) o.seed = static_cast<std::uint64_t>(args.integer("seed", 0));
+    if (args.has("noise")) {
+      std::size_t pos = 0;
+      const std::string v = args.str("noise");
+      try {
+        o.noise = std::stod(v, &pos);
+      } catch (const std::exception&) {
+        pos = 0;
+      }
+      if (pos == 0 || pos != v.size() || !(o.noise >= 0))
+        throw std::invalid_argument("--noise expects a number >= 0, got '" + v + "'");
+    }
+    agsp::learner::useSingleThread();
+    const auto r = agsp::learner::refinePredictor(args.str("run"), args.str("out"), o);
+    std::printf(
+        "{\"run\": \"%s\", \"out\": \"%s\", \"episodes\": %d, \"env_steps\": %ld, \"pairs\": %ld, "
+        "\"noise\": %g, \"seed\": %lu, \"run_updates\": %ld, \"updates\": %d, "
+        "\"mse_before\": %.6f, \"mse_after\": %.6f}\n",
+        args.str("run").c_str(), args.str("out").c_str(), r.episodes, r.env_steps, r.pairs, o.noise,
+        static_cast<unsigned long>(o.seed), static_cast<long>(r.run_updates), r.updates,
+        r.loss_before, r.loss_after);
+    return 0;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "agsp_refine_predictor: error: " << e.what() << "\n" << usage << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "agsp_refine_predictor: error: " << e.what() << "\n";
+    return 1;
+  }
+}

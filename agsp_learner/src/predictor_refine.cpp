@@ -1,0 +1,204 @@
+#include "agsp_learner/predictor_refine.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "agsp_learner/env_adapter.h"
+#include "agsp_learner/global_predictor.h"
+#include "agsp_learner/predictor_feed.h"
+#include "agsp_learner/trainer.h"
+#include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_sim/ant_env.h"
+
+namespace agsp::learner {
+namespace fs = std::filesystem;
+
+PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& rollout,
+                     const GlobalPredictor* run_predictor) {
+  const auto& info = policy.info();
+  sim::AntEnvConfig cfg = rollout.env;
+  cfg.model.legs = info.legs;
+  sim::AntEnv env(cfg);
+  AgentInterface agent(env.legs(), agentKindOf(info.method));
+  PredictorFeed feed(agent.view(), rollout.seq_len, rollout.foot_force);
+  std::unique_ptr<PredictorFeed> run_feed;
+  if (run_predictor) run_feed = std::make_unique<PredictorFeed>(agent.view(), run_predictor->config());
+  float dv[3] = {0, 0, 0};
+  double dvd[3] = {0, 0, 0};
+  std::vector<float> obs(agent.rows() * agent.obsDim()), act(agent.rows() * agent.actDim()),
+      legs(2 * info.legs);
+  std::vector<double> env_action(env.actionDim());
+  std::mt19937_64 rng(rollout.seed);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  const float noise = static_cast<float>(rollout.noise);
+  PairSet d;
+  for (int e = 0; e < rollout.episodes; ++e) {
+    d.episode_start.push_back(d.rows());
+    env.reset(rollout.seed + static_cast<std::uint64_t>(e));
+    feed.start(env.state());
+    if (run_feed) run_feed->start(env.state());
+    while (!env.done()) {
+      if (run_feed) {
+        run_predictor->predictWorld(*run_feed, dv);
+        for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
+      }
+      agent.observe(env.state(), run_feed ? dvd : nullptr, obs.data());
+      policy.act(obs.data(), agent.rows(), act.data());
+      for (auto& a : act) a = std::clamp(a + noise * g(rng), -1.0f, 1.0f);
+      agent.toEnv(act.data(), env_action.data());
+      ++d.env_steps;
+      // A diverged step (MuJoCo reset the state) has no true dV: not a pair, as in training.
+      if (env.step(env_action).non_finite) break;
+      agent.view().envToLegActions(env_action.data(), legs.data());
+      // toWorld before advance uses step t's yaw: recover it from a unit x vector.
+      const float ex[3] = {1, 0, 0};
+      float r[3];
+      feed.toWorld(ex, r);
+      feed.advance(legs.data(), env.state());
+      if (run_feed) {
+        run_feed->advance(legs.data(), env.state());
+        d.run_pred.insert(d.run_pred.end(), dv, dv + 3);
+      }
+      const std::size_t row = d.windows.size();
+      d.windows.insert(d.windows.end(), feed.lastWindow().begin(), feed.lastWindow().end());
+      if (rollout.oracle_action) {
+        // Token j of the window gets the action slots of token j+1 (its own step's action);
+        // the last token gets a_t, which the feed just put into its newest token.
+        const int td = feed.tokenDim(), na = agent.view().envActionDim(), seq = feed.windowSize() / td;
+        float* w = &d.windows[row];
+        for (int j = 0; j + 1 < seq; ++j) std::copy_n(w + (j + 1) * td + td - na, na, w + j * td + td - na);
+        std::copy_n(feed.currentToken() + td - na, na, w + (seq - 1) * td + td - na);
+      }
+      d.targets.insert(d.targets.end(), feed.lastTarget(), feed.lastTarget() + 3);
+      d.world.insert(d.world.end(), feed.lastTargetWorld(), feed.lastTargetWorld() + 3);
+      d.yaw_cs.push_back(r[0]);
+      d.yaw_cs.push_back(r[1]);
+    }
+  }
+  return d;
+}
+
+namespace {
+
+// Mean squared error of the predictor on the pairs, (m/s)^2 per component.
+double meanSquaredError(const GlobalPredictor& p, const PairSet& d) {
+  const std::size_t w = d.windows.size() / static_cast<std::size_t>(d.rows());
+  double sum = 0.0;
+  float out[3];
+  for (int i = 0; i < d.rows(); ++i) {
+    p.predict(&d.windows[static_cast<std::size_t>(i) * w], out);
+    for (int k = 0; k < 3; ++k) {
+      const double e = out[k] - d.targets[3 * static_cast<std::size_t>(i) + k];
+      sum += e * e;
+    }
+  }
+  return sum / (3.0 * d.rows());
+}
+
+std::string jsonEscaped(const std::string& s) {
+  std::string o;
+  for (const char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o;
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+RefineReport refinePredictor(const std::string& run_dir, const std::string& out_dir,
+                             const RefineOptions& options) {
+  if (options.episodes < 1 || options.updates < 0 || !(options.noise >= 0))
+    throw std::invalid_argument("refine: episodes >= 1, updates >= 0 and noise >= 0 are needed");
+  if (fs::exists(out_dir) && (!fs::is_directory(out_dir) || !fs::is_empty(out_dir)))
+    throw std::invalid_argument("refine: the output '" + out_dir +
+                                "' exists and is not an empty directory (the run is never overwritten)");
+  leg_controller::PolicyRuntime policy(run_dir);
+  if (policy.info().method != "agsp")
+    throw std::invalid_argument("refine: " + run_dir + " is a " + policy.info().method +
+                                " run; only agsp runs have a predictor");
+  const TrainConfig config = loadRunConfig(run_dir);
+  if (config.predictor != "agsp")
+    throw std::invalid_argument("refine: " + run_dir + " predicts with '" + config.predictor +
+                                "'; only the transformer (predictor: agsp) trains by updates");
+  sim::AntEnvConfig probe_cfg;
+  probe_cfg.model.legs = policy.info().legs;
+  const sim::AntEnv probe(probe_cfg);
+  const AgentInterface agent(probe.legs(), AgentKind::kModules);
+  const PredictorFeed feed(agent.view(), config);
+  // Two copies: the run's predictor drives the rollouts (the gait the policy was trained
+  // with), the other is trained on them.
+  const auto driver = GlobalPredictor::fromRun(run_dir, config, feed.tokenDim());
+  auto refined = GlobalPredictor::fromRun(run_dir, config, feed.tokenDim());
+  if (!driver->ready()) throw std::invalid_argument("refine: " + run_dir + "'s predictor was never trained");
+  const std::string policy_json = readFile(run_dir + "/policy.json");
+  const std::string config_yaml = readFile(run_dir + "/config.yaml");
+
+  PairRollout rollout;
+  rollout.env = envConfig(config);  // the run's own episode length
+  rollout.episodes = options.episodes;
+  rollout.seed = 1000000 + 10000 * options.seed;
+  rollout.noise = options.noise;
+  rollout.seq_len = config.agsp_seq_len;
+  rollout.foot_force = config.agsp_foot_force;
+  const PairSet pairs = collectPairs(policy, rollout, driver.get());
+  if (pairs.rows() < 1) throw std::runtime_error("refine: the rollouts produced no pairs");
+
+  RefineReport r;
+  r.episodes = options.episodes;
+  r.updates = options.updates;
+  r.pairs = pairs.rows();
+  r.env_steps = pairs.env_steps;
+  // An imported model counts its updates from 0: the run's count is in its policy.json.
+  const YAML::Node recorded = YAML::Load(policy_json)["predictor"]["updates"];
+  r.run_updates = recorded ? recorded.as<std::int64_t>() : -1;
+  r.loss_before = meanSquaredError(*refined, pairs);
+  refined->refine(pairs.windows.data(), pairs.targets.data(), pairs.rows(), options.updates,
+                  options.seed + 1);
+  r.loss_after = meanSquaredError(*refined, pairs);
+
+  // The trainer's policy.json with its predictor line replaced (the refinement record on the
+  // same line, so refining a refined run replaces the older record).
+  const std::string key = "\n  \"predictor\": ";
+  const std::size_t at = policy_json.find(key);
+  const std::size_t end = at == std::string::npos ? at : policy_json.find('\n', at + key.size());
+  if (end == std::string::npos)
+    throw std::runtime_error(run_dir + "/policy.json: no predictor line in the trainer's format");
+  // Everything goes to a staging directory renamed at the end: a failure leaves no half run.
+  const std::string staging = out_dir + ".partial";
+  fs::remove_all(staging);
+  fs::create_directories(staging);
+  fs::copy_file(run_dir + "/policy.pt", staging + "/policy.pt");
+  writeAtomically(staging + "/config.yaml", config_yaml);
+  std::ostringstream block;
+  block << key << refined->exportTo(staging) << ", \"refined\": {\"from\": \""
+        << jsonEscaped(run_dir) << "\", \"episodes\": " << r.episodes
+        << ", \"env_steps\": " << r.env_steps << ", \"pairs\": " << r.pairs
+        << ", \"noise\": " << options.noise << ", \"seed\": " << options.seed
+        << ", \"run_updates\": " << r.run_updates << ", \"updates\": " << r.updates
+        << ", \"mse_before\": " << r.loss_before << ", \"mse_after\": " << r.loss_after << "}"
+        << (policy_json[end - 1] == ',' ? "," : "");
+  std::string out_json = policy_json;
+  out_json.replace(at, end - at, block.str());
+  writeAtomically(staging + "/policy.json", out_json);
+  if (fs::exists(out_dir)) fs::remove(out_dir);  // empty (checked above)
+  fs::rename(staging, out_dir);
+  return r;
+}
+
+}  // namespace agsp::learner
