@@ -138,6 +138,33 @@ def goals_rows(rows):
     return out
 
 
+def refined_rows(root):
+    """The refined runs (results/refined/, scripts/refine_runs) beside the runs they came from."""
+    out = []
+    for d in sorted(root.glob("refined/ant*/*/seed*")):
+        ev, rf = d / "eval_100.json", d / "refine.json"
+        if not (ev.exists() and rf.exists()):
+            continue
+        r = json.loads(rf.read_text())
+        orig = root.parent / r["run"] / "eval_100.json"  # refine.json's run is relative to the repo
+        if not orig.exists():
+            continue
+        e, o = json.loads(ev.read_text()), json.loads(orig.read_text())
+        pe, po = e["prediction"], o["prediction"]
+        out.append({
+            "legs": e["legs"], "refined run": d.parts[-2], "seed": int(d.parts[-1][4:]),
+            "refine episodes / env steps / updates": f"{r['episodes']} / {r['env_steps']} / {r['updates']}",
+            "within_30 run -> refined": f"{po['within_30']:.4f} -> {pe['within_30']:.4f}",
+            "within_30_l2 run -> refined": f"{po.get('within_30_l2', float('nan')):.4f} -> {pe['within_30_l2']:.4f}",
+            "r2_mean run -> refined": f"{sum(po['r2']) / 3:.4f} -> {sum(pe['r2']) / 3:.4f}",
+            "zero / last r2_mean": f"{pe['zero']['r2_mean']:.4f} / {pe['last']['r2_mean']:.4f}",
+            "mean_return run -> refined": f"{o['mean_return']:.1f} -> {e['mean_return']:.1f}",
+            "failure_rate run -> refined": f"{o['failure_rate']:.2f} -> {e['failure_rate']:.2f}",
+            "scored_steps": pe["scored_steps"],
+        })
+    return out
+
+
 def table(rows, cols):
     out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
@@ -192,6 +219,8 @@ def main(root):
                     "eval100_failure_rate": ms("eval100_failure_rate"), "wall_min": ms("wall_min")})
     agg_table = table(agg, ["legs", "method", "seeds", "best_eval_return", "final_eval_return",
                             "seeds_reaching_1500", "eval100_failure_rate", "wall_min"])
+    rr = refined_rows(root)
+    refined_table = table(rr, list(rr[0].keys())) if rr else "(no refined runs)"
     g = goals_rows(rows)
     goals_table = table(g, list(g[0].keys())) if g else "(no evaluated runs)"
     text = ("<!-- AUTO-TABLES: written by scripts/summarize_results.py from the runs' CSV/JSON; do not edit -->\n"
@@ -203,6 +232,9 @@ def main(root):
             best_table +
             "\n\n### AGSP prediction in the 100-episode evaluations (R^2 mean over x, y, z; zero / last: naive "
             "predictors on the same steps)\n\n" + pred_table +
+            "\n\n### Refined predictors (scripts/refine_runs: agsp_refine_predictor on the final policy, then "
+            "agsp_eval --episodes 100 --seed 0 of the policy with the refined predictor in its dV slots; the "
+            "refinement's env steps are extra, not in the run's budget)\n\n" + refined_table +
             "\n\n### How AGSP's normalized error is distributed (the first evaluation episode, dv_trace.csv; "
             "larger half: the steps whose true |dV| is at or above the episode's median)\n\n" + trace_table +
             "\n<!-- END AUTO-TABLES -->")
@@ -237,6 +269,8 @@ def main(root):
                 notes += f"; lr {study.get('lr', 1e-3):g}, batch {study.get('batch', 256)}"
             if study.get("run_predictor"):
                 notes += "; the run's own predictor fills the policy's dV slots (`--run-predictor`, row `run_predictor`)"
+            if study.get("fine_tune"):
+                notes += "; the transformer starts from the run's predictor (`--fine-tune`)"
             if study.get("ema", 0):
                 notes += f"; weights averaged (`--ema {study['ema']:g}`)"
             if study.get("test_noise", noise) != noise:
