@@ -152,6 +152,49 @@ def dv_trace(path, out, title):
     plt.close(fig)
 
 
+def refined_bars(root, out):
+    """within 30% of each run's own predictor against its refinements (results/refined/)."""
+    origins = collections.OrderedDict()
+    for d in sorted(root.glob("refined/ant*/*/seed*")):
+        if not ((d / "eval_100.json").exists() and (d / "refine.json").exists()):
+            continue
+        extra, src = 0, d
+        while (src / "refine.json").exists():  # a refined run's source may be refined itself
+            r = json.load(open(src / "refine.json"))
+            extra += r["env_steps"]
+            src = root.parent / r["run"]
+        if not (src / "eval_100.json").exists():
+            continue
+        tag = d.parts[-2][len(src.parts[-2]):].lstrip("-") or "refined"
+        origins.setdefault(src, []).append((tag, extra, json.load(open(d / "eval_100.json"))))
+    if not origins:
+        return
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(origins)), 4))
+    x = 0
+    ticks, labels = [], []
+    for src, refs in origins.items():
+        base = json.load(open(src / "eval_100.json"))["prediction"]["within_30"]
+        ax.bar(x, base, color="0.6", label="the run's own predictor" if not ticks else None)
+        for j, (tag, extra, e) in enumerate(refs):
+            ax.bar(x + 1 + j, e["prediction"]["within_30"], color="C%d" % (j + 1))
+            ax.text(x + 1 + j, e["prediction"]["within_30"] + 0.01, "%s\n+%dk" % (tag, extra // 1000),
+                    ha="center", fontsize=6)
+        ticks.append(x + len(refs) / 2)
+        labels.append("%s %s\n%s" % (src.parts[-3], src.name, textwrap.fill(src.parts[-2], 22)))
+        x += len(refs) + 2
+    ax.axhline(0.5, color="r", lw=1, ls="--")
+    ax.set_xticks(ticks)
+    ax.set_xticklabels(labels, fontsize=6)
+    ax.set_ylabel("within 30% (L1), 100 closed-loop episodes")
+    ax.set_ylim(0, 0.8)
+    ax.set_title("refined predictors (labels: refinement, extra env steps); red: half of the steps",
+                 fontsize=9)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
 def main(root):
     root = pathlib.Path(root)
     plots = root / "plots"
@@ -162,6 +205,7 @@ def main(root):
         prediction_curves(groups, legs, plots / ("prediction_ant%d.png" % legs))
     failure_bars(groups, plots / "failure_rate.png")
     reward_components(groups, plots / "reward_components.png")
+    refined_bars(root, plots / "refined_within30.png")
     for (legs, method), dirs in sorted(groups.items()):
         for d in dirs:
             if (d / "dv_trace.csv").exists():
