@@ -831,10 +831,11 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
   EXPECT_GE(r.env_steps, r.pairs);
   EXPECT_EQ(r.run_updates, 10);  // trainings at learning steps 200 and 400, 5 updates each
   EXPECT_LT(r.loss_after, 0.9 * r.loss_before) << "the copy did not learn its pairs";
-  EXPECT_EQ(fileBytes(d + "/policy.json"), run_policy);
-  EXPECT_EQ(fileBytes(d + "/predictor.pt"), run_predictor);
-  EXPECT_EQ(fileBytes(out + "/policy.pt"), fileBytes(d + "/policy.pt"));
-  EXPECT_NE(fileBytes(out + "/predictor.pt"), run_predictor);
+  // (EXPECT_TRUE on the comparisons: a failure must not print megabytes of weights)
+  EXPECT_TRUE(fileBytes(d + "/policy.json") == run_policy) << "the run's policy.json changed";
+  EXPECT_TRUE(fileBytes(d + "/predictor.pt") == run_predictor) << "the run's predictor changed";
+  EXPECT_TRUE(fileBytes(out + "/policy.pt") == fileBytes(d + "/policy.pt")) << "policy not copied";
+  EXPECT_TRUE(fileBytes(out + "/predictor.pt") != run_predictor) << "predictor not refined";
   EXPECT_FALSE(fs::exists(out + ".partial"));
   const YAML::Node j = YAML::LoadFile(out + "/policy.json");
   EXPECT_EQ(j["predictor"]["updates"].as<int>(), 300);
