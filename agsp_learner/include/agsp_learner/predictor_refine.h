@@ -58,7 +58,7 @@ struct RefineReport {
   int updates = 0;  ///< this refinement's (the output's predictor.updates counts only these)
   long pairs = 0, env_steps = 0;
   std::int64_t run_updates = 0;  ///< the run's predictor updates (its policy.json; -1 if absent)
-  double loss_before = 0, loss_after = 0;  ///< mean supervised loss on the pairs (normalized)
+  double loss_before = 0, loss_after = 0;  ///< mean squared error on the pairs, (m/s)^2
 };
 
 /// \brief Trains an agsp run's exported transformer further on its final policy's own gait
