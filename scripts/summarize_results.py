@@ -138,6 +138,16 @@ def goals_rows(rows):
     return out
 
 
+def env_steps_in_all(repo, run):
+    """Env steps behind a run directory (relative to the repo): its training's, plus those of
+    every refinement on the way to it (a refined run's refine.json names its source)."""
+    rf = repo / run / "refine.json"
+    if rf.exists():
+        r = json.loads(rf.read_text())
+        return r["env_steps"] + env_steps_in_all(repo, r["run"])
+    return json.loads((repo / run / "eval_100.json").read_text())["policy_env_steps"]
+
+
 def refined_rows(root):
     """The refined runs (results/refined/, scripts/refine_runs) beside the runs they came from."""
     out = []
@@ -154,6 +164,7 @@ def refined_rows(root):
         out.append({
             "legs": e["legs"], "refined run": d.parts[-2], "seed": int(d.parts[-1][4:]),
             "refine episodes / env steps / updates": f"{r['episodes']} / {r['env_steps']} / {r['updates']}",
+            "env steps in all": env_steps_in_all(root.parent, d.relative_to(root.parent)),
             "within_30 run -> refined": f"{po['within_30']:.4f} -> {pe['within_30']:.4f}",
             "within_30_l2 run -> refined": f"{po.get('within_30_l2', float('nan')):.4f} -> {pe['within_30_l2']:.4f}",
             "r2_mean run -> refined": f"{sum(po['r2']) / 3:.4f} -> {sum(pe['r2']) / 3:.4f}",

@@ -22,10 +22,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -238,7 +238,6 @@ int main(int argc, char** argv) {
       c.seed = static_cast<std::uint64_t>(seed);
       if (fine_tune) {
         const auto& rc = run_predictor->config();
-        c.seq_len = rc.agsp_seq_len;
         c.d_model = rc.agsp_d_model;
         c.layers = rc.agsp_layers;
         c.heads = rc.agsp_heads;
@@ -246,20 +245,12 @@ int main(int argc, char** argv) {
       }
       agsp::predictor::AgspModel model(c);
       if (fine_tune)
-        model.importFrom(args.str("run") + "/predictor.pt");  // its statistics too
+        model.importFrom(
+            agsp::learner::GlobalPredictor::fileInRun(args.str("run")));  // its statistics too
       else
         model.setNormalization(tokens, targets);
-      std::mt19937_64 rng(seed + 1);
-      std::uniform_int_distribution<int> pick(0, train.rows() - 1);
-      std::vector<float> w(static_cast<std::size_t>(c.batch) * ws), t(3 * c.batch);
-      for (int u = 0; u < updates; ++u) {
-        for (int b = 0; b < c.batch; ++b) {
-          const int i = pick(rng);
-          std::copy_n(&train.windows[static_cast<std::size_t>(i) * ws], ws, &w[static_cast<std::size_t>(b) * ws]);
-          std::copy_n(&train.targets[i * 3], 3, &t[b * 3]);
-        }
-        model.update(w.data(), t.data(), c.batch);
-      }
+      model.fitUniform(train.windows.data(), train.targets.data(), train.rows(), updates,
+                       static_cast<std::uint64_t>(seed) + 1);
       std::vector<float> p(static_cast<std::size_t>(test.rows()) * 3);
       model.predict(test.windows.data(), test.rows(), p.data());
       PredictionMetrics m;

@@ -1,7 +1,9 @@
 // agsp_refine_predictor: trains an agsp run's predictor further on the run's final gait and
 // writes the result as a new run directory (policy unchanged), for agsp_eval.
 //   agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] [--noise 0.1]
-//                         [--seed S]
+//                         [--seed S] [--max-steps N]
+// --max-steps N stops the rollouts after N env steps (the episode in progress is cut there), so
+// a refinement can be held to what is left of a step budget.
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -13,10 +15,10 @@
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] "
-      "[--noise 0.1] [--seed S]";
+      "[--noise 0.1] [--seed S] [--max-steps N]";
   try {
-    agsp::learner::cli::Args args(argc, argv, {"run", "out", "episodes", "updates", "noise", "seed"},
-                                  {"help"});
+    agsp::learner::cli::Args args(
+        argc, argv, {"run", "out", "episodes", "updates", "noise", "seed", "max-steps"}, {"help"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
@@ -26,6 +28,7 @@ int main(int argc, char** argv) {
     agsp::learner::RefineOptions o;
     if (args.has("episodes")) o.episodes = static_cast<int>(args.integer("episodes", 1));
     if (args.has("updates")) o.updates = static_cast<int>(args.integer("updates", 0));
+    if (args.has("max-steps")) o.max_env_steps = args.integer("max-steps", 1);
     if (args.has("seed")) o.seed = static_cast<std::uint64_t>(args.integer("seed", 0));
     if (args.has("noise")) {
       std::size_t pos = 0;
@@ -41,12 +44,13 @@ int main(int argc, char** argv) {
     agsp::learner::useSingleThread();
     const auto r = agsp::learner::refinePredictor(args.str("run"), args.str("out"), o);
     std::printf(
-        "{\"run\": \"%s\", \"out\": \"%s\", \"episodes\": %d, \"env_steps\": %ld, \"pairs\": %ld, "
+        "{\"run\": \"%s\", \"out\": \"%s\", \"episodes\": %d, \"env_steps\": %ld, "
+        "\"max_env_steps\": %ld, \"pairs\": %ld, "
         "\"noise\": %g, \"seed\": %lu, \"run_updates\": %ld, \"updates\": %d, "
         "\"mse_before\": %.6f, \"mse_after\": %.6f}\n",
-        args.str("run").c_str(), args.str("out").c_str(), r.episodes, r.env_steps, r.pairs, o.noise,
-        static_cast<unsigned long>(o.seed), static_cast<long>(r.run_updates), r.updates,
-        r.loss_before, r.loss_after);
+        args.str("run").c_str(), args.str("out").c_str(), r.episodes, r.env_steps, o.max_env_steps,
+        r.pairs, o.noise, static_cast<unsigned long>(o.seed), static_cast<long>(r.run_updates),
+        r.updates, r.loss_before, r.loss_after);
     return 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "agsp_refine_predictor: error: " << e.what() << "\n" << usage << "\n";

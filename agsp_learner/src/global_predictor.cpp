@@ -9,7 +9,6 @@
 #include <fstream>
 #include <istream>
 #include <ostream>
-#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -211,20 +210,7 @@ double GlobalPredictor::refine(const float* windows, const float* targets, int r
   if (rows < 1 || updates < 0)
     throw std::invalid_argument("refine needs at least one pair and updates >= 0");
   m.finishJob();
-  const int batch = config_.agsp_batch;
-  std::mt19937_64 rng(seed);
-  std::uniform_int_distribution<int> pick(0, rows - 1);
-  double loss = 0.0;
-  for (int u = 0; u < updates; ++u) {
-    for (int b = 0; b < batch; ++b) {
-      const std::size_t i = static_cast<std::size_t>(pick(rng));
-      std::copy_n(windows + i * m.window, m.window,
-                  m.batch_windows.data() + static_cast<std::size_t>(b) * m.window);
-      std::copy_n(targets + 3 * i, 3, m.batch_targets.data() + 3 * b);
-    }
-    loss = m.model->update(m.batch_windows.data(), m.batch_targets.data(), batch).loss;
-  }
-  return loss;
+  return m.model->fitUniform(windows, targets, rows, updates, seed).loss;
 }
 
 bool GlobalPredictor::asynchronous() const { return impl_->trainer != nullptr; }
@@ -311,6 +297,18 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
     << ", \"output\": \"dV of the torso linear velocity over the next step in the heading frame of "
        "the last token, m/s, in [-3, 3]; rotate by that step yaw for the world frame\"}";
   return j.str();
+}
+
+std::string GlobalPredictor::fileInRun(const std::string& run_dir) {
+  const std::string json = run_dir + "/policy.json";
+  YAML::Node file;
+  try {
+    file = YAML::LoadFile(json)["predictor"]["file"];
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(json + ": unreadable (" + e.what() + ")");
+  }
+  if (!file) throw std::runtime_error(json + ": no predictor.file");
+  return run_dir + "/" + file.as<std::string>();
 }
 
 std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run_dir, const TrainConfig& run_config,

@@ -39,12 +39,15 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
   std::normal_distribution<float> g(0.0f, 1.0f);
   const float noise = static_cast<float>(rollout.noise);
   PairSet d;
-  for (int e = 0; e < rollout.episodes; ++e) {
+  const auto budget_left = [&] {
+    return rollout.max_env_steps <= 0 || d.env_steps < rollout.max_env_steps;
+  };
+  for (int e = 0; e < rollout.episodes && budget_left(); ++e) {
     d.episode_start.push_back(d.rows());
     env.reset(rollout.seed + static_cast<std::uint64_t>(e));
     feed.start(env.state());
     if (run_feed) run_feed->start(env.state());
-    while (!env.done()) {
+    while (!env.done() && budget_left()) {
       if (run_feed) {
         run_predictor->predictWorld(*run_feed, dv);
         for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
@@ -123,8 +126,10 @@ std::string readFile(const std::string& path) {
 
 RefineReport refinePredictor(const std::string& run_dir, const std::string& out_dir,
                              const RefineOptions& options) {
-  if (options.episodes < 1 || options.updates < 0 || !(options.noise >= 0))
-    throw std::invalid_argument("refine: episodes >= 1, updates >= 0 and noise >= 0 are needed");
+  if (options.episodes < 1 || options.updates < 0 || !(options.noise >= 0) ||
+      options.max_env_steps < 0)
+    throw std::invalid_argument(
+        "refine: episodes >= 1, updates >= 0, noise >= 0 and max_env_steps >= 0 are needed");
   if (fs::exists(out_dir) && (!fs::is_directory(out_dir) || !fs::is_empty(out_dir)))
     throw std::invalid_argument("refine: the output '" + out_dir +
                                 "' exists and is not an empty directory (the run is never overwritten)");
@@ -152,6 +157,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   PairRollout rollout;
   rollout.env = envConfig(config);  // the run's own episode length
   rollout.episodes = options.episodes;
+  rollout.max_env_steps = options.max_env_steps;
   rollout.seed = 1000000 + 10000 * options.seed;
   rollout.noise = options.noise;
   rollout.seq_len = config.agsp_seq_len;
@@ -160,7 +166,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   if (pairs.rows() < 1) throw std::runtime_error("refine: the rollouts produced no pairs");
 
   RefineReport r;
-  r.episodes = options.episodes;
+  r.episodes = static_cast<int>(pairs.episode_start.size());  // fewer if max_env_steps cut them
   r.updates = options.updates;
   r.pairs = pairs.rows();
   r.env_steps = pairs.env_steps;
@@ -183,16 +189,17 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   const std::string staging = out_dir + ".partial";
   fs::remove_all(staging);
   fs::create_directories(staging);
-  fs::copy_file(run_dir + "/policy.pt", staging + "/policy.pt");
+  const std::string weights = YAML::Load(policy_json)["weights"].as<std::string>("policy.pt");
+  fs::copy_file(run_dir + "/" + weights, staging + "/" + weights);
   writeAtomically(staging + "/config.yaml", config_yaml);
   std::ostringstream block;
   block << key << refined->exportTo(staging) << ", \"refined\": {\"from\": \""
         << jsonEscaped(run_dir) << "\", \"episodes\": " << r.episodes
-        << ", \"env_steps\": " << r.env_steps << ", \"pairs\": " << r.pairs
-        << ", \"noise\": " << options.noise << ", \"seed\": " << options.seed
-        << ", \"run_updates\": " << r.run_updates << ", \"updates\": " << r.updates
-        << ", \"mse_before\": " << r.loss_before << ", \"mse_after\": " << r.loss_after << "}"
-        << (policy_json[end - 1] == ',' ? "," : "");
+        << ", \"env_steps\": " << r.env_steps << ", \"max_env_steps\": " << options.max_env_steps
+        << ", \"pairs\": " << r.pairs << ", \"noise\": " << options.noise
+        << ", \"seed\": " << options.seed << ", \"run_updates\": " << r.run_updates
+        << ", \"updates\": " << r.updates << ", \"mse_before\": " << r.loss_before
+        << ", \"mse_after\": " << r.loss_after << "}" << (policy_json[end - 1] == ',' ? "," : "");
   std::string out_json = policy_json;
   out_json.replace(at, end - at, block.str());
   writeAtomically(staging + "/policy.json", out_json);

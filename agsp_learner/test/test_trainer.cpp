@@ -860,13 +860,20 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
   ASSERT_TRUE(after.has_prediction);
   EXPECT_GT(after.prediction.steps(), 0);
   EXPECT_NE(after.prediction.normalizedError(), before.prediction.normalizedError());
-  // Refining the refined run replaces its record (one "refined" key, the newer one).
+  // Refining the refined run replaces its record (one "refined" key, the newer one); a step
+  // cap ends the rollouts inside the first episode.
   o.updates = 20;
+  o.max_env_steps = 10;
   const std::string again = freshDir("refine_again");
-  agsp::learner::refinePredictor(out, again, o);
+  const auto capped = agsp::learner::refinePredictor(out, again, o);
+  EXPECT_EQ(capped.env_steps, 10);
+  EXPECT_EQ(capped.episodes, 1);
+  EXPECT_LE(capped.pairs, 10);
   const YAML::Node k = YAML::LoadFile(again + "/policy.json");
   EXPECT_EQ(k["refined"]["from"].as<std::string>(), out);
   EXPECT_EQ(k["refined"]["run_updates"].as<int>(), 300);
+  EXPECT_EQ(k["refined"]["env_steps"].as<int>(), 10);
+  EXPECT_EQ(k["refined"]["max_env_steps"].as<int>(), 10);
   const std::string text = fileBytes(again + "/policy.json");
   EXPECT_EQ(text.find("\"refined\"", text.find("\"refined\"") + 1), std::string::npos);
 }
@@ -897,8 +904,19 @@ TEST(PredictorRefine, RefusesWhatItCannotRefine) {
   refuses(kalman, base, "not an empty directory");
   refuses(kalman, kalman, "not an empty directory");
   EXPECT_EQ(fileBytes(kalman + "/policy.json"), before);
+  // Bad options are refused before the run is looked at (the message names them).
+  const auto refusesOptions = [&](const agsp::learner::RefineOptions& o, const std::string& why) {
+    try {
+      agsp::learner::refinePredictor(kalman, freshDir("refine_z"), o);
+      ADD_FAILURE() << "refined with bad options";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  };
   agsp::learner::RefineOptions none;
   none.episodes = 0;
-  EXPECT_THROW(agsp::learner::refinePredictor(kalman, freshDir("refine_z"), none),
-               std::invalid_argument);
+  refusesOptions(none, "episodes >= 1");
+  agsp::learner::RefineOptions negative;
+  negative.max_env_steps = -1;
+  refusesOptions(negative, "max_env_steps >= 0");
 }

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include "agsp_predictor/agsp_model.h"
@@ -140,6 +142,42 @@ TEST_P(SyntheticDynamics, BeatsNaivePredictors) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AgspModel, SyntheticDynamics, testing::Values("mse", "normalized"));
+
+// fitUniform is the loop agsp_predictor_study and the refinement share: the same draws
+// (mt19937_64, uniform rows with replacement) as that hand-written loop, so their results
+// reproduce; another seed draws other batches.
+TEST(AgspModel, FitUniformDrawsSeededBatches) {
+  const Oscillator data(40, 5, 5);
+  AgspConfig c = small(3);
+  c.batch = 16;
+  AgspModel a(c), b(c), other(c);
+  const auto la = a.fitUniform(data.windows.data(), data.targets.data(), data.rows(), 20, 7);
+  other.fitUniform(data.windows.data(), data.targets.data(), data.rows(), 20, 8);
+  std::mt19937_64 rng(7);
+  std::uniform_int_distribution<int> pick(0, data.rows() - 1);
+  std::vector<float> w(16 * 15), t(16 * 3);
+  AgspLosses lb;
+  for (int u = 0; u < 20; ++u) {
+    for (int r = 0; r < 16; ++r) {
+      const int i = pick(rng);
+      std::copy_n(&data.windows[i * 15], 15, &w[r * 15]);
+      std::copy_n(&data.targets[i * 3], 3, &t[r * 3]);
+    }
+    lb = b.update(w.data(), t.data(), 16);
+  }
+  EXPECT_EQ(a.updates(), 20);
+  EXPECT_EQ(la.loss, lb.loss);
+  std::vector<float> pa(data.rows() * 3), pb(pa.size()), po(pa.size());
+  a.predict(data.windows.data(), data.rows(), pa.data());
+  b.predict(data.windows.data(), data.rows(), pb.data());
+  other.predict(data.windows.data(), data.rows(), po.data());
+  EXPECT_EQ(pa, pb);
+  EXPECT_NE(pa, po);
+  EXPECT_THROW(a.fitUniform(data.windows.data(), data.targets.data(), 0, 1, 7),
+               std::invalid_argument);
+  EXPECT_THROW(a.fitUniform(data.windows.data(), data.targets.data(), 1, -1, 7),
+               std::invalid_argument);
+}
 
 TEST(AgspModel, SaveLoadAndExportRoundTrip) {
   AgspConfig c = small(4);

@@ -69,6 +69,9 @@ class GlobalPredictor {
   /// \brief Writes the predictor next to the policy (predictor.pt or kalman.bin) and returns
   /// the JSON object the policy sidecar stores under "predictor".
   std::string exportTo(const std::string& dir) const;
+  /// \brief The path of a run's exported predictor (policy.json's predictor.file inside
+  /// run_dir). Throws std::runtime_error if policy.json is unreadable or names no file.
+  static std::string fileInRun(const std::string& run_dir);
   /// \brief Loads an exported predictor described by a run's policy.json (for evaluation).
   static std::unique_ptr<GlobalPredictor> fromRun(const std::string& run_dir, const TrainConfig& run_config,
                                                   int token_dim);

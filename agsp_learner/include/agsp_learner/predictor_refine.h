@@ -30,6 +30,9 @@ struct PairSet {
 struct PairRollout {
   sim::AntEnvConfig env;  ///< episode length etc.; its legs are set to the policy's
   int episodes = 20;
+  /// 0: no limit; otherwise the rollouts stop after this many env steps (the episode in
+  /// progress is cut there), so a refinement can be held to a step budget.
+  long max_env_steps = 0;
   std::uint64_t seed = 0;  ///< episode e starts from env seed `seed + e`
   double noise = 0.1;      ///< Gaussian exploration on every action (0: the deterministic policy)
   int seq_len = 5;         ///< steps per window
@@ -47,6 +50,7 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
 /// \brief What refinePredictor does.
 struct RefineOptions {
   int episodes = 50;       ///< rollouts of the run's final policy (with its own predictor)
+  long max_env_steps = 0;  ///< 0: no limit; else the rollouts stop after this many env steps
   int updates = 8000;      ///< predictor updates on their pairs (the run's batch, lr, averaging)
   double noise = 0.1;      ///< exploration noise of those rollouts (the training's default)
   std::uint64_t seed = 0;  ///< rollouts start from env seeds 1000000 + 10000 * seed + e

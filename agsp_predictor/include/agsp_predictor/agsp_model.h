@@ -76,6 +76,12 @@ class AgspModel {
   void predict(const float* windows, int rows, float* out) const;
   /// \brief One update on a batch (rows x seq_len x token_dim windows, rows x 3 true dV).
   AgspLosses update(const float* windows, const float* targets, int rows);
+  /// \brief `updates` updates on batches of config().batch rows drawn uniformly (std::mt19937_64
+  /// seeded with `seed`, with replacement) from `rows` given pairs (windows as in update(),
+  /// rows x 3 targets); normalization unchanged. Returns the last update's losses.
+  /// Throws std::invalid_argument if rows < 1 or updates < 0.
+  AgspLosses fitUniform(const float* windows, const float* targets, int rows, int updates,
+                        std::uint64_t seed);
   std::int64_t updates() const;
 
   /// \brief Full state (weights, normalization, optimizer moments) for checkpoints.
