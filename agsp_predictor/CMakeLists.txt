@@ -19,7 +19,7 @@ add_library(agsp_predictor_core src/naive_predictors.cpp src/sequence.cpp src/me
 target_include_directories(agsp_predictor_core PUBLIC include)
 
 # ROS-free core: the AGSP transformer (LibTorch stays inside agsp_model.cpp).
-add_library(agsp_predictor_model src/agsp_model.cpp src/agsp_net.cpp)
+add_library(agsp_predictor_model src/agsp_model.cpp src/agsp_net.cpp src/agsp_fit.cpp)
 target_include_directories(agsp_predictor_model PUBLIC include)
 target_link_libraries(agsp_predictor_model PUBLIC agsp_predictor_core PRIVATE ${TORCH_LIBRARIES})
 
