@@ -1,5 +1,6 @@
 #include "agsp_learner/td3.h"
 
+#include <dlfcn.h>
 #include <torch/torch.h>
 
 #include <cmath>
@@ -489,6 +490,15 @@ std::vector<Td3::MatmulShape> Td3::matmulShapes(const Td3Config& c) {
   return out;
 }
 
-void useSingleThread() { at::set_num_threads(1); }
+void useSingleThread() {
+  at::set_num_threads(1);
+  // OpenBLAS keeps a pool of its own (OPENBLAS_NUM_THREADS, all cores when unset): its threaded
+  // kernels round differently, so without this a run's numbers depended on the environment
+  // (scripts/env.sh sets 1, a bare shell did not), and its threads oversubscribe the cores.
+  // Looked up at run time: the BLAS behind LibTorch may be another one.
+  using SetThreads = void (*)(int);
+  if (auto* set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    set(1);
+}
 
 }  // namespace agsp::learner

@@ -1,3 +1,4 @@
+#include <dlfcn.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -41,6 +42,20 @@ ReplayBuffer randomBuffer(const Td3Config& c, int rows, std::uint64_t seed) {
 
 // Hand-built target networks: pi'(s) = 0.3 (tanh of a bias), Q1'(s, a) = relu(a),
 // Q2'(s, a) = 3 relu(a). y = r + gamma * not_done * relu(clip(0.3 + clip(0.2 eps, +-0.5), +-1)).
+// OpenBLAS's own pool is not LibTorch's: useSingleThread must bring it to one thread too, or a
+// run's numbers depend on OPENBLAS_NUM_THREADS (its threaded kernels round differently).
+TEST(Threads, UseSingleThreadAlsoLimitsOpenBlas) {
+  using Set = void (*)(int);
+  using Get = int (*)();
+  const auto set = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  const auto get = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  if (!set || !get) GTEST_SKIP() << "the BLAS loaded is not OpenBLAS";
+  set(2);
+  ASSERT_EQ(get(), 2);
+  agsp::learner::useSingleThread();
+  EXPECT_EQ(get(), 1);
+}
+
 TEST(Td3, TargetMatchesHandComputation) {
   Td3 td3(tiny());
   td3.setParameters(Td3::Net::kActorTarget, {0, 0, 0, std::atanh(0.3f)});

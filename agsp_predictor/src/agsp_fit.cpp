@@ -1,7 +1,6 @@
-// AgspModel::fitUniform in a translation unit of its own: update() is called here exactly as
-// from the tools that had this loop before (agsp_predictor_study, the refinement), so the
-// compiler cannot inline it into the loop and contract its arithmetic differently; their
-// committed results reproduce bit for bit.
+// AgspModel::fitUniform: the uniform-batch training loop agsp_predictor_study and the
+// refinement share. It needs no LibTorch, so it lives outside agsp_model.cpp (the one file that
+// includes <torch/torch.h>, the slow one to compile).
 #include <algorithm>
 #include <cstdint>
 #include <random>

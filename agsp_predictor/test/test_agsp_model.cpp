@@ -144,9 +144,8 @@ TEST_P(SyntheticDynamics, BeatsNaivePredictors) {
 INSTANTIATE_TEST_SUITE_P(AgspModel, SyntheticDynamics, testing::Values("mse", "normalized"));
 
 // fitUniform is the loop agsp_predictor_study and the refinement share: the same draws
-// (mt19937_64, uniform rows with replacement) and the same arithmetic as that hand-written loop
-// in another translation unit, bit for bit, so their results reproduce; another seed draws
-// other batches.
+// (mt19937_64, uniform rows with replacement) as that hand-written loop, bit for bit, so their
+// results reproduce; another seed draws other batches.
 TEST(AgspModel, FitUniformDrawsSeededBatches) {
   const Oscillator data(40, 5, 5);
   AgspConfig c = small(3);

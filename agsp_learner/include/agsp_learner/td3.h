@@ -11,7 +11,9 @@ namespace agsp::learner {
 
 class ReplayBuffer;
 
-/// \brief One intra-op thread for LibTorch: fastest for these network sizes (docs/benchmarks.md).
+/// \brief One intra-op thread for LibTorch and one thread for OpenBLAS (when it is the BLAS
+/// loaded): fastest for these network sizes (docs/benchmarks.md), and a run's numbers do not
+/// depend on OMP_NUM_THREADS / OPENBLAS_NUM_THREADS.
 void useSingleThread();
 
 /// \brief TD3 hyper-parameters (Fujimoto et al. 2018; the thesis's learning rates and batch).
