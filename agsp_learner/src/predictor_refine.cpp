@@ -153,6 +153,12 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   if (!driver->ready()) throw std::invalid_argument("refine: " + run_dir + "'s predictor was never trained");
   const std::string policy_json = readFile(run_dir + "/policy.json");
   const std::string config_yaml = readFile(run_dir + "/config.yaml");
+  // The policy file named by policy.json is copied into the new run: a plain name only.
+  const std::string weights = YAML::Load(policy_json)["weights"].as<std::string>("policy.pt");
+  if (weights.empty() || weights == "." || weights == ".." ||
+      weights.find('/') != std::string::npos)
+    throw std::runtime_error(run_dir + "/policy.json: weights must name a file in the run, got '" +
+                             weights + "'");
 
   PairRollout rollout;
   rollout.env = envConfig(config);  // the run's own episode length
@@ -189,7 +195,6 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   const std::string staging = out_dir + ".partial";
   fs::remove_all(staging);
   fs::create_directories(staging);
-  const std::string weights = YAML::Load(policy_json)["weights"].as<std::string>("policy.pt");
   fs::copy_file(run_dir + "/" + weights, staging + "/" + weights);
   writeAtomically(staging + "/config.yaml", config_yaml);
   std::ostringstream block;

@@ -876,6 +876,27 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
   EXPECT_EQ(k["refined"]["max_env_steps"].as<int>(), 10);
   const std::string text = fileBytes(again + "/policy.json");
   EXPECT_EQ(text.find("\"refined\"", text.find("\"refined\"") + 1), std::string::npos);
+  // A policy.json whose weights name a path, not a file of the run, is refused before anything
+  // is written (the policy itself loads from there).
+  const std::string odd = freshDir("refine_odd"), odd_out = freshDir("refine_odd_out");
+  fs::remove_all(odd_out + ".partial");  // an earlier failed attempt's
+  fs::create_directories(odd + "/w");
+  for (const auto& f : fs::directory_iterator(d))
+    if (f.is_regular_file()) fs::copy_file(f.path(), odd + "/" + f.path().filename().string());
+  fs::copy_file(d + "/policy.pt", odd + "/w/policy.pt");
+  std::string pj = fileBytes(odd + "/policy.json");
+  const std::string plain = "\"weights\": \"policy.pt\"";
+  ASSERT_NE(pj.find(plain), std::string::npos);
+  pj.replace(pj.find(plain), plain.size(), "\"weights\": \"w/policy.pt\"");
+  std::ofstream(odd + "/policy.json", std::ios::trunc) << pj;
+  try {
+    agsp::learner::refinePredictor(odd, odd_out, o);
+    ADD_FAILURE() << "refined a run whose weights are 'w/policy.pt'";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("weights must name a file in the run"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(odd_out + ".partial"));
 }
 
 TEST(PredictorRefine, RefusesWhatItCannotRefine) {
