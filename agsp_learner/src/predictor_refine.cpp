@@ -154,7 +154,8 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   const std::string policy_json = readFile(run_dir + "/policy.json");
   const std::string config_yaml = readFile(run_dir + "/config.yaml");
   // The policy file named by policy.json is copied into the new run: a plain name only.
-  const std::string weights = YAML::Load(policy_json)["weights"].as<std::string>("policy.pt");
+  const YAML::Node policy_node = YAML::Load(policy_json);
+  const std::string weights = policy_node["weights"].as<std::string>("policy.pt");
   if (weights.empty() || weights == "." || weights == ".." ||
       weights.find('/') != std::string::npos)
     throw std::runtime_error(run_dir + "/policy.json: weights must name a file in the run, got '" +
@@ -177,7 +178,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   r.pairs = pairs.rows();
   r.env_steps = pairs.env_steps;
   // An imported model counts its updates from 0: the run's count is in its policy.json.
-  const YAML::Node recorded = YAML::Load(policy_json)["predictor"]["updates"];
+  const YAML::Node recorded = policy_node["predictor"]["updates"];
   r.run_updates = recorded ? recorded.as<std::int64_t>() : -1;
   r.loss_before = meanSquaredError(*refined, pairs);
   refined->refine(pairs.windows.data(), pairs.targets.data(), pairs.rows(), options.updates,

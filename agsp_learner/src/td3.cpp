@@ -495,10 +495,14 @@ void useSingleThread() {
   // OpenBLAS keeps a pool of its own (OPENBLAS_NUM_THREADS, all cores when unset): its threaded
   // kernels round differently, so without this a run's numbers depended on the environment
   // (scripts/env.sh sets 1, a bare shell did not), and its threads oversubscribe the cores.
-  // Looked up at run time: the BLAS behind LibTorch may be another one.
+  // Looked up at run time: the BLAS behind LibTorch may be another one. The setting is process
+  // wide: it is changed only when it differs, so the predictor's training thread (which calls
+  // this for its own LibTorch setting) never rewrites it while the main thread is in a BLAS call.
+  using GetThreads = int (*)();
   using SetThreads = void (*)(int);
-  if (auto* set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-    set(1);
+  const auto get = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  const auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (get && set && get() != 1) set(1);
 }
 
 }  // namespace agsp::learner

@@ -904,9 +904,10 @@ TEST(PredictorRefine, RefusesWhatItCannotRefine) {
   c.steps = 300;
   const std::string base = freshDir("refine_baseline");
   Trainer(c, base, false, nullptr).run();
-  const auto refuses = [](const std::string& run, const std::string& out, const std::string& why) {
+  const auto refuses = [](const std::string& run, const std::string& out, const std::string& why,
+                          const agsp::learner::RefineOptions& o = {}) {
     try {
-      agsp::learner::refinePredictor(run, out, agsp::learner::RefineOptions{});
+      agsp::learner::refinePredictor(run, out, o);
       ADD_FAILURE() << run << " was refined";
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
@@ -926,18 +927,10 @@ TEST(PredictorRefine, RefusesWhatItCannotRefine) {
   refuses(kalman, kalman, "not an empty directory");
   EXPECT_EQ(fileBytes(kalman + "/policy.json"), before);
   // Bad options are refused before the run is looked at (the message names them).
-  const auto refusesOptions = [&](const agsp::learner::RefineOptions& o, const std::string& why) {
-    try {
-      agsp::learner::refinePredictor(kalman, freshDir("refine_z"), o);
-      ADD_FAILURE() << "refined with bad options";
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
-    }
-  };
   agsp::learner::RefineOptions none;
   none.episodes = 0;
-  refusesOptions(none, "episodes >= 1");
+  refuses(kalman, freshDir("refine_z"), "episodes >= 1", none);
   agsp::learner::RefineOptions negative;
   negative.max_env_steps = -1;
-  refusesOptions(negative, "max_env_steps >= 0");
+  refuses(kalman, freshDir("refine_z"), "max_env_steps >= 0", negative);
 }
