@@ -1,9 +1,11 @@
 // agsp_refine_predictor: trains an agsp run's predictor further on the run's final gait and
 // writes the result as a new run directory (policy unchanged), for agsp_eval.
 //   agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] [--noise 0.1]
-//                         [--seed S] [--max-steps N]
+//                         [--seed S] [--max-steps N] [--buffer-pairs N]
 // --max-steps N stops the rollouts after N env steps (the episode in progress is cut there), so
-// a refinement can be held to what is left of a step budget.
+// a refinement can be held to what is left of a step budget. --buffer-pairs N adds the newest N
+// pairs of the training's own pair buffer (the run's checkpoint.bin); with --episodes 0 they are
+// all the refinement trains on, and it takes no env step beyond the training.
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -15,10 +17,12 @@
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] "
-      "[--noise 0.1] [--seed S] [--max-steps N]";
+      "[--noise 0.1] [--seed S] [--max-steps N] [--buffer-pairs N]";
   try {
     agsp::learner::cli::Args args(
-        argc, argv, {"run", "out", "episodes", "updates", "noise", "seed", "max-steps"}, {"help"});
+        argc, argv,
+        {"run", "out", "episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs"},
+        {"help"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
@@ -26,7 +30,8 @@ int main(int argc, char** argv) {
     if (!args.has("run") || !args.has("out"))
       throw std::invalid_argument("--run DIR and --out DIR are required");
     agsp::learner::RefineOptions o;
-    if (args.has("episodes")) o.episodes = static_cast<int>(args.integer("episodes", 1));
+    if (args.has("episodes")) o.episodes = static_cast<int>(args.integer("episodes", 0));
+    if (args.has("buffer-pairs")) o.buffer_pairs = args.integer("buffer-pairs", 0);
     if (args.has("updates")) o.updates = static_cast<int>(args.integer("updates", 0));
     if (args.has("max-steps")) o.max_env_steps = args.integer("max-steps", 1);
     if (args.has("seed")) o.seed = static_cast<std::uint64_t>(args.integer("seed", 0));
@@ -43,14 +48,8 @@ int main(int argc, char** argv) {
     }
     agsp::learner::useSingleThread();
     const auto r = agsp::learner::refinePredictor(args.str("run"), args.str("out"), o);
-    std::printf(
-        "{\"run\": \"%s\", \"out\": \"%s\", \"episodes\": %d, \"env_steps\": %ld, "
-        "\"max_env_steps\": %ld, \"pairs\": %ld, "
-        "\"noise\": %g, \"seed\": %lu, \"run_updates\": %ld, \"updates\": %d, "
-        "\"mse_before\": %.6f, \"mse_after\": %.6f}\n",
-        args.str("run").c_str(), args.str("out").c_str(), r.episodes, r.env_steps, o.max_env_steps,
-        r.pairs, o.noise, static_cast<unsigned long>(o.seed), static_cast<long>(r.run_updates),
-        r.updates, r.loss_before, r.loss_after);
+    std::printf("{\"run\": \"%s\", \"out\": \"%s\", %s}\n", args.str("run").c_str(),
+                args.str("out").c_str(), agsp::learner::refineRecordFields(r, o).c_str());
     return 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "agsp_refine_predictor: error: " << e.what() << "\n" << usage << "\n";

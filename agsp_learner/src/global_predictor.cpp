@@ -213,6 +213,24 @@ double GlobalPredictor::refine(const float* windows, const float* targets, int r
   return m.model->fitUniform(windows, targets, rows, updates, seed).loss;
 }
 
+std::int64_t GlobalPredictor::newestPairs(std::int64_t max_pairs, std::vector<float>* windows,
+                                          std::vector<float>* targets) const {
+  const auto& m = *impl_;
+  if (!m.model)
+    throw std::invalid_argument(
+        "only the transformer predictor (predictor: agsp) keeps training pairs");
+  if (max_pairs < 1) throw std::invalid_argument("newestPairs needs max_pairs >= 1");
+  const std::int64_t n = std::min(max_pairs, m.pairs.size()), first = m.pairs.size() - n;
+  windows->resize(static_cast<std::size_t>(n) * m.window);
+  targets->resize(static_cast<std::size_t>(n) * 3);
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::int64_t row = m.pairs.rowByAge(first + i);
+    std::copy_n(m.pairs.windowRow(row), m.window, windows->data() + i * m.window);
+    std::copy_n(m.pairs.targetRow(row), 3, targets->data() + i * 3);
+  }
+  return n;
+}
+
 bool GlobalPredictor::asynchronous() const { return impl_->trainer != nullptr; }
 
 std::int64_t GlobalPredictor::updates() const { return impl_->model ? impl_->model->updates() : 0; }

@@ -124,12 +124,27 @@ std::string readFile(const std::string& path) {
 
 }  // namespace
 
+std::string refineRecordFields(const RefineReport& r, const RefineOptions& options) {
+  std::ostringstream o;
+  o << "\"episodes\": " << r.episodes << ", \"env_steps\": " << r.env_steps
+    << ", \"max_env_steps\": " << options.max_env_steps << ", \"pairs\": " << r.pairs
+    << ", \"buffer_pairs\": " << r.buffer_pairs << ", \"noise\": " << options.noise
+    << ", \"seed\": " << options.seed << ", \"run_updates\": " << r.run_updates
+    << ", \"updates\": " << r.updates << ", \"mse_before\": " << r.loss_before
+    << ", \"mse_after\": " << r.loss_after;
+  return o.str();
+}
+
 RefineReport refinePredictor(const std::string& run_dir, const std::string& out_dir,
                              const RefineOptions& options) {
-  if (options.episodes < 1 || options.updates < 0 || !(options.noise >= 0) ||
-      options.max_env_steps < 0)
+  if (options.episodes < 0 || options.buffer_pairs < 0 || options.updates < 0 ||
+      !(options.noise >= 0) || options.max_env_steps < 0)
     throw std::invalid_argument(
-        "refine: episodes >= 1, updates >= 0, noise >= 0 and max_env_steps >= 0 are needed");
+        "refine: episodes >= 0, buffer_pairs >= 0, updates >= 0, noise >= 0 and max_env_steps >= 0 "
+        "are needed");
+  if (options.episodes == 0 && options.buffer_pairs == 0)
+    throw std::invalid_argument(
+        "refine: no pairs to train on (episodes and buffer_pairs are both 0)");
   if (fs::exists(out_dir) && (!fs::is_directory(out_dir) || !fs::is_empty(out_dir)))
     throw std::invalid_argument("refine: the output '" + out_dir +
                                 "' exists and is not an empty directory (the run is never overwritten)");
@@ -161,21 +176,42 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
     throw std::runtime_error(run_dir + "/policy.json: weights must name a file in the run, got '" +
                              weights + "'");
 
-  PairRollout rollout;
-  rollout.env = envConfig(config);  // the run's own episode length
-  rollout.episodes = options.episodes;
-  rollout.max_env_steps = options.max_env_steps;
-  rollout.seed = 1000000 + 10000 * options.seed;
-  rollout.noise = options.noise;
-  rollout.seq_len = config.agsp_seq_len;
-  rollout.foot_force = config.agsp_foot_force;
-  const PairSet pairs = collectPairs(policy, rollout, driver.get());
-  if (pairs.rows() < 1) throw std::runtime_error("refine: the rollouts produced no pairs");
+  // The training's own newest pairs first (older than any rollout), then the rollouts'.
+  PairSet pairs;
+  if (options.buffer_pairs > 0) {
+    long at_steps = 0;
+    Trainer::checkpointPairs(run_dir, options.buffer_pairs, &pairs.windows, &pairs.targets,
+                             &at_steps);
+    if (at_steps != policy.info().env_steps)
+      throw std::runtime_error("refine: " + run_dir + "/checkpoint.bin is at " +
+                               std::to_string(at_steps) + " env steps but the exported policy at " +
+                               std::to_string(policy.info().env_steps) +
+                               " (its pairs would not be the exported predictor's)");
+  }
+  const long buffer_rows = pairs.rows();
+  if (options.episodes > 0) {
+    PairRollout rollout;
+    rollout.env = envConfig(config);  // the run's own episode length
+    rollout.episodes = options.episodes;
+    rollout.max_env_steps = options.max_env_steps;
+    rollout.seed = 1000000 + 10000 * options.seed;
+    rollout.noise = options.noise;
+    rollout.seq_len = config.agsp_seq_len;
+    rollout.foot_force = config.agsp_foot_force;
+    const PairSet rolled = collectPairs(policy, rollout, driver.get());
+    pairs.windows.insert(pairs.windows.end(), rolled.windows.begin(), rolled.windows.end());
+    pairs.targets.insert(pairs.targets.end(), rolled.targets.begin(), rolled.targets.end());
+    pairs.episode_start = rolled.episode_start;
+    pairs.env_steps = rolled.env_steps;
+  }
+  if (pairs.rows() < 1)
+    throw std::runtime_error("refine: no pairs (the rollouts and the buffer gave none)");
 
   RefineReport r;
   r.episodes = static_cast<int>(pairs.episode_start.size());  // fewer if max_env_steps cut them
   r.updates = options.updates;
   r.pairs = pairs.rows();
+  r.buffer_pairs = buffer_rows;
   r.env_steps = pairs.env_steps;
   // An imported model counts its updates from 0: the run's count is in its policy.json.
   const YAML::Node recorded = policy_node["predictor"]["updates"];
@@ -200,12 +236,8 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   writeAtomically(staging + "/config.yaml", config_yaml);
   std::ostringstream block;
   block << key << refined->exportTo(staging) << ", \"refined\": {\"from\": \""
-        << jsonEscaped(run_dir) << "\", \"episodes\": " << r.episodes
-        << ", \"env_steps\": " << r.env_steps << ", \"max_env_steps\": " << options.max_env_steps
-        << ", \"pairs\": " << r.pairs << ", \"noise\": " << options.noise
-        << ", \"seed\": " << options.seed << ", \"run_updates\": " << r.run_updates
-        << ", \"updates\": " << r.updates << ", \"mse_before\": " << r.loss_before
-        << ", \"mse_after\": " << r.loss_after << "}" << (policy_json[end - 1] == ',' ? "," : "");
+        << jsonEscaped(run_dir) << "\", " << refineRecordFields(r, options) << "}"
+        << (policy_json[end - 1] == ',' ? "," : "");
   std::string out_json = policy_json;
   out_json.replace(at, end - at, block.str());
   writeAtomically(staging + "/policy.json", out_json);

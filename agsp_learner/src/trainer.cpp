@@ -567,8 +567,8 @@ void Trainer::checkpoint() {
   commitFile(o, tmp, path);  // atomic: the old checkpoint stays valid until this point
 }
 
-void Trainer::loadCheckpoint(const std::string& path) {
-  State& s = *s_;
+Trainer::CheckpointSizes Trainer::readState(const std::string& path, const TrainConfig& config,
+                                            State& s) {
   std::ifstream in(path, std::ios::binary);
   std::uint32_t magic = 0, version = 0;
   getPod(in, magic);
@@ -576,7 +576,7 @@ void Trainer::loadCheckpoint(const std::string& path) {
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is not an agsp_train checkpoint");
   if (version < 1 || version > kCheckpointVersion)
     throw std::runtime_error(path + ": unsupported checkpoint version");
-  TrainConfig no_steps = config_;
+  TrainConfig no_steps = config;
   no_steps.steps = 0;
   // Compare as configs, not text: keys added to TrainConfig later take their defaults.
   const std::string saved_text = getString(in);
@@ -599,20 +599,19 @@ void Trainer::loadCheckpoint(const std::string& path) {
   std::istringstream rng(getString(in));
   rng >> s.rng;
   const std::string snap = getString(in);
-  std::uint64_t metrics_size = 0, eval_size = 0;
-  getPod(in, metrics_size);
-  getPod(in, eval_size);
+  CheckpointSizes sizes;
+  getPod(in, sizes.metrics);
+  getPod(in, sizes.eval);
   if (!in) throw std::runtime_error(path + " is truncated");
   s.td3.load(in);
   s.replay.load(in);
   std::uint8_t has_predictor = 0;
-  std::uint64_t prediction_size = 0;
   if (version >= 2) getPod(in, has_predictor);
   if ((has_predictor != 0) != (s.predictor != nullptr)) throw std::runtime_error(path + ": predictor state mismatch");
   if (s.predictor) {
     s.predictor->load(in);
     s.feed->load(in);
-    getPod(in, prediction_size);
+    getPod(in, sizes.prediction);
   }
   std::vector<float> obs;
   if (version >= 3) {
@@ -634,9 +633,41 @@ void Trainer::loadCheckpoint(const std::string& path) {
       s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
     }
   }
+  return sizes;
+}
+
+std::int64_t Trainer::checkpointPairs(const std::string& run_dir, std::int64_t max_pairs,
+                                      std::vector<float>* windows, std::vector<float>* targets,
+                                      long* env_steps) {
+  const std::string path = run_dir + "/checkpoint.bin";
+  if (!fs::exists(path))
+    throw std::runtime_error(path +
+                             " does not exist (the training's pairs are in its checkpoint; "
+                             "an exported or refined run has none)");
+  const TrainConfig config = loadRunConfig(run_dir);
+  validate(config);
+  if (config.method != "agsp" || config.predictor != "agsp")
+    throw std::invalid_argument(run_dir +
+                                " has no transformer predictor (method agsp, predictor agsp)");
+  State s(config, envConfig(config), agentKindOf(config.method));
+  try {
+    readState(path, config, s);
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + " is corrupt: " + e.what());
+  }
+  if (env_steps) *env_steps = s.env_steps;
+  return s.predictor->newestPairs(max_pairs, windows, targets);
+}
+
+void Trainer::loadCheckpoint(const std::string& path) {
+  State& s = *s_;
+  const CheckpointSizes sizes = readState(path, config_, s);
   // Rows written after the checkpoint are replayed by the resumed run: drop them.
-  std::vector<std::pair<std::string, std::uint64_t>> files{{"/metrics.csv", metrics_size}, {"/eval.csv", eval_size}};
-  if (s.predictor) files.emplace_back("/prediction.csv", prediction_size);
+  std::vector<std::pair<std::string, std::uint64_t>> files{{"/metrics.csv", sizes.metrics},
+                                                           {"/eval.csv", sizes.eval}};
+  if (s.predictor) files.emplace_back("/prediction.csv", sizes.prediction);
   for (const auto& [file, size] : files) {
     if (!fs::exists(dir_ + file) || fs::file_size(dir_ + file) < size) {
       throw std::runtime_error(dir_ + file + " is shorter than at the checkpoint; cannot resume consistently");

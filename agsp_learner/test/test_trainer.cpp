@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -929,8 +930,88 @@ TEST(PredictorRefine, RefusesWhatItCannotRefine) {
   // Bad options are refused before the run is looked at (the message names them).
   agsp::learner::RefineOptions none;
   none.episodes = 0;
-  refuses(kalman, freshDir("refine_z"), "episodes >= 1", none);
+  refuses(kalman, freshDir("refine_z"), "no pairs to train on", none);
+  agsp::learner::RefineOptions negative_buffer;
+  negative_buffer.buffer_pairs = -1;
+  refuses(kalman, freshDir("refine_z"), "buffer_pairs >= 0", negative_buffer);
   agsp::learner::RefineOptions negative;
   negative.max_env_steps = -1;
   refuses(kalman, freshDir("refine_z"), "max_env_steps >= 0", negative);
+}
+
+TEST(PredictorRefine, TrainsOnTheTrainingsOwnNewestPairs) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 600;
+  c.predictor_buffer = 300;  // the ring wraps: its newest pairs are not its first rows
+  const std::string d = freshDir("refine_buffer_run");
+  std::vector<float> live_w, live_t, all_w, all_t;
+  {
+    Trainer t(c, d, false, nullptr);
+    t.run();
+    EXPECT_EQ(t.predictor()->newestPairs(100, &live_w, &live_t), 100);
+    EXPECT_EQ(t.predictor()->newestPairs(100000, &all_w, &all_t), 300);  // all it holds
+  }
+  const std::size_t window = live_w.size() / 100;
+  ASSERT_EQ(all_w.size(), 300 * window);
+  // The newest 100 are the last 100 of all 300, in the same order.
+  EXPECT_TRUE(std::equal(live_t.begin(), live_t.end(), all_t.end() - 300));
+  EXPECT_TRUE(std::equal(live_w.begin(), live_w.end(), all_w.end() - 100 * window));
+  // Read back from checkpoint.bin: the same pairs, and the run is left as it was.
+  const std::string ckpt = fileBytes(d + "/checkpoint.bin"),
+                    metrics = fileBytes(d + "/metrics.csv"), config = fileBytes(d + "/config.yaml");
+  std::vector<float> w, t;
+  long at = 0;
+  EXPECT_EQ(Trainer::checkpointPairs(d, 100, &w, &t, &at), 100);
+  EXPECT_EQ(at, 600);
+  EXPECT_TRUE(w == live_w) << "windows differ from the training's";
+  EXPECT_TRUE(t == live_t) << "targets differ from the training's";
+  EXPECT_TRUE(fileBytes(d + "/checkpoint.bin") == ckpt);
+  EXPECT_EQ(fileBytes(d + "/metrics.csv"), metrics);
+  EXPECT_EQ(fileBytes(d + "/config.yaml"), config);
+  // Refined on those pairs alone: no env step.
+  agsp::learner::RefineOptions o;
+  o.episodes = 0;
+  o.buffer_pairs = 100;
+  o.updates = 200;
+  const std::string out = freshDir("refine_buffer_out");
+  const auto r = agsp::learner::refinePredictor(d, out, o);
+  EXPECT_EQ(r.env_steps, 0);
+  EXPECT_EQ(r.episodes, 0);
+  EXPECT_EQ(r.pairs, 100);
+  EXPECT_EQ(r.buffer_pairs, 100);
+  EXPECT_LT(r.loss_after, 0.9 * r.loss_before) << "the copy did not learn the buffer's pairs";
+  const YAML::Node j = YAML::LoadFile(out + "/policy.json");
+  EXPECT_EQ(j["refined"]["buffer_pairs"].as<long>(), 100);
+  EXPECT_EQ(j["refined"]["env_steps"].as<long>(), 0);
+  EXPECT_TRUE(fileBytes(out + "/predictor.pt") != fileBytes(d + "/predictor.pt"));
+  // With rollouts as well: both sets, the buffer's counted apart.
+  o.episodes = 1;
+  const auto both = agsp::learner::refinePredictor(d, freshDir("refine_buffer_both"), o);
+  EXPECT_EQ(both.buffer_pairs, 100);
+  EXPECT_GT(both.pairs, 100);
+  EXPECT_EQ(both.pairs - 100, both.env_steps);  // one pair per rollout step
+  // A refined run has no checkpoint; a checkpoint at another point than the export is refused.
+  const auto fails = [&](const std::string& run, const std::string& why) {
+    const std::string dest = freshDir("refine_buffer_refused");
+    try {
+      agsp::learner::refinePredictor(run, dest, o);
+      ADD_FAILURE() << run << " was refined from its buffer";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dest + ".partial"));
+    EXPECT_FALSE(fs::exists(dest) && !fs::is_empty(dest));
+  };
+  fails(out, "checkpoint.bin does not exist");
+  const std::string moved = freshDir("refine_buffer_moved");
+  fs::create_directories(moved);
+  for (const auto& f : fs::directory_iterator(d))
+    if (f.is_regular_file()) fs::copy_file(f.path(), moved + "/" + f.path().filename().string());
+  std::string pj = fileBytes(moved + "/policy.json");
+  const std::string at600 = "\"env_steps\": 600";
+  ASSERT_NE(pj.find(at600), std::string::npos);
+  pj.replace(pj.find(at600), at600.size(), "\"env_steps\": 400");
+  std::ofstream(moved + "/policy.json", std::ios::trunc) << pj;
+  fails(moved, "checkpoint.bin is at 600 env steps but the exported policy at 400");
 }

@@ -64,6 +64,13 @@ void SequenceBuffer::sample(int batch, std::uint64_t* rng_state, float* windows,
   }
 }
 
+std::int64_t SequenceBuffer::rowByAge(std::int64_t age) const {
+  if (age < 0 || age >= size_)
+    throw std::out_of_range("SequenceBuffer::rowByAge: no pair of that age");
+  // The ring's oldest pair sits size_ rows behind the write position.
+  return (next_ - size_ + age + capacity_) % capacity_;
+}
+
 void SequenceBuffer::save(std::ostream& out) const {
   const std::int64_t head[4] = {capacity_, window_size_, size_, next_};
   out.write(reinterpret_cast<const char*>(head), sizeof(head));

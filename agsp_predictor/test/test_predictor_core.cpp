@@ -41,6 +41,19 @@ TEST(SequenceBuffer, WrapsAndSamplesStoredPairs) {
     EXPECT_GE(t[3 * i], 2.0f);  // rows 0 and 1 were overwritten
     EXPECT_EQ(w[2 * i], t[3 * i]);
   }
+  // By age, oldest first: pairs 2..5, wherever the ring put them (and before it wrapped).
+  for (int age = 0; age < 4; ++age)
+    EXPECT_EQ(buf.targetRow(buf.rowByAge(age))[0], 2.0f + age) << age;
+  EXPECT_THROW(buf.rowByAge(4), std::out_of_range);
+  EXPECT_THROW(buf.rowByAge(-1), std::out_of_range);
+  SequenceBuffer partial(4, 2, 1);
+  for (int i = 0; i < 3; ++i) {
+    const float tp[3] = {static_cast<float>(i), 0, 0}, wp[2] = {0, 0};
+    partial.add(wp, tp);
+  }
+  for (int age = 0; age < 3; ++age)
+    EXPECT_EQ(partial.targetRow(partial.rowByAge(age))[0], age) << age;
+  EXPECT_THROW(partial.rowByAge(3), std::out_of_range);
   std::stringstream s;
   buf.save(s);
   SequenceBuffer copy(4, 2, 1);

@@ -4,6 +4,7 @@
 #include <iosfwd>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "agsp_learner/train_config.h"
 
@@ -58,6 +59,12 @@ class GlobalPredictor {
   /// update's loss. Throws std::invalid_argument for the Kalman baseline or a predictor not ready.
   double refine(const float* windows, const float* targets, int rows, int updates,
                 std::uint64_t seed);
+  /// \brief Copies the newest `max_pairs` (or all, if fewer) training pairs of the transformer's
+  /// pair buffer, oldest first: windows (rows x window size) and heading-frame targets (rows x 3),
+  /// as the training draws them. Returns the rows copied. Throws std::invalid_argument for the
+  /// Kalman baseline (it keeps statistics, not pairs) or max_pairs < 1.
+  std::int64_t newestPairs(std::int64_t max_pairs, std::vector<float>* windows,
+                           std::vector<float>* targets) const;
   /// \brief True if the predictor trains in a second thread (predictor_async, transformer).
   bool asynchronous() const;
   /// \brief Updates behind the weights that predict (async: not the training in flight).

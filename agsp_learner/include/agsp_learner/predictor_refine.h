@@ -49,21 +49,30 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
 
 /// \brief What refinePredictor does.
 struct RefineOptions {
-  int episodes = 50;       ///< rollouts of the run's final policy (with its own predictor)
+  int episodes = 50;  ///< rollouts of the run's final policy (with its own predictor); may be 0
+                      ///< when buffer_pairs > 0
   long max_env_steps = 0;  ///< 0: no limit; else the rollouts stop after this many env steps
   int updates = 8000;      ///< predictor updates on their pairs (the run's batch, lr, averaging)
   double noise = 0.1;      ///< exploration noise of those rollouts (the training's default)
   std::uint64_t seed = 0;  ///< rollouts start from env seeds 1000000 + 10000 * seed + e
+  /// Also train on the newest this many pairs of the training itself (the pair buffer in the
+  /// run's checkpoint.bin, which must be at the exported policy's env steps): no env steps.
+  long buffer_pairs = 0;
 };
 
 /// \brief What refinePredictor did (also written to the output's policy.json, "refined").
 struct RefineReport {
   int episodes = 0;
   int updates = 0;  ///< this refinement's (the output's predictor.updates counts only these)
-  long pairs = 0, env_steps = 0;
+  long pairs = 0, env_steps = 0;  ///< pairs: the rollouts' and the buffer's together
+  long buffer_pairs = 0;          ///< of them from the run's checkpoint
   std::int64_t run_updates = 0;  ///< the run's predictor updates (its policy.json; -1 if absent)
   double loss_before = 0, loss_after = 0;  ///< mean squared error on the pairs, (m/s)^2
 };
+
+/// \brief The refinement record's fields as JSON members ("episodes": ..., no braces), written
+/// to the refined run's policy.json and printed by agsp_refine_predictor.
+std::string refineRecordFields(const RefineReport& report, const RefineOptions& options);
 
 /// \brief Trains an agsp run's exported transformer further on its final policy's own gait
 /// (agsp_refine_predictor). Rolls out the run's policy with the run's predictor in the dV slots,
@@ -71,7 +80,9 @@ struct RefineReport {
 /// batch, learning rate and averaging) on the rollouts' pairs, and writes a complete run to
 /// `out_dir` (policy, config, refined predictor; policy.json records what was done) that
 /// agsp_eval evaluates in closed loop. The run directory is not modified. The rollouts' env
-/// seeds (>= 1000000) never overlap agsp_eval's or the trainings' evaluation seeds.
+/// seeds (>= 1000000) never overlap agsp_eval's or the trainings' evaluation seeds. With
+/// buffer_pairs the newest pairs of the training's own buffer join the rollouts' (or replace
+/// them, episodes 0), so the predictor can be refined without an env step beyond the training.
 /// Throws std::invalid_argument for a run that is not agsp with a transformer predictor, or an
 /// out_dir that exists and is not empty; std::runtime_error for unreadable files.
 RefineReport refinePredictor(const std::string& run_dir, const std::string& out_dir,

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "agsp_learner/train_config.h"
 #include "agsp_sim/ant_env.h"
@@ -82,8 +83,24 @@ class Trainer {
   const GlobalPredictor* predictor() const;
   const TrainConfig& config() const { return config_; }
 
+  /// \brief The newest `max_pairs` (window, heading-frame dV) pairs of the predictor's pair
+  /// buffer in an agsp run's checkpoint.bin, oldest first (what the training drew its
+  /// predictor batches from). Read only: no lock taken, nothing in the run changes. Returns the
+  /// pairs and sets `env_steps` (if not null) to the checkpoint's env steps. Throws
+  /// std::runtime_error for a missing, corrupt or mismatched checkpoint, std::invalid_argument
+  /// for a run without a transformer predictor.
+  static std::int64_t checkpointPairs(const std::string& run_dir, std::int64_t max_pairs,
+                                      std::vector<float>* windows, std::vector<float>* targets,
+                                      long* env_steps = nullptr);
+
  private:
   struct State;
+  /// File sizes a checkpoint records (its CSVs' lengths when it was written).
+  struct CheckpointSizes {
+    std::uint64_t metrics = 0, eval = 0, prediction = 0;
+  };
+  /// Reads checkpoint `path` into `s` (written with `config`, `steps` aside); touches no file.
+  static CheckpointSizes readState(const std::string& path, const TrainConfig& config, State& s);
   void checkpoint();
   void finishStep(const sim::AntState& next, const double* next_dv, const sim::StepResult& r, EpisodeStats& ep,
                   PredictorFeed* feed, std::ostream& metrics);

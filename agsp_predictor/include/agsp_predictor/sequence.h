@@ -44,6 +44,9 @@ class SequenceBuffer {
   int windowSize() const { return window_size_; }
   const float* windowRow(std::int64_t i) const { return &windows_[i * window_size_]; }
   const float* targetRow(std::int64_t i) const { return &targets_[i * 3]; }
+  /// \brief The storage row of the `age`-th oldest stored pair (0: the oldest, size() - 1: the
+  /// newest), for reading the pairs in the order they were added. Throws std::out_of_range.
+  std::int64_t rowByAge(std::int64_t age) const;
   void save(std::ostream& out) const;
   void load(std::istream& in);
 
