@@ -163,7 +163,9 @@ def refined_rows(root):
         pe, po = e["prediction"], o["prediction"]
         out.append({
             "legs": e["legs"], "refined run": d.parts[-2], "seed": int(d.parts[-1][4:]),
-            "refine episodes / env steps / updates": f"{r['episodes']} / {r['env_steps']} / {r['updates']}",
+            "refine episodes / env steps / buffer pairs / updates":
+                f"{r['episodes']} / {r['env_steps']} / {r.get('buffer_pairs', 0)} / {r['updates']}",
+            "noise": r["noise"] if r["episodes"] > 0 else "-",
             "env steps in all": env_steps_in_all(root.parent, d.relative_to(root.parent)),
             "within_30 run -> refined": f"{po['within_30']:.4f} -> {pe['within_30']:.4f}",
             "within_30_l2 run -> refined": f"{po.get('within_30_l2', float('nan')):.4f} -> {pe['within_30_l2']:.4f}",
@@ -245,7 +247,8 @@ def main(root):
             "predictors on the same steps)\n\n" + pred_table +
             "\n\n### Refined predictors (scripts/refine_runs: agsp_refine_predictor on the final policy, then "
             "agsp_eval --episodes 100 --seed 0 of the policy with the refined predictor in its dV slots; the "
-            "refinement's env steps are extra, not in the run's budget)\n\n" + refined_table +
+            "refinement's env steps are extra, not in the run's budget; buffer pairs: the newest pairs of the "
+            "training's own buffer, no env steps)\n\n" + refined_table +
             "\n\n### How AGSP's normalized error is distributed (the first evaluation episode, dv_trace.csv; "
             "larger half: the steps whose true |dV| is at or above the episode's median)\n\n" + trace_table +
             "\n<!-- END AUTO-TABLES -->")
