@@ -810,6 +810,12 @@ std::string fileBytes(const std::string& path) {
   return s.str();
 }
 
+// The plain files of a run directory (not best/) copied into `to`, which must exist.
+void copyRunFiles(const std::string& from, const std::string& to) {
+  for (const auto& f : fs::directory_iterator(from))
+    if (f.is_regular_file()) fs::copy_file(f.path(), to + "/" + f.path().filename().string());
+}
+
 }  // namespace
 
 // agsp_refine_predictor: a copy of the run's predictor trains on the final policy's own pairs
@@ -882,8 +888,7 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
   const std::string odd = freshDir("refine_odd"), odd_out = freshDir("refine_odd_out");
   fs::remove_all(odd_out + ".partial");  // an earlier failed attempt's
   fs::create_directories(odd + "/w");
-  for (const auto& f : fs::directory_iterator(d))
-    if (f.is_regular_file()) fs::copy_file(f.path(), odd + "/" + f.path().filename().string());
+  copyRunFiles(d, odd);
   fs::copy_file(d + "/policy.pt", odd + "/w/policy.pt");
   std::string pj = fileBytes(odd + "/policy.json");
   const std::string plain = "\"weights\": \"policy.pt\"";
@@ -1006,8 +1011,7 @@ TEST(PredictorRefine, TrainsOnTheTrainingsOwnNewestPairs) {
   fails(out, "checkpoint.bin does not exist");
   const std::string moved = freshDir("refine_buffer_moved");
   fs::create_directories(moved);
-  for (const auto& f : fs::directory_iterator(d))
-    if (f.is_regular_file()) fs::copy_file(f.path(), moved + "/" + f.path().filename().string());
+  copyRunFiles(d, moved);
   std::string pj = fileBytes(moved + "/policy.json");
   const std::string at600 = "\"env_steps\": 600";
   ASSERT_NE(pj.find(at600), std::string::npos);
