@@ -6,7 +6,6 @@
 // a refinement can be held to what is left of a step budget. --buffer-pairs N adds the newest N
 // pairs of the training's own pair buffer (the run's checkpoint.bin); with --episodes 0 they are
 // all the refinement trains on, and it takes no env step beyond the training.
-#include <cstdio>
 #include <iostream>
 #include <string>
 
@@ -48,8 +47,7 @@ int main(int argc, char** argv) {
     }
     agsp::learner::useSingleThread();
     const auto r = agsp::learner::refinePredictor(args.str("run"), args.str("out"), o);
-    std::printf("{\"run\": \"%s\", \"out\": \"%s\", %s}\n", args.str("run").c_str(),
-                args.str("out").c_str(), agsp::learner::refineRecordFields(r, o).c_str());
+    std::cout << agsp::learner::refineSummaryJson(args.str("run"), args.str("out"), r, o) << "\n";
     return 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "agsp_refine_predictor: error: " << e.what() << "\n" << usage << "\n";

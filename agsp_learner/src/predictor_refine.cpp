@@ -135,6 +135,12 @@ std::string refineRecordFields(const RefineReport& r, const RefineOptions& optio
   return o.str();
 }
 
+std::string refineSummaryJson(const std::string& run_dir, const std::string& out_dir,
+                              const RefineReport& report, const RefineOptions& options) {
+  return "{\"run\": \"" + jsonEscaped(run_dir) + "\", \"out\": \"" + jsonEscaped(out_dir) + "\", " +
+         refineRecordFields(report, options) + "}";
+}
+
 RefineReport refinePredictor(const std::string& run_dir, const std::string& out_dir,
                              const RefineOptions& options) {
   if (options.episodes < 0 || options.buffer_pairs < 0 || options.updates < 0 ||

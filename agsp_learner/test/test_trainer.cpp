@@ -989,6 +989,12 @@ TEST(PredictorRefine, TrainsOnTheTrainingsOwnNewestPairs) {
   const YAML::Node j = YAML::LoadFile(out + "/policy.json");
   EXPECT_EQ(j["refined"]["buffer_pairs"].as<long>(), 100);
   EXPECT_EQ(j["refined"]["env_steps"].as<long>(), 0);
+  // What the tool prints (refine.json): the same record with the run and output, escaped.
+  const YAML::Node printed = YAML::Load(agsp::learner::refineSummaryJson("odd\"dir", out, r, o));
+  EXPECT_EQ(printed["run"].as<std::string>(), "odd\"dir");
+  EXPECT_EQ(printed["out"].as<std::string>(), out);
+  EXPECT_EQ(printed["buffer_pairs"].as<long>(), 100);
+  EXPECT_EQ(printed["pairs"].as<long>(), 100);
   EXPECT_TRUE(fileBytes(out + "/predictor.pt") != fileBytes(d + "/predictor.pt"));
   // With rollouts as well: both sets, the buffer's counted apart.
   o.episodes = 1;

@@ -71,8 +71,13 @@ struct RefineReport {
 };
 
 /// \brief The refinement record's fields as JSON members ("episodes": ..., no braces), written
-/// to the refined run's policy.json and printed by agsp_refine_predictor.
+/// to the refined run's policy.json ("refined") and in refineSummaryJson.
 std::string refineRecordFields(const RefineReport& report, const RefineOptions& options);
+
+/// \brief What agsp_refine_predictor prints: one JSON object with the run, the output and the
+/// record's fields (scripts/refine_runs keeps it as refine.json).
+std::string refineSummaryJson(const std::string& run_dir, const std::string& out_dir,
+                              const RefineReport& report, const RefineOptions& options);
 
 /// \brief Trains an agsp run's exported transformer further on its final policy's own gait
 /// (agsp_refine_predictor). Rolls out the run's policy with the run's predictor in the dV slots,
