@@ -258,7 +258,7 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
       loadCheckpoint(ckpt);
     } catch (const std::runtime_error&) {
       throw;
-    } catch (const std::exception& e) {  // a damaged field that a parser refused
+    } catch (const std::exception& e) {  // e.g. a damaged eval.csv row loadCheckpoint parses
       throw std::runtime_error(ckpt + " is corrupt: " + e.what());
     }
   } else {
@@ -567,8 +567,10 @@ void Trainer::checkpoint() {
   commitFile(o, tmp, path);  // atomic: the old checkpoint stays valid until this point
 }
 
+// A function-try-block: a damaged field that a parser refused (not a runtime_error) is
+// reported as a corrupt checkpoint, for resume and for checkpointPairs alike.
 Trainer::CheckpointSizes Trainer::readState(const std::string& path, const TrainConfig& config,
-                                            State& s) {
+                                            State& s) try {
   std::ifstream in(path, std::ios::binary);
   std::uint32_t magic = 0, version = 0;
   getPod(in, magic);
@@ -634,6 +636,10 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     }
   }
   return sizes;
+} catch (const std::runtime_error&) {
+  throw;
+} catch (const std::exception& e) {
+  throw std::runtime_error(path + " is corrupt: " + e.what());
 }
 
 std::int64_t Trainer::checkpointPairs(const std::string& run_dir, std::int64_t max_pairs,
@@ -650,13 +656,7 @@ std::int64_t Trainer::checkpointPairs(const std::string& run_dir, std::int64_t m
     throw std::invalid_argument(run_dir +
                                 " has no transformer predictor (method agsp, predictor agsp)");
   State s(config, envConfig(config), agentKindOf(config.method));
-  try {
-    readState(path, config, s);
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(path + " is corrupt: " + e.what());
-  }
+  readState(path, config, s);
   if (env_steps) *env_steps = s.env_steps;
   return s.predictor->newestPairs(max_pairs, windows, targets);
 }
