@@ -317,28 +317,40 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
   return j.str();
 }
 
-std::string GlobalPredictor::fileInRun(const std::string& run_dir) {
+namespace {
+
+// The "predictor" entry of a run's policy.json (null when there is none).
+YAML::Node runPredictorEntry(const std::string& run_dir) {
   const std::string json = run_dir + "/policy.json";
-  YAML::Node file;
   try {
-    file = YAML::LoadFile(json)["predictor"]["file"];
+    return YAML::LoadFile(json)["predictor"];
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(json + ": unreadable (" + e.what() + ")");
   }
-  if (!file) throw std::runtime_error(json + ": no predictor.file");
-  return run_dir + "/" + file.as<std::string>();
+}
+
+// The predictor's weights named by that entry: a plain file name inside the run (as the trainer
+// writes it), so a hand-edited policy.json cannot point a tool outside the run directory.
+std::string runPredictorPath(const std::string& run_dir, const YAML::Node& entry) {
+  const std::string json = run_dir + "/policy.json";
+  if (!entry || !entry["file"]) throw std::runtime_error(json + ": no predictor.file");
+  const std::string name = entry["file"].as<std::string>();
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos)
+    throw std::runtime_error(json + ": predictor.file must name a file in the run, got '" + name +
+                             "'");
+  return run_dir + "/" + name;
+}
+
+}  // namespace
+
+std::string GlobalPredictor::fileInRun(const std::string& run_dir) {
+  return runPredictorPath(run_dir, runPredictorEntry(run_dir));
 }
 
 std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run_dir, const TrainConfig& run_config,
                                                           int token_dim) {
   const std::string json = run_dir + "/policy.json";
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(json);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(json + ": unreadable (" + e.what() + ")");
-  }
-  const YAML::Node p = root["predictor"];
+  const YAML::Node p = runPredictorEntry(run_dir);
   if (!p || !p["kind"] || !p["file"] || !p["token_dim"]) {
     throw std::runtime_error(json + ": method agsp but no 'predictor' object with kind, file, token_dim");
   }
@@ -364,7 +376,7 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
   predict_only.predictor_buffer = 1;
   predict_only.predictor_async = false;
   auto g = std::make_unique<GlobalPredictor>(predict_only, token_dim);
-  const std::string file = run_dir + "/" + p["file"].as<std::string>();
+  const std::string file = runPredictorPath(run_dir, p);
   if (g->impl_->model) {
     g->impl_->model->importFrom(file);
   } else {

@@ -903,6 +903,25 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
         << e.what();
   }
   EXPECT_FALSE(fs::exists(odd_out + ".partial"));
+  // The same for the predictor's file: every tool loads it through fromRun / fileInRun.
+  pj = fileBytes(d + "/policy.json");
+  const std::string file = "\"file\": \"predictor.pt\"";
+  ASSERT_NE(pj.find(file), std::string::npos);
+  pj.replace(pj.find(file), file.size(), "\"file\": \"../predictor.pt\"");
+  std::ofstream(odd + "/policy.json", std::ios::trunc) << pj;
+  for (int tool = 0; tool < 2; ++tool) {
+    try {
+      if (tool == 0)
+        agsp::learner::GlobalPredictor::fromRun(odd, back, feed.tokenDim());
+      else
+        agsp::learner::GlobalPredictor::fileInRun(odd);
+      ADD_FAILURE() << "loaded a predictor named '../predictor.pt' (tool " << tool << ")";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("predictor.file must name a file in the run"),
+                std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST(PredictorRefine, RefusesWhatItCannotRefine) {

@@ -77,7 +77,8 @@ class GlobalPredictor {
   /// the JSON object the policy sidecar stores under "predictor".
   std::string exportTo(const std::string& dir) const;
   /// \brief The path of a run's exported predictor (policy.json's predictor.file inside
-  /// run_dir). Throws std::runtime_error if policy.json is unreadable or names no file.
+  /// run_dir). Throws std::runtime_error if policy.json is unreadable or names no file, or a
+  /// file that is not a plain name inside the run (a path such as "../x").
   static std::string fileInRun(const std::string& run_dir);
   /// \brief Loads an exported predictor described by a run's policy.json (for evaluation).
   static std::unique_ptr<GlobalPredictor> fromRun(const std::string& run_dir, const TrainConfig& run_config,
