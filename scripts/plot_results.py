@@ -6,6 +6,8 @@
   failure_rate.png       100-episode failure rate per leg count and method (mean over seeds, seeds as dots)
   reward_components.png  mean per-episode forward, healthy, ctrl, contact of the 100-episode evaluations
   dv_trace_ant<N>.png    true vs AGSP-predicted torso dV over one evaluation episode (agsp runs with dv_trace.csv)
+  refined_beyond_budget.png  within 30% of refined predictors whose rollouts go past the baseline's budget
+  refined_within_budget.png  cell means of training + refinement held to the baseline's env-step budget
 
 Every value comes from the runs' CSV/JSON files (eval.csv, prediction.csv, eval_100.json, dv_trace.csv).
 usage: scripts/plot_results.py [results_dir]
@@ -152,20 +154,42 @@ def dv_trace(path, out, title):
     plt.close(fig)
 
 
-def refined_bars(root, out):
-    """within 30% of each run's own predictor against its refinements (results/refined/)."""
-    origins = collections.OrderedDict()
+def baseline_budget(root, legs):
+    """env steps of the leg count's baseline-joint runs (the budget a within-budget AGSP run keeps to)."""
+    steps = [json.load(open(e)).get("policy_env_steps", 0)
+             for e in root.glob("ant%d/baseline-joint/seed*/eval_100.json" % legs)]
+    return max(steps) if steps else None
+
+
+def refinements(root):
+    """Every evaluated refined run: (legs, recipe dir, seed dir, source run, extra env steps, records)."""
+    out = []
     for d in sorted(root.glob("refined/ant*/*/seed*")):
         if not ((d / "eval_100.json").exists() and (d / "refine.json").exists()):
             continue
-        extra, src = 0, d
+        extra, src, records = 0, d, []
         while (src / "refine.json").exists():  # a refined run's source may be refined itself
             r = json.load(open(src / "refine.json"))
             extra += r["env_steps"]
+            records.append(r)
             src = root.parent / r["run"]
-        if not (src / "eval_100.json").exists():
-            continue
-        tag = d.parts[-2][len(src.parts[-2]):].lstrip("-") or "refined"
+        if (src / "eval_100.json").exists():
+            out.append((int(d.parts[-3][3:]), d.parts[-2], d, src, extra, records))
+    return out
+
+
+def policy_steps(run):
+    return json.load(open(run / "eval_100.json"))["policy_env_steps"]
+
+
+def refined_bars(root, out):
+    """within 30% of each run's own predictor against its refinements beyond the budget."""
+    origins = collections.OrderedDict()
+    for legs, recipe, d, src, extra, _ in refinements(root):
+        budget = baseline_budget(root, legs)
+        if budget is not None and policy_steps(src) + extra <= budget:
+            continue  # refined_within_budget.png
+        tag = recipe[len(src.parts[-2]):].lstrip("-") or "refined"
         origins.setdefault(src, []).append((tag, extra, json.load(open(d / "eval_100.json"))))
     if not origins:
         return
@@ -187,9 +211,76 @@ def refined_bars(root, out):
     ax.set_xticklabels(labels, fontsize=6)
     ax.set_ylabel("within 30% (L1), 100 closed-loop episodes")
     ax.set_ylim(0, 0.8)
-    ax.set_title("refined predictors (labels: refinement, extra env steps); red: half of the steps",
+    ax.set_title("refined beyond the budget (labels: refinement, extra env steps); red: half of the steps",
                  fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def recipe_label(policy_k, records):
+    """What a within-budget refinement did, from its refine.json records (newest first)."""
+    r = records[0]
+    parts = ["%dk policy" % policy_k]
+    if r.get("env_steps"):
+        parts.append("+ %dk rollouts%s" % (r["env_steps"] // 1000, ", noise 0" if r.get("noise") == 0 else ""))
+    if r.get("buffer_pairs"):
+        parts.append("+ newest %dk\ntraining pairs" % (r["buffer_pairs"] // 1000))
+    parts.append("%d updates" % r["updates"])
+    return "\n".join(parts)
+
+
+def refined_within_budget(root, out):
+    """Cell means (seeds as dots) of the refinements that keep to the baseline's env-step budget,
+    beside the full-budget training of the same recipe alone."""
+    cells = collections.OrderedDict()  # (legs, recipe) -> [(seed, within_30, policy k, records)]
+    for legs, recipe, d, src, extra, records in refinements(root):
+        budget = baseline_budget(root, legs)
+        if budget is None or policy_steps(src) + extra > budget:
+            continue
+        w = json.load(open(d / "eval_100.json"))["prediction"]["within_30"]
+        cells.setdefault((legs, recipe), []).append((d.name, w, policy_steps(src) // 1000, records, src))
+    if not cells:
+        return
+    # The reference: the training alone at the full budget, the longest method name that the
+    # refinements' sources start with (agsp-joint-...-warm25k for agsp-joint-...-warm25k-256k).
+    refs = collections.OrderedDict()
+    for (legs, _), rows in cells.items():
+        budget = baseline_budget(root, legs)
+        for *_, src in rows:
+            names = [m.name for m in (root / ("ant%d" % legs)).iterdir()
+                     if src.parts[-2].startswith(m.name)]
+            for name in sorted(names, key=len, reverse=True):
+                evals = sorted((root / ("ant%d" % legs) / name).glob("seed*/eval_100.json"))
+                if evals and all(json.load(open(e))["policy_env_steps"] == budget for e in evals):
+                    refs[(legs, name)] = [(e.parent.name, json.load(open(e))["prediction"]["within_30"])
+                                          for e in evals]
+                    break
+    legs_list = sorted({k[0] for k in cells})
+    fig, axes = plt.subplots(1, len(legs_list), squeeze=False,
+                             figsize=(sum(1.1 * (1 + sum(1 for k in cells if k[0] == n)) for n in legs_list) + 2, 4.5),
+                             gridspec_kw={"width_ratios": [1 + sum(1 for k in cells if k[0] == n) for n in legs_list]})
+    for ax, legs in zip(axes[0], legs_list):
+        bars = [("%s alone\n%dk (full budget)" % (textwrap.fill(n, 20), baseline_budget(root, legs) // 1000),
+                 v, "0.6") for (l, n), v in refs.items() if l == legs]
+        for (l, recipe), rows in cells.items():
+            if l == legs:
+                bars.append((recipe_label(rows[0][2], rows[0][3]), [(s, w) for s, w, *_ in rows], "C0"))
+        for x, (label, seeds, color) in enumerate(bars):
+            ws = [w for _, w in seeds]
+            mean = sum(ws) / len(ws)
+            ax.bar(x, mean, color=color)
+            ax.plot([x] * len(ws), ws, "k.", ms=4)
+            ax.text(x, 0.02, "%.1f%%\n(%d seeds)" % (100 * mean, len(ws)), ha="center", fontsize=7,
+                    color="w")
+        ax.axhline(0.5, color="r", lw=1, ls="--")
+        ax.set_xticks(range(len(bars)))
+        ax.set_xticklabels([b[0] for b in bars], fontsize=5.5, rotation=0)
+        ax.set_ylim(0, 0.7)
+        ax.set_title("ant%d, %dk env steps in all" % (legs, baseline_budget(root, legs) // 1000), fontsize=9)
+    axes[0][0].set_ylabel("within 30% (L1), 100 closed-loop episodes\n(bar: mean over seeds, dots: seeds)")
+    fig.suptitle("within the baseline's budget: training + refinement; red: half of the steps", fontsize=9)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -205,7 +296,8 @@ def main(root):
         prediction_curves(groups, legs, plots / ("prediction_ant%d.png" % legs))
     failure_bars(groups, plots / "failure_rate.png")
     reward_components(groups, plots / "reward_components.png")
-    refined_bars(root, plots / "refined_within30.png")
+    refined_bars(root, plots / "refined_beyond_budget.png")
+    refined_within_budget(root, plots / "refined_within_budget.png")
     for (legs, method), dirs in sorted(groups.items()):
         for d in dirs:
             if (d / "dv_trace.csv").exists():
