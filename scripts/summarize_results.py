@@ -166,6 +166,9 @@ def refined_rows(root):
             "refine episodes / env steps / buffer pairs / updates":
                 f"{r['episodes']} / {r['env_steps']} / {r.get('buffer_pairs', 0)} / {r['updates']}",
             "noise": r["noise"] if r["episodes"] > 0 else "-",
+            # records before the lr / batch options trained with the run's (1e-3 / 64 in every
+            # committed config)
+            "lr / batch": f"{r['lr']:g} / {r['batch']}" if "lr" in r else "run's",
             "env steps in all": env_steps_in_all(root.parent, d.relative_to(root.parent)),
             "within_30 run -> refined": f"{po['within_30']:.4f} -> {pe['within_30']:.4f}",
             "within_30_l2 run -> refined": f"{po.get('within_30_l2', float('nan')):.4f} -> {pe['within_30_l2']:.4f}",

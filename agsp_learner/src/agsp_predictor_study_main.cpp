@@ -91,20 +91,20 @@ int main(int argc, char** argv) {
     const int test_eps = args.has("test-episodes") ? static_cast<int>(args.integer("test-episodes", 1)) : 5;
     const int updates = args.has("updates") ? static_cast<int>(args.integer("updates", 0)) : 2000;
     const long seed = args.has("seed") ? args.integer("seed", 0) : 0;
-    const double noise = args.has("noise") ? std::stod(args.str("noise")) : 0.1;
+    const double noise = args.has("noise") ? args.real("noise", 0) : 0.1;
     // The held-out episodes' exploration noise (default: the training episodes'); 0 scores the
     // predictors on the deterministic policy, as agsp_eval and the trainings' evaluations do.
-    const double test_noise = args.has("test-noise") ? std::stod(args.str("test-noise")) : noise;
+    const double test_noise = args.has("test-noise") ? args.real("test-noise", 0) : noise;
     if (!(noise >= 0) || !(test_noise >= 0))
       throw std::invalid_argument("--noise and --test-noise must be numbers >= 0");
     int d_model = args.has("d-model") ? static_cast<int>(args.integer("d-model", 8)) : 32;
     const std::string loss = args.has("loss") ? args.str("loss") : "mse";
     if (loss != "mse" && loss != "normalized")
       throw std::invalid_argument("--loss must be mse or normalized");
-    const double lr = args.has("lr") ? std::stod(args.str("lr")) : 1e-3;
+    const double lr = args.has("lr") ? args.real("lr", 0) : 1e-3;
     if (!(lr > 0)) throw std::invalid_argument("--lr must be a positive number");
     const int batch = args.has("batch") ? static_cast<int>(args.integer("batch", 1)) : 256;
-    const double ema = args.has("ema") ? std::stod(args.str("ema")) : 0.0;
+    const double ema = args.has("ema") ? args.real("ema", 0) : 0.0;
     if (!(ema >= 0 && ema < 1)) throw std::invalid_argument("--ema must be a number in [0, 1)");
     std::vector<std::string> objectives;
     {

@@ -1,11 +1,12 @@
 // agsp_refine_predictor: trains an agsp run's predictor further on the run's final gait and
 // writes the result as a new run directory (policy unchanged), for agsp_eval.
 //   agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] [--noise 0.1]
-//                         [--seed S] [--max-steps N] [--buffer-pairs N]
+//                         [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N]
 // --max-steps N stops the rollouts after N env steps (the episode in progress is cut there), so
 // a refinement can be held to what is left of a step budget. --buffer-pairs N adds the newest N
 // pairs of the training's own pair buffer (the run's checkpoint.bin); with --episodes 0 they are
-// all the refinement trains on, and it takes no env step beyond the training.
+// all the refinement trains on, and it takes no env step beyond the training. --lr and --batch
+// set the refinement's Adam step size and batch (default, or 0: the run's agsp_lr / agsp_batch).
 #include <iostream>
 #include <string>
 
@@ -16,12 +17,12 @@
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] "
-      "[--noise 0.1] [--seed S] [--max-steps N] [--buffer-pairs N]";
+      "[--noise 0.1] [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N]";
   try {
-    agsp::learner::cli::Args args(
-        argc, argv,
-        {"run", "out", "episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs"},
-        {"help"});
+    agsp::learner::cli::Args args(argc, argv,
+                                  {"run", "out", "episodes", "updates", "noise", "seed",
+                                   "max-steps", "buffer-pairs", "lr", "batch"},
+                                  {"help"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
@@ -34,17 +35,9 @@ int main(int argc, char** argv) {
     if (args.has("updates")) o.updates = static_cast<int>(args.integer("updates", 0));
     if (args.has("max-steps")) o.max_env_steps = args.integer("max-steps", 1);
     if (args.has("seed")) o.seed = static_cast<std::uint64_t>(args.integer("seed", 0));
-    if (args.has("noise")) {
-      std::size_t pos = 0;
-      const std::string v = args.str("noise");
-      try {
-        o.noise = std::stod(v, &pos);
-      } catch (const std::exception&) {
-        pos = 0;
-      }
-      if (pos == 0 || pos != v.size() || !(o.noise >= 0))
-        throw std::invalid_argument("--noise expects a number >= 0, got '" + v + "'");
-    }
+    if (args.has("noise")) o.noise = args.real("noise", 0);
+    if (args.has("lr")) o.lr = args.real("lr", 0);
+    if (args.has("batch")) o.batch = static_cast<int>(args.integer("batch", 0));
     agsp::learner::useSingleThread();
     const auto r = agsp::learner::refinePredictor(args.str("run"), args.str("out"), o);
     std::cout << agsp::learner::refineSummaryJson(args.str("run"), args.str("out"), r, o) << "\n";

@@ -1,9 +1,11 @@
 #pragma once
 
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -41,6 +43,23 @@ class Args {
     }
     if (pos == 0 || pos != v.size() || x < min) {
       throw std::invalid_argument("--" + k + " expects an integer >= " + std::to_string(min) + ", got '" + v + "'");
+    }
+    return x;
+  }
+  /// \brief A finite number >= min (the whole value must parse: "1e-3x" is refused).
+  double real(const std::string& k, double min) const {
+    const std::string& v = values_.at(k);
+    std::size_t pos = 0;
+    double x = 0;
+    try {
+      x = std::stod(v, &pos);
+    } catch (const std::exception&) {
+      pos = 0;
+    }
+    if (pos == 0 || pos != v.size() || !std::isfinite(x) || x < min) {
+      std::ostringstream m;
+      m << "--" << k << " expects a number >= " << min << ", got '" << v << "'";
+      throw std::invalid_argument(m.str());
     }
     return x;
   }

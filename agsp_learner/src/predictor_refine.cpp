@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -130,8 +131,8 @@ std::string refineRecordFields(const RefineReport& r, const RefineOptions& optio
     << ", \"max_env_steps\": " << options.max_env_steps << ", \"pairs\": " << r.pairs
     << ", \"buffer_pairs\": " << r.buffer_pairs << ", \"noise\": " << options.noise
     << ", \"seed\": " << options.seed << ", \"run_updates\": " << r.run_updates
-    << ", \"updates\": " << r.updates << ", \"mse_before\": " << r.loss_before
-    << ", \"mse_after\": " << r.loss_after;
+    << ", \"updates\": " << r.updates << ", \"lr\": " << r.lr << ", \"batch\": " << r.batch
+    << ", \"mse_before\": " << r.loss_before << ", \"mse_after\": " << r.loss_after;
   return o.str();
 }
 
@@ -144,10 +145,11 @@ std::string refineSummaryJson(const std::string& run_dir, const std::string& out
 RefineReport refinePredictor(const std::string& run_dir, const std::string& out_dir,
                              const RefineOptions& options) {
   if (options.episodes < 0 || options.buffer_pairs < 0 || options.updates < 0 ||
-      !(options.noise >= 0) || options.max_env_steps < 0)
+      !(options.noise >= 0) || options.max_env_steps < 0 || !(options.lr >= 0) ||
+      !std::isfinite(options.lr) || options.batch < 0)
     throw std::invalid_argument(
-        "refine: episodes >= 0, buffer_pairs >= 0, updates >= 0, noise >= 0 and max_env_steps >= 0 "
-        "are needed");
+        "refine: episodes >= 0, buffer_pairs >= 0, updates >= 0, noise >= 0, max_env_steps >= 0, "
+        "lr >= 0 (0: the run's) and batch >= 0 (0: the run's) are needed");
   if (options.episodes == 0 && options.buffer_pairs == 0)
     throw std::invalid_argument(
         "refine: no pairs to train on (episodes and buffer_pairs are both 0)");
@@ -170,7 +172,10 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   // Two copies: the run's predictor drives the rollouts (the gait the policy was trained
   // with), the other is trained on them.
   const auto driver = GlobalPredictor::fromRun(run_dir, config, feed.tokenDim());
-  auto refined = GlobalPredictor::fromRun(run_dir, config, feed.tokenDim());
+  TrainConfig refine_config = config;  // only the step size and batch may differ
+  if (options.lr > 0) refine_config.agsp_lr = options.lr;
+  if (options.batch > 0) refine_config.agsp_batch = options.batch;
+  auto refined = GlobalPredictor::fromRun(run_dir, refine_config, feed.tokenDim());
   if (!driver->ready()) throw std::invalid_argument("refine: " + run_dir + "'s predictor was never trained");
   const std::string policy_json = readFile(run_dir + "/policy.json");
   const std::string config_yaml = readFile(run_dir + "/config.yaml");
@@ -216,6 +221,8 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   RefineReport r;
   r.episodes = static_cast<int>(pairs.episode_start.size());  // fewer if max_env_steps cut them
   r.updates = options.updates;
+  r.lr = refine_config.agsp_lr;
+  r.batch = refine_config.agsp_batch;
   r.pairs = pairs.rows();
   r.buffer_pairs = buffer_rows;
   r.env_steps = pairs.env_steps;

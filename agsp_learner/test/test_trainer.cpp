@@ -5,12 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "../src/cli_args.h"  // header-only, the tools' option parser
 #include "agsp_learner/evaluator.h"
 #include "agsp_learner/global_predictor.h"
 #include "agsp_learner/predictor_feed.h"
@@ -883,6 +885,30 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
   EXPECT_EQ(k["refined"]["max_env_steps"].as<int>(), 10);
   const std::string text = fileBytes(again + "/policy.json");
   EXPECT_EQ(text.find("\"refined\"", text.find("\"refined\"") + 1), std::string::npos);
+  EXPECT_DOUBLE_EQ(k["refined"]["lr"].as<double>(), c.agsp_lr);  // the run's unless set
+  EXPECT_EQ(k["refined"]["batch"].as<int>(), c.agsp_batch);
+  // The step size and batch reach the refined model: the run's given explicitly train the same
+  // weights as the default, another step size or batch other ones (same rollouts and draws).
+  const auto refineWith = [&](double lr, int batch, const std::string& name) {
+    agsp::learner::RefineOptions q = o;
+    q.lr = lr;
+    q.batch = batch;
+    const std::string dir = freshDir(name);
+    agsp::learner::refinePredictor(d, dir, q);
+    return dir;
+  };
+  const std::string by_default = refineWith(0, 0, "refine_lr_default"),
+                    explicit_run = refineWith(c.agsp_lr, c.agsp_batch, "refine_lr_run"),
+                    other_lr = refineWith(3 * c.agsp_lr, 0, "refine_lr_other"),
+                    other_batch = refineWith(0, c.agsp_batch + 8, "refine_batch_other");
+  EXPECT_TRUE(fileBytes(explicit_run + "/predictor.pt") == fileBytes(by_default + "/predictor.pt"));
+  EXPECT_TRUE(fileBytes(other_lr + "/predictor.pt") != fileBytes(by_default + "/predictor.pt"));
+  EXPECT_TRUE(fileBytes(other_batch + "/predictor.pt") != fileBytes(by_default + "/predictor.pt"));
+  const YAML::Node lr_record = YAML::LoadFile(other_lr + "/policy.json")["refined"],
+                   batch_record = YAML::LoadFile(other_batch + "/policy.json")["refined"];
+  EXPECT_DOUBLE_EQ(lr_record["lr"].as<double>(), 3 * c.agsp_lr);
+  EXPECT_EQ(lr_record["batch"].as<int>(), c.agsp_batch);
+  EXPECT_EQ(batch_record["batch"].as<int>(), c.agsp_batch + 8);
   // A policy.json whose weights name a path, not a file of the run, is refused before anything
   // is written (the policy itself loads from there).
   const std::string odd = freshDir("refine_odd"), odd_out = freshDir("refine_odd_out");
@@ -961,6 +987,37 @@ TEST(PredictorRefine, RefusesWhatItCannotRefine) {
   agsp::learner::RefineOptions negative;
   negative.max_env_steps = -1;
   refuses(kalman, freshDir("refine_z"), "max_env_steps >= 0", negative);
+  for (const double lr : {-1e-3, std::nan(""), HUGE_VAL}) {
+    agsp::learner::RefineOptions bad_lr;
+    bad_lr.lr = lr;
+    refuses(kalman, freshDir("refine_z"), "lr >= 0", bad_lr);
+  }
+  agsp::learner::RefineOptions bad_batch;
+  bad_batch.batch = -2;
+  refuses(kalman, freshDir("refine_z"), "batch >= 0", bad_batch);
+}
+
+// The tools' number options: the whole value must parse, finite, at least the minimum.
+TEST(CliArgs, NumbersAreCheckedWhole) {
+  const char* argv[] = {"tool", "--lr", "3e-4", "--noise", "0.1x",  "--ema", "-0.5",
+                        "--n",  "12",   "--m",  "1.5",     "--big", "1e999"};
+  const agsp::learner::cli::Args a(13, const_cast<char**>(argv),
+                                   {"lr", "noise", "ema", "n", "m", "big"}, {});
+  EXPECT_DOUBLE_EQ(a.real("lr", 0), 3e-4);
+  EXPECT_EQ(a.integer("n", 0), 12);
+  const auto refused = [&](const std::function<void()>& f, const std::string& why) {
+    try {
+      f();
+      ADD_FAILURE() << "accepted: " << why;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  };
+  refused([&] { a.real("noise", 0); }, "--noise expects a number >= 0, got '0.1x'");
+  refused([&] { a.real("ema", 0); }, "--ema expects a number >= 0");
+  refused([&] { a.real("big", 0); }, "--big expects a number");
+  refused([&] { a.integer("m", 0); }, "--m expects an integer >= 0, got '1.5'");
+  refused([&] { a.integer("n", 13); }, "--n expects an integer >= 13");
 }
 
 TEST(PredictorRefine, TrainsOnTheTrainingsOwnNewestPairs) {

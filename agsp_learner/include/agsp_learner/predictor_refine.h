@@ -52,12 +52,14 @@ struct RefineOptions {
   int episodes = 50;  ///< rollouts of the run's final policy (with its own predictor); may be 0
                       ///< when buffer_pairs > 0
   long max_env_steps = 0;  ///< 0: no limit; else the rollouts stop after this many env steps
-  int updates = 8000;      ///< predictor updates on their pairs (the run's batch, lr, averaging)
+  int updates = 8000;      ///< predictor updates on their pairs (the run's averaging)
   double noise = 0.1;      ///< exploration noise of those rollouts (the training's default)
   std::uint64_t seed = 0;  ///< rollouts start from env seeds 1000000 + 10000 * seed + e
   /// Also train on the newest this many pairs of the training itself (the pair buffer in the
   /// run's checkpoint.bin, which must be at the exported policy's env steps): no env steps.
   long buffer_pairs = 0;
+  double lr = 0;  ///< the refinement's Adam step size; 0: the run's agsp_lr
+  int batch = 0;  ///< windows per refinement update; 0: the run's agsp_batch
 };
 
 /// \brief What refinePredictor did (also written to the output's policy.json, "refined").
@@ -67,6 +69,8 @@ struct RefineReport {
   long pairs = 0, env_steps = 0;  ///< pairs: the rollouts' and the buffer's together
   long buffer_pairs = 0;          ///< of them from the run's checkpoint
   std::int64_t run_updates = 0;  ///< the run's predictor updates (its policy.json; -1 if absent)
+  double lr = 0;                 ///< the step size the refinement used (the run's unless set)
+  int batch = 0;                 ///< the batch the refinement used (the run's unless set)
   double loss_before = 0, loss_after = 0;  ///< mean squared error on the pairs, (m/s)^2
 };
 
@@ -82,11 +86,11 @@ std::string refineSummaryJson(const std::string& run_dir, const std::string& out
 /// \brief Trains an agsp run's exported transformer further on its final policy's own gait
 /// (agsp_refine_predictor). Rolls out the run's policy with the run's predictor in the dV slots,
 /// continues training a copy of that predictor (its weights and normalization, its config's
-/// batch, learning rate and averaging) on the rollouts' pairs, and writes a complete run to
-/// `out_dir` (policy, config, refined predictor; policy.json records what was done) that
-/// agsp_eval evaluates in closed loop. The run directory is not modified. The rollouts' env
-/// seeds (>= 1000000) never overlap agsp_eval's or the trainings' evaluation seeds. With
-/// buffer_pairs the newest pairs of the training's own buffer join the rollouts' (or replace
+/// averaging, and its batch and learning rate unless options set them) on the rollouts' pairs, and
+/// writes a complete run to `out_dir` (policy, config, refined predictor; policy.json records what
+/// was done) that agsp_eval evaluates in closed loop. The run directory is not modified. The
+/// rollouts' env seeds (>= 1000000) never overlap agsp_eval's or the trainings' evaluation seeds.
+/// With buffer_pairs the newest pairs of the training's own buffer join the rollouts' (or replace
 /// them, episodes 0), so the predictor can be refined without an env step beyond the training.
 /// Throws std::invalid_argument for a run that is not agsp with a transformer predictor, or an
 /// out_dir that exists and is not empty; std::runtime_error for unreadable files.
