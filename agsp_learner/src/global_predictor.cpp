@@ -85,6 +85,7 @@ struct GlobalPredictor::Impl {
     if (job_error) {
       const std::exception_ptr e = job_error;
       job_error = nullptr;
+      pending = false;  // the failed job's weights are never handed to the predicting model
       std::rethrow_exception(e);
     }
   }
@@ -286,9 +287,13 @@ void GlobalPredictor::load(std::istream& in) {
   }
 }
 
+std::string GlobalPredictor::exportFile() const {
+  return impl_->model ? "predictor.pt" : "kalman.bin";
+}
+
 std::string GlobalPredictor::exportTo(const std::string& dir) const {
   std::ostringstream j;
-  const std::string file = impl_->model ? "predictor.pt" : "kalman.bin";
+  const std::string file = exportFile();
   if (impl_->model) {
     impl_->model->exportTo(dir + "/" + file);
   } else {

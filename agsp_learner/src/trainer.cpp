@@ -516,6 +516,11 @@ void Trainer::exportPolicy(const std::string& dir) {
     << ",\n  \"seed\": " << config_.seed;
   if (s.predictor) j << ",\n  \"predictor\": " << s.predictor->exportTo(dir);
   j << "\n}\n";
+  // policy.json is the commit point: the weights it names reach the disk (data and renames)
+  // before it does, so after a power loss it never points at an empty or older file.
+  fsyncPath(dir + "/policy.pt");
+  if (s.predictor) fsyncPath(dir + "/" + s.predictor->exportFile());
+  fsyncPath(dir, true);
   writeAtomically(dir + "/policy.json", j.str());
 }
 
@@ -668,12 +673,13 @@ void Trainer::loadCheckpoint(const std::string& path) {
   std::vector<std::pair<std::string, std::uint64_t>> files{{"/metrics.csv", sizes.metrics},
                                                            {"/eval.csv", sizes.eval}};
   if (s.predictor) files.emplace_back("/prediction.csv", sizes.prediction);
+  // Every file is checked before any is cut: a refused resume leaves them all as they were.
   for (const auto& [file, size] : files) {
     if (!fs::exists(dir_ + file) || fs::file_size(dir_ + file) < size) {
       throw std::runtime_error(dir_ + file + " is shorter than at the checkpoint; cannot resume consistently");
     }
-    fs::resize_file(dir_ + file, size);
   }
+  for (const auto& [file, size] : files) fs::resize_file(dir_ + file, size);
   // The best evaluation so far (what best/ holds) follows from the kept eval.csv rows.
   std::ifstream evals(dir_ + "/eval.csv");
   std::string line;

@@ -65,6 +65,13 @@ std::vector<std::string> lines(const std::string& path) {
   return out;
 }
 
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 // Drops the wall-clock columns (wall_s, updates_per_s / wall_s), which legitimately differ.
 std::string withoutTimes(std::string line, int drop_from_end) {
   for (int i = 0; i < drop_from_end; ++i) line = line.substr(0, line.find_last_of(','));
@@ -227,6 +234,36 @@ TEST(Trainer, ACheckpointWithADamagedLengthIsRefusedBeforeAllocating) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("bad string length"), std::string::npos) << e.what();
   }
+}
+
+// A CSV shorter than at the checkpoint (a file restored from elsewhere) refuses the resume, and
+// the refusal changes no file: rows after the checkpoint in the others are kept for a look.
+TEST(Trainer, ARefusedResumeLeavesTheRunsFilesAsTheyWere) {
+  TrainConfig c = small();
+  c.steps = 600;  // evaluations at 400 and 600
+  const std::string d = freshDir("refused_resume");
+  Trainer(c, d, false, nullptr).run();
+  std::ofstream(d + "/metrics.csv", std::ios::app) << "999,999,junk\n";  // after the checkpoint
+  const auto eval = lines(d + "/eval.csv");
+  ASSERT_GE(eval.size(), 2u);
+  {
+    std::ofstream cut(d + "/eval.csv", std::ios::trunc);
+    for (std::size_t i = 0; i + 1 < eval.size(); ++i) cut << eval[i] << "\n";  // its last row lost
+  }
+  const std::string metrics = fileBytes(d + "/metrics.csv"), evals = fileBytes(d + "/eval.csv"),
+                    checkpoint = fileBytes(d + "/checkpoint.bin");
+  try {
+    Trainer(c, d, true, nullptr);
+    FAIL() << "resumed with an eval.csv shorter than at the checkpoint";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("eval.csv is shorter than at the checkpoint"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_TRUE(fileBytes(d + "/metrics.csv") == metrics)
+      << "metrics.csv was cut by a refused resume";
+  EXPECT_TRUE(fileBytes(d + "/eval.csv") == evals);
+  EXPECT_TRUE(fileBytes(d + "/checkpoint.bin") == checkpoint);
 }
 
 // The thesis's schedule: exactly predictor_updates updates after every predictor_interval
@@ -804,13 +841,6 @@ TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
 }
 
 namespace {
-
-std::string fileBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // The plain files of a run directory (not best/) copied into `to`, which must exist.
 void copyRunFiles(const std::string& from, const std::string& to) {

@@ -51,6 +51,11 @@ PolicyInfo readPolicyInfo(const std::string& path) {
     throw std::runtime_error(json + ": unsupported policy format version " + std::to_string(info.format_version));
   }
   info.method = field<std::string>(root, "method", json, "baseline|agsp|centralized");
+  // The controllers decide by the method whether a policy reads a prediction: an unknown one
+  // (a typo, a newer method) must not run as a baseline with empty dV slots.
+  if (info.method != "baseline" && info.method != "agsp" && info.method != "centralized")
+    throw std::runtime_error(json + ": field 'method' is '" + info.method +
+                             "' (expected baseline|agsp|centralized)");
   info.legs = field<int>(root, "legs", json, "an even integer >= 4");
   info.obs_dim = field<int>(root, "obs_dim", json, "a positive integer");
   info.act_dim = field<int>(root, "act_dim", json, "a positive integer");

@@ -165,20 +165,39 @@ TEST(LoadedPolicy, RefusesNonFiniteBiases) {
 TEST(LoadedPolicy, RefusesWrongLegsAndDimensions) {
   EXPECT_THROW(LoadedPolicy::load(kPolicy, 4), std::runtime_error);   // a 4-leg policy has no leg 4
   EXPECT_THROW(LoadedPolicy::load("/nonexistent", 0), std::runtime_error);
-  // The same weights described as an 8-leg policy: the observation size no longer fits.
+  // The same weights described as an 8-leg policy (obs_dim still the 4-leg module's, so the
+  // weights fit their own sidecar): the 8-leg module's observation size does not fit them.
   const std::string d = testing::TempDir() + "agsp_wrong_dims";
   fs::remove_all(d);
   fs::create_directories(d);
   fs::copy_file(kPolicy + "/policy.pt", d + "/policy.pt");
   std::ifstream in(kPolicy + "/policy.json");
   std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  json = std::regex_replace(json, std::regex("\"obs_dim\": [0-9]+"), "\"obs_dim\": 46");
+  const std::string before = json;
+  json = std::regex_replace(json, std::regex("\"legs\": 4"), "\"legs\": 8");
+  json = std::regex_replace(
+      json, std::regex("\"leg_angles_deg\": \\[[^\\]]*\\]"),
+      "\"leg_angles_deg\": [22.5, -22.5, -67.5, -112.5, -157.5, 157.5, 112.5, 67.5]");
+  json = std::regex_replace(json, std::regex("\"knee_sign\": \\[[^\\]]*\\]"),
+                            "\"knee_sign\": [1, 1, 1, 1, -1, -1, -1, -1]");
+  ASSERT_NE(json, before);
   std::ofstream(d + "/policy.json") << json;
+  ASSERT_EQ(agsp::leg_controller::readPolicyInfo(d).legs, 8);
   try {
     LoadedPolicy::load(d, 0);
     FAIL() << "a policy with the wrong dimensions was accepted";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("policy"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("do not fit a 8-leg module"), std::string::npos)
+        << e.what();
+  }
+  // A method the controllers do not know is refused by name, not run as a baseline.
+  json = std::regex_replace(before, std::regex("\"method\": \"[a-z]+\""), "\"method\": \"agps\"");
+  std::ofstream(d + "/policy.json", std::ios::trunc) << json;
+  try {
+    agsp::leg_controller::readPolicyInfo(d);
+    FAIL() << "a policy with method 'agps' was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'method' is 'agps'"), std::string::npos) << e.what();
   }
 }
 

@@ -47,6 +47,17 @@ void readArchive(std::istream& in, torch::serialize::InputArchive& a) {
   std::uint64_t n = 0;
   in.read(reinterpret_cast<char*>(&n), sizeof(n));
   if (!in || n > (1ULL << 32)) throw std::runtime_error("AGSP state is corrupt");
+  // A damaged length must not allocate (and zero) gigabytes before the read fails: where the
+  // stream can tell, it is checked against the bytes that are left.
+  const std::streampos here = in.tellg();
+  if (here != std::streampos(-1)) {
+    in.seekg(0, std::ios::end);
+    const std::streampos end = in.tellg();
+    in.seekg(here);
+    if (end != std::streampos(-1) && n > static_cast<std::uint64_t>(end - here))
+      throw std::runtime_error("AGSP state is truncated (an archive of " + std::to_string(n) +
+                               " bytes, " + std::to_string(end - here) + " left)");
+  }
   std::string bytes(n, '\0');
   in.read(bytes.data(), static_cast<std::streamsize>(n));
   if (!in) throw std::runtime_error("AGSP state is truncated");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -208,6 +209,20 @@ TEST(AgspModel, SaveLoadAndExportRoundTrip) {
   EXPECT_EQ(pa, pb);
   AgspModel wrong(small(5));
   EXPECT_THROW(wrong.importFrom(path), std::runtime_error);
+  // A damaged archive length (3 GiB in a state of a few hundred kB) is refused against the
+  // bytes left, before anything that size is allocated.
+  std::string damaged = s.str();
+  const std::uint64_t huge = 3ULL << 30;
+  std::memcpy(damaged.data(), &huge, sizeof(huge));
+  std::istringstream in(damaged);
+  AgspModel d(c);
+  try {
+    d.load(in);
+    ADD_FAILURE() << "a state with a damaged length loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("an archive of 3221225472 bytes"), std::string::npos)
+        << e.what();
+  }
 }
 
 // Module::load takes any stored shape: a file of another width or depth must be refused by

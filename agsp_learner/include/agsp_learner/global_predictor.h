@@ -76,6 +76,8 @@ class GlobalPredictor {
   /// \brief Writes the predictor next to the policy (predictor.pt or kalman.bin) and returns
   /// the JSON object the policy sidecar stores under "predictor".
   std::string exportTo(const std::string& dir) const;
+  /// \brief The file name exportTo writes in its directory (predictor.pt or kalman.bin).
+  std::string exportFile() const;
   /// \brief The path of a run's exported predictor (policy.json's predictor.file inside
   /// run_dir). Throws std::runtime_error if policy.json is unreadable or names no file, or a
   /// file that is not a plain name inside the run (a path such as "../x").

@@ -121,29 +121,32 @@ class LearnerNode {
         if (index++ < start) continue;
         // A checkpoint written while learning from this message counts it as read.
         trainer_->setInputCursor(index);
+        // Only reading the record is guarded: one damaged record (a bad array length, a short
+        // payload) is skipped, not the rest of the bag. What the trainer throws while learning
+        // from a good one (a checkpoint it cannot write, diverged weights) ends the run with
+        // the error, no checkpoint of the half-updated step: --resume goes on from the last one.
+        boost::shared_ptr<agsp_msgs::Transition> t;
         try {
-          // One damaged record (a bad array length, a short payload) is skipped, not the rest of
-          // the bag.
-          const auto t = m.instantiate<agsp_msgs::Transition>();
-          if (!t) {
-            // Recorded with another definition of the message (an older agsp_msgs).
-            ROS_ERROR_THROTTLE(1.0,
-                               "learner: bag message %ld is an agsp_msgs/Transition of another "
-                               "definition (MD5 %s, this build %s): skipped",
-                               static_cast<long>(index - 1), m.getMD5Sum().c_str(),
-                               ros::message_traits::md5sum<agsp_msgs::Transition>());
-            ++skipped;
-            continue;
-          }
-          if (!consume(*t)) {
-            ++skipped;
-            continue;
-          }
+          t = m.instantiate<agsp_msgs::Transition>();
         } catch (const rosbag::BagException&) {
           throw;
         } catch (const std::exception& e) {
           ROS_ERROR_THROTTLE(1.0, "learner: bag message %ld cannot be read: %s (skipped)",
                              static_cast<long>(index - 1), e.what());
+          ++skipped;
+          continue;
+        }
+        if (!t) {
+          // Recorded with another definition of the message (an older agsp_msgs).
+          ROS_ERROR_THROTTLE(1.0,
+                             "learner: bag message %ld is an agsp_msgs/Transition of another "
+                             "definition (MD5 %s, this build %s): skipped",
+                             static_cast<long>(index - 1), m.getMD5Sum().c_str(),
+                             ros::message_traits::md5sum<agsp_msgs::Transition>());
+          ++skipped;
+          continue;
+        }
+        if (!consume(*t)) {
           ++skipped;
           continue;
         }

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <mutex>
 #include <pluginlib/class_list_macros.hpp>
+#include <sstream>
 #include <vector>
 
 #include "agsp_leg_controller/background_loader.h"
@@ -34,9 +35,24 @@ namespace agsp::leg_controller {
 /// (agsp_msgs/PolicyUpdate) loads new weights on a thread of its own and swaps a pointer (the
 /// control callback never waits for a load); the `~load_policy` service loads synchronously on the
 /// multi-threaded queue and answers whether the file was accepted. Watchdog: no state for
-/// `~watchdog_timeout` wall seconds -> zero-torque commands and a throttled warning.
+/// `~watchdog_timeout` seconds of the monotonic clock (a wall-clock step cannot silence or trip
+/// it) -> zero-torque commands and a throttled warning; unloading the nodelet commands zero
+/// torque once more on its way out.
 /// `~latency` (std_msgs/Float64MultiArray: p50, p99, max in microseconds, count) every 5 s.
 class LegControllerNodelet : public nodelet::Nodelet {
+ public:
+  ~LegControllerNodelet() override {
+    // Unloaded (or the manager shuts down): the last effort must not stay on the actuators.
+    timer_.stop();
+    report_timer_.stop();
+    if (command_pub_ && controller_) {
+      try {
+        publishZero();
+      } catch (const std::exception&) {  // best effort: ROS may be going down already
+      }
+    }
+  }
+
  private:
   void onInit() override {
     agsp::params::reportStartupErrors(getName(), [this] { setUp(); });
@@ -47,14 +63,27 @@ class LegControllerNodelet : public nodelet::Nodelet {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     namespace P = agsp::params;
     LegController::Options o;
-    o.leg = P::require<int>(pnh, "leg_index", "an integer >= 0", [](const int& v) { return v >= 0; });
+    // LegCommand.leg_index is a uint16.
+    o.leg = P::require<int>(pnh, "leg_index", "an integer in [0, 65535)",
+                            [](const int& v) { return v >= 0 && v < 65535; });
     o.training = P::get<bool>(pnh, "training", false, "true | false");
     o.exploration_noise = P::get<double>(pnh, "exploration_noise", 0.1, "a number >= 0", [](const double& v) { return v >= 0; });
     o.seed = static_cast<std::uint64_t>(P::get<int>(pnh, "seed", 0, "an integer >= 0", [](const int& v) { return v >= 0; })) * 1000 + o.leg;
     legs_ = P::get<int>(pnh, "legs", 0, "an even integer >= 4 (0: from the policy)", [](const int& v) { return v == 0 || (v >= 4 && v % 2 == 0); });
     use_prediction_ = P::get<bool>(pnh, "use_prediction", false, "true | false");
-    prediction_timeout_ = P::get<double>(pnh, "prediction_timeout", 0.05, "seconds > 0", [](const double& v) { return v > 0; });
-    watchdog_timeout_ = P::get<double>(pnh, "watchdog_timeout", 0.5, "seconds > 0", [](const double& v) { return v > 0; });
+    const auto finite_positive = [](const double& v) { return std::isfinite(v) && v > 0; };
+    prediction_timeout_ =
+        P::get<double>(pnh, "prediction_timeout", 0.05, "finite seconds > 0", finite_positive);
+    watchdog_timeout_ =
+        P::get<double>(pnh, "watchdog_timeout", 0.5, "finite seconds > 0", finite_positive);
+    // A state waiting for its prediction is answered before the watchdog could call it stale.
+    if (use_prediction_ && !(prediction_timeout_ < watchdog_timeout_)) {
+      std::ostringstream m;
+      m << pnh.resolveName("prediction_timeout") << " is " << prediction_timeout_
+        << ": expected seconds below " << pnh.resolveName("watchdog_timeout") << " ("
+        << watchdog_timeout_ << ")";
+      throw P::ParamError(m.str());
+    }
     const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory or policy.json");
     if (legs_ > 0 && o.leg >= legs_) {
       throw P::ParamError(pnh.resolveName("leg_index") + " is " + std::to_string(o.leg) +
@@ -72,7 +101,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
     }
     // Everything the callbacks touch is set before the first subscription: nodelet callbacks may
     // run on the manager's threads while onInit is still going.
-    last_state_wall_ = ros::WallTime::now().toSec();
+    last_state_wall_ = ros::SteadyTime::now().toSec();
     latencies_.reserve(4096);
     command_pub_ = nh.advertise<agsp_msgs::LegCommand>("leg_commands", 8);
     latency_pub_ = pnh.advertise<std_msgs::Float64MultiArray>("latency", 2);
@@ -86,13 +115,14 @@ class LegControllerNodelet : public nodelet::Nodelet {
     loader_ = std::make_unique<BackgroundLoader>([this](const std::string& dir) { loadUpdate(dir); });
     update_sub_ = mt.subscribe("policy_update", 2, &LegControllerNodelet::onPolicyUpdate, this);
     load_srv_ = mtp.advertiseService("load_policy", &LegControllerNodelet::onLoadPolicy, this);
-    timer_ = nh.createWallTimer(ros::WallDuration(std::min(0.01, prediction_timeout_ / 2)), &LegControllerNodelet::onTimer, this);
+    timer_ = nh.createSteadyTimer(ros::WallDuration(std::min(0.01, prediction_timeout_ / 2)),
+                                  &LegControllerNodelet::onTimer, this);
     report_timer_ =
         nh.createWallTimer(ros::WallDuration(5.0), &LegControllerNodelet::onReport, this);
   }
 
   void onState(const agsp_msgs::AntState::ConstPtr& s) {
-    last_state_wall_ = ros::WallTime::now().toSec();
+    last_state_wall_ = ros::SteadyTime::now().toSec();
     watchdog_tripped_ = false;
     const int expected = legs_ > 0 ? legs_ : (controller_->policy() ? controller_->policy()->runtime->info().legs : 0);
     const std::string err = agsp::msgs::validate(*s, expected);
@@ -127,8 +157,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
     if (pending_ && d->step == pending_->step && d->episode == pending_->episode) act(d.get());
   }
 
-  void onTimer(const ros::WallTimerEvent&) {
-    const double now = ros::WallTime::now().toSec();
+  void onTimer(const ros::SteadyTimerEvent&) {
+    const double now = ros::SteadyTime::now().toSec();
     if (pending_ && now - pending_since_ > prediction_timeout_) {
       NODELET_WARN_THROTTLE(5.0, "leg %d: no prediction for step %u within %.3f s: acting with zeros",
                             controller_->options().leg, pending_->step, prediction_timeout_);
@@ -140,12 +170,18 @@ class LegControllerNodelet : public nodelet::Nodelet {
       }
       NODELET_WARN_THROTTLE(10.0, "leg %d: still no state: zero torque", controller_->options().leg);
       watchdog_tripped_ = true;
-      auto c = boost::make_shared<agsp_msgs::LegCommand>();
-      c->header.stamp = ros::Time::now();
-      c->leg_index = static_cast<std::uint16_t>(controller_->options().leg);
-      c->step = agsp_msgs::LegCommand::NO_STATE;  // a lock-step sim must not take it for an answer
-      command_pub_.publish(c);
+      pending_.reset();  // a state older than the watchdog is never answered
+      publishZero();
     }
+  }
+
+  /// Zero torque that answers no state (a lock-step sim must not take it for an answer).
+  void publishZero() {
+    auto c = boost::make_shared<agsp_msgs::LegCommand>();
+    c->header.stamp = ros::Time::now();
+    c->leg_index = static_cast<std::uint16_t>(controller_->options().leg);
+    c->step = agsp_msgs::LegCommand::NO_STATE;
+    command_pub_.publish(c);
   }
 
   void act(const agsp_msgs::PredictedDv* d) {
@@ -226,7 +262,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
   int legs_ = 0;
   bool use_prediction_ = false;
   double prediction_timeout_ = 0.05, watchdog_timeout_ = 0.5;
-  double last_state_wall_ = 0.0, pending_since_ = 0.0;
+  double last_state_wall_ = 0.0, pending_since_ = 0.0;  // ros::SteadyTime seconds
   bool watchdog_tripped_ = false;
   agsp_msgs::AntState::ConstPtr pending_;
   agsp_msgs::PredictedDv::ConstPtr dv_;
@@ -237,7 +273,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
   ros::Publisher command_pub_, latency_pub_;
   ros::Subscriber state_sub_, dv_sub_, update_sub_;
   ros::ServiceServer load_srv_;
-  ros::WallTimer timer_, report_timer_;
+  ros::SteadyTimer timer_;
+  ros::WallTimer report_timer_;
 };
 
 }  // namespace agsp::leg_controller

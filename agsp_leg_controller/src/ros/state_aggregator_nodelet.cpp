@@ -4,11 +4,12 @@
 #include <agsp_msgs/params.h>
 #include <nav_msgs/Odometry.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
 
+#include <algorithm>
 #include <cmath>
+#include <pluginlib/class_list_macros.hpp>
 #include <unordered_map>
 
 namespace agsp::leg_controller {
@@ -27,6 +28,10 @@ namespace agsp::leg_controller {
 /// A JointState that lacks a configured joint or has a non-finite value, or a stale or
 /// non-finite Odometry, is rejected with a throttled error and no AntState. AntState.foot_force
 /// stays empty (no contact sensing here): a predictor whose tokens need it refuses the states.
+/// The way back: every LegCommand (model sign) is republished on `joint_commands`
+/// (sensor_msgs/JointState: the leg's hip and knee joint names, effort = the normalized command
+/// in the robot's sign, i.e. the knee times `~knee_sign_flip`), so a driver never has to know the
+/// model's knee convention; the watchdogs' zero commands go through too.
 class StateAggregatorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
@@ -65,6 +70,7 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
     pub_ = nh.advertise<agsp_msgs::AntState>("state", 4);
     joint_sub_ = nh.subscribe("joint_states", 4, &StateAggregatorNodelet::onJoints, this, ros::TransportHints().tcpNoDelay());
     odom_sub_ = nh.subscribe("odom", 4, &StateAggregatorNodelet::onOdom, this, ros::TransportHints().tcpNoDelay());
+    joint_cmd_pub_ = nh.advertise<sensor_msgs::JointState>("joint_commands", 4 * legs_);
     cmd_sub_ = nh.subscribe("leg_commands", 4 * legs_, &StateAggregatorNodelet::onCommand, this);
     NODELET_INFO("state aggregator: %d legs, hips %s..., knees %s...", legs_, hip_names_[0].c_str(), knee_names_[0].c_str());
   }
@@ -75,10 +81,23 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
   }
 
   void onCommand(const agsp_msgs::LegCommand::ConstPtr& c) {
-    if (c->leg_index < legs_ && std::isfinite(c->hip_effort) && std::isfinite(c->knee_effort)) {
-      last_action_[2 * c->leg_index] = c->hip_effort;
-      last_action_[2 * c->leg_index + 1] = c->knee_effort;
+    if (!(c->leg_index < legs_ && std::isfinite(c->hip_effort) && std::isfinite(c->knee_effort))) {
+      NODELET_ERROR_THROTTLE(1.0,
+                             "LegCommand rejected (leg %u of %d, efforts %g / %g): not relayed",
+                             c->leg_index, legs_, c->hip_effort, c->knee_effort);
+      return;
     }
+    const int i = c->leg_index;
+    // What the actuators get, a watchdog's zero included (model sign, as the policies saw it).
+    last_action_[2 * i] = c->hip_effort;
+    last_action_[2 * i + 1] = c->knee_effort;
+    auto j = boost::make_shared<sensor_msgs::JointState>();
+    j->header = c->header;
+    j->name = {hip_names_[i], knee_names_[i]};
+    // Normalized [-1, 1] (the controllers clamp); the model's knee sign converted back.
+    j->effort = {std::clamp(c->hip_effort, -1.0, 1.0),
+                 flip_[i] * std::clamp(c->knee_effort, -1.0, 1.0)};
+    joint_cmd_pub_.publish(j);
   }
 
   void onJoints(const sensor_msgs::JointState::ConstPtr& j) {
@@ -198,7 +217,7 @@ class StateAggregatorNodelet : public nodelet::Nodelet {
   std::uint32_t step_ = 0;
   nav_msgs::Odometry::ConstPtr odom_;
   std::unordered_map<std::string, std::size_t> index_;
-  ros::Publisher pub_;
+  ros::Publisher pub_, joint_cmd_pub_;
   ros::Subscriber joint_sub_, odom_sub_, cmd_sub_;
 };
 

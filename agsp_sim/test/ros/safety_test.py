@@ -197,17 +197,21 @@ class Safety(unittest.TestCase):
         # The nodelet loader swallows onInit's exception; the nodelet itself must log it. The load
         # runs here, not at launch: by now this node's /rosout subscription is connected to the
         # manager, so the line cannot be published before anyone listens.
-        def named(text):
-            return "'/robot_bad/leg_0/legs'" in text and 'expected' in text
-        loader = subprocess.Popen(['rosrun', 'nodelet', 'nodelet', 'load', 'agsp_leg_controller/LegControllerNodelet',
-                                   '/robot_bad/manager', '__name:=leg_0', '__ns:=/robot_bad'],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        try:
-            found = self.rosout.wait_for(lambda m: any(named(x.msg) for x in m), 30.0)
-        finally:
-            loader.terminate()
-            loader.wait(10.0)
-        self.assertIsNotNone(found, 'no log line names the malformed parameter /robot_bad/leg_0/legs')
+        # leg_0: ~legs 5 (odd); leg_1: a prediction wait longer than its watchdog (a state older
+        # than the watchdog would still be answered).
+        cases = {'leg_0': lambda t: "'/robot_bad/leg_0/legs'" in t and 'expected' in t,
+                 'leg_1': lambda t: '/robot_bad/leg_1/prediction_timeout is 0.6' in t and
+                 'below /robot_bad/leg_1/watchdog_timeout' in t}
+        for name, named in cases.items():
+            loader = subprocess.Popen(['rosrun', 'nodelet', 'nodelet', 'load', 'agsp_leg_controller/LegControllerNodelet',
+                                       '/robot_bad/manager', '__name:=' + name, '__ns:=/robot_bad'],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            try:
+                found = self.rosout.wait_for(lambda m: any(named(x.msg) for x in m), 30.0)
+            finally:
+                loader.terminate()
+                loader.wait(10.0)
+            self.assertIsNotNone(found, 'no log line names the malformed parameter of /robot_bad/%s' % name)
 
     def test_5b_predictor_refuses_to_predict_on_unknown_actions(self):
         # Steps 0-9 of one episode; step 4 lacks last_action: the windows of steps 4-8 hold that
@@ -264,6 +268,43 @@ class Safety(unittest.TestCase):
         own = [s for s in self.aggregated.snapshot()[n0:] if list(s.hip_position) == [0.4] * LEGS]
         self.assertEqual([round((s.header.stamp - t0).to_sec(), 3) for s in own], [0.0, 0.05, 0.1, 0.15])
         self.assertEqual([len(s.foot_force) for s in own], [0] * 4, 'the aggregator measures no contact forces')
+
+    def test_7_knee_sign_flip_both_ways(self):
+        # safety.test sets the aggregator's ~knee_sign_flip to [1, -1, 1, -1]: the robot's knee
+        # angles reach the controllers in the model's sign, and the model's knee commands reach
+        # the robot (joint_commands) in the robot's own.
+        names = ['hip_%d' % i for i in range(LEGS)] + ['knee_%d' % i for i in range(LEGS)]
+        self.odom_pub.publish(self._odom())
+        time.sleep(0.1)
+        n0 = len(self.aggregated.snapshot())
+        j = self._joints(names)
+        j.position = [0.7] * LEGS + [0.3] * LEGS
+        j.velocity = [0.0] * LEGS + [0.5] * LEGS
+        self.joint_pub.publish(j)
+        got = self.aggregated.wait_for(lambda m: any(list(s.hip_position) == [0.7] * LEGS for s in m[n0:]), 5.0)
+        self.assertIsNotNone(got, 'the JointState was not turned into an AntState')
+        s = [s for s in got[n0:] if list(s.hip_position) == [0.7] * LEGS][0]
+        self.assertEqual(list(s.knee_position), [0.3, -0.3, 0.3, -0.3])
+        self.assertEqual(list(s.knee_velocity), [0.5, -0.5, 0.5, -0.5])
+        relayed = u.Collector('/robot/joint_commands', JointState, queue_size=10000)
+        pub = rospy.Publisher('/robot/leg_commands', LegCommand, queue_size=10)
+        assert u.wait_for_subscribers(pub), 'the aggregator did not subscribe to leg_commands'
+        time.sleep(0.5)  # the Collector's connection to the aggregator
+        for leg in (0, 1):
+            c = LegCommand()
+            c.header.stamp = rospy.Time.now()
+            c.leg_index = leg
+            c.episode = 42
+            c.step = 777
+            c.hip_effort = 0.25
+            c.knee_effort = 0.5
+            pub.publish(c)
+        want = {0: [0.25, 0.5], 1: [0.25, -0.5]}
+        got = relayed.wait_for(lambda m: all(any(list(x.name) == ['hip_%d' % leg, 'knee_%d' % leg] and
+                                                 list(x.effort) == e for x in m) for leg, e in want.items()), 5.0)
+        self.assertIsNotNone(got, 'joint_commands did not carry the commands in the robot\'s knee sign: %s of %d' % (
+            [(list(x.name), list(x.effort)) for x in relayed.snapshot() if 0.25 in x.effort], len(relayed.snapshot())))
+        pub.unregister()
 
 
 if __name__ == '__main__':
