@@ -188,6 +188,31 @@ def table(rows, cols):
     return "\n".join(out)
 
 
+def second_eval_rows(root):
+    """Runs evaluated again on other episodes (eval_100_seed<S>.json beside eval_100.json, e.g.
+    agsp_eval --episodes 100 --seed 5000000): the first evaluation's numbers beside the second's,
+    so a recipe picked by its score on the first 100 episodes is checked on episodes it never saw."""
+    out = []
+    for f in sorted(root.glob("**/seed*/eval_100_seed*.json")):
+        d = f.parent
+        if not (d / "eval_100.json").exists():
+            continue
+        a, b = json.loads((d / "eval_100.json").read_text()), json.loads(f.read_text())
+        if "prediction" not in a or "prediction" not in b:
+            continue
+        pa, pb = a["prediction"], b["prediction"]
+        out.append({
+            "run": str(d.parent.relative_to(root)), "seed": int(d.name[4:]),
+            "episodes (env seeds)": f"{b['episodes']} ({b['seed']}-{b['seed'] + b['episodes'] - 1})",
+            "within_30 first -> second": f"{pa['within_30']:.4f} -> {pb['within_30']:.4f}",
+            "within_30_l2 first -> second": f"{pa['within_30_l2']:.4f} -> {pb['within_30_l2']:.4f}",
+            "scored_steps second": pb["scored_steps"],
+            "r2_mean first -> second": f"{sum(pa['r2']) / 3:.4f} -> {sum(pb['r2']) / 3:.4f}",
+            "failure_rate first -> second": f"{a['failure_rate']:.2f} -> {b['failure_rate']:.2f}",
+        })
+    return out
+
+
 def main(root):
     root = pathlib.Path(root)
     runs = sorted(p for p in root.glob("ant*/*/seed*") if (p / "metrics.csv").exists())
@@ -237,6 +262,8 @@ def main(root):
                             "seeds_reaching_1500", "eval100_failure_rate", "wall_min"])
     rr = refined_rows(root)
     refined_table = table(rr, list(rr[0].keys())) if rr else "(no refined runs)"
+    se = second_eval_rows(root)
+    second_table = table(se, list(se[0].keys())) if se else "(no second evaluations)"
     g = goals_rows(rows)
     goals_table = table(g, list(g[0].keys())) if g else "(no evaluated runs)"
     text = ("<!-- AUTO-TABLES: written by scripts/summarize_results.py from the runs' CSV/JSON; do not edit -->\n"
@@ -252,6 +279,9 @@ def main(root):
             "agsp_eval --episodes 100 --seed 0 of the policy with the refined predictor in its dV slots; the "
             "refinement's env steps are extra, not in the run's budget; buffer pairs: the newest pairs of the "
             "training's own buffer, no env steps)\n\n" + refined_table +
+            "\n\n### A second evaluation on other episodes (eval_100_seed<S>.json: agsp_eval --episodes 100 "
+            "--seed S, env seeds no training, refinement or first evaluation of these runs used)\n\n" +
+            second_table +
             "\n\n### How AGSP's normalized error is distributed (the first evaluation episode, dv_trace.csv; "
             "larger half: the steps whose true |dV| is at or above the episode's median)\n\n" + trace_table +
             "\n<!-- END AUTO-TABLES -->")
