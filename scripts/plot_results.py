@@ -227,7 +227,7 @@ def recipe_label(policy_k, records):
         parts.append("+ %dk rollouts%s" % (r["env_steps"] // 1000, ", noise 0" if r.get("noise") == 0 else ""))
     if r.get("buffer_pairs"):
         parts.append("+ newest %dk\ntraining pairs" % (r["buffer_pairs"] // 1000))
-    parts.append("%d updates" % r["updates"])
+    parts.append("%d updates" % r["updates"] + (", lr %g" % r["lr"] if "lr" in r else ""))
     return "\n".join(parts)
 
 
