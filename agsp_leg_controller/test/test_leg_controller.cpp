@@ -5,10 +5,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <regex>
 #include <thread>
+#include <vector>
 
 #include "agsp_leg_controller/background_loader.h"
 #include "agsp_leg_controller/leg_controller.h"
@@ -218,25 +221,38 @@ TEST(LoadedPolicy, RequiresThePredictionInputItsMethodWasTrainedOn) {
 }
 
 TEST(BackgroundLoader, LoadsOffThreadAndTheNewestRequestWins) {
-  std::atomic<int> loads{0};
-  std::string last;
+  // The first load is held until four more requests have arrived: they collapse into one load,
+  // of the newest, so the loads are exactly v0 then v4, on the loader's own thread.
   std::mutex m;
+  std::condition_variable cv;
+  std::vector<std::string> loaded;
+  bool started = false, release = false;
   const auto caller = std::this_thread::get_id();
   std::atomic<bool> other_thread{true};
   {
     agsp::leg_controller::BackgroundLoader loader([&](const std::string& p) {
       if (std::this_thread::get_id() == caller) other_thread = false;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      std::lock_guard<std::mutex> lock(m);
-      last = p;
-      ++loads;
+      std::unique_lock<std::mutex> lock(m);
+      started = true;
+      cv.notify_all();
+      cv.wait_for(lock, std::chrono::seconds(10), [&] { return release; });
+      loaded.push_back(p);
+      cv.notify_all();
     });
-    for (int k = 0; k < 5; ++k) loader.request("v" + std::to_string(k));
-    for (int k = 0; k < 200 && last != "v4"; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  EXPECT_EQ(last, "v4");
-  EXPECT_GE(loads.load(), 1);
-  EXPECT_LE(loads.load(), 5);
+    loader.request("v0");
+    {
+      std::unique_lock<std::mutex> lock(m);
+      ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(10), [&] { return started; }));
+    }
+    for (int k = 1; k < 5; ++k) loader.request("v" + std::to_string(k));
+    {
+      std::unique_lock<std::mutex> lock(m);
+      release = true;
+      cv.notify_all();
+      cv.wait_for(lock, std::chrono::seconds(10), [&] { return loaded.size() >= 2; });
+    }
+  }  // the destructor joins: no load may follow
+  EXPECT_EQ(loaded, (std::vector<std::string>{"v0", "v4"}));
   EXPECT_TRUE(other_thread.load());
 }
 
