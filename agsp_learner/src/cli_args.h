@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace agsp::learner::cli {
 
@@ -32,39 +33,35 @@ class Args {
   }
   bool has(const std::string& k) const { return values_.count(k) > 0; }
   std::string str(const std::string& k) const { return values_.at(k); }
-  long integer(const std::string& k, long min) const {
-    const std::string& v = values_.at(k);
-    std::size_t pos = 0;
-    long x = 0;
-    try {
-      x = std::stol(v, &pos);
-    } catch (const std::exception&) {
-      pos = 0;
-    }
-    if (pos == 0 || pos != v.size() || x < min) {
-      throw std::invalid_argument("--" + k + " expects an integer >= " + std::to_string(min) + ", got '" + v + "'");
-    }
-    return x;
-  }
+  /// \brief An integer >= min (the whole value must parse: "1.5" is refused).
+  long integer(const std::string& k, long min) const { return parsed<long>(k, min, "an integer"); }
   /// \brief A finite number >= min (the whole value must parse: "1e-3x" is refused).
-  double real(const std::string& k, double min) const {
+  double real(const std::string& k, double min) const { return parsed<double>(k, min, "a number"); }
+
+ private:
+  template <typename T>
+  T parsed(const std::string& k, T min, const char* kind) const {
     const std::string& v = values_.at(k);
     std::size_t pos = 0;
-    double x = 0;
+    T x{};
     try {
-      x = std::stod(v, &pos);
+      if constexpr (std::is_integral_v<T>)
+        x = std::stol(v, &pos);
+      else
+        x = std::stod(v, &pos);
     } catch (const std::exception&) {
       pos = 0;
     }
-    if (pos == 0 || pos != v.size() || !std::isfinite(x) || x < min) {
+    bool ok = pos != 0 && pos == v.size() && x >= min;
+    if constexpr (!std::is_integral_v<T>) ok = ok && std::isfinite(x);
+    if (!ok) {
       std::ostringstream m;
-      m << "--" << k << " expects a number >= " << min << ", got '" << v << "'";
+      m << "--" << k << " expects " << kind << " >= " << min << ", got '" << v << "'";
       throw std::invalid_argument(m.str());
     }
     return x;
   }
 
- private:
   std::map<std::string, std::string> values_;
 };
 
