@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -483,9 +484,13 @@ void Trainer::evaluateAndExport() {
           << std::defaultfloat << std::flush;
   }
   exportPolicy(dir_);
-  // TD3 can fall off late in a run: keep the best-evaluated policy too (run_dir/best/).
-  if (e.mean_return > s.best_eval_return) {
-    s.best_eval_return = e.mean_return;
+  // TD3 can fall off late in a run: keep the best-evaluated policy too (run_dir/best/). Compared
+  // as eval.csv holds it (%.6f), the value a resumed run rebuilds the best from: both decide alike.
+  char shown[64];
+  std::snprintf(shown, sizeof(shown), "%.6f", e.mean_return);
+  const double mean_return = std::strtod(shown, nullptr);
+  if (mean_return > s.best_eval_return) {
+    s.best_eval_return = mean_return;
     fs::create_directories(dir_ + "/best");
     exportPolicy(dir_ + "/best");
     writeAtomically(dir_ + "/best/config.yaml", toYaml(config_));
