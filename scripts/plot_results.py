@@ -234,7 +234,7 @@ def recipe_label(policy_k, records):
 def refined_within_budget(root, out):
     """Cell means (seeds as dots) of the refinements that keep to the baseline's env-step budget,
     beside the full-budget training of the same recipe alone."""
-    cells = collections.OrderedDict()  # (legs, recipe) -> [(seed, within_30, policy k, records)]
+    cells = collections.OrderedDict()  # (legs, recipe) -> [(seed, within_30, policy k, records, source run)]
     for legs, recipe, d, src, extra, records in refinements(root):
         budget = baseline_budget(root, legs)
         if budget is None or policy_steps(src) + extra > budget:

@@ -17,6 +17,7 @@
 
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/td3.h"
+#include "agsp_learner/trainer.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
@@ -340,7 +341,7 @@ std::string runPredictorPath(const std::string& run_dir, const YAML::Node& entry
   const std::string json = run_dir + "/policy.json";
   if (!entry || !entry["file"]) throw std::runtime_error(json + ": no predictor.file");
   const std::string name = entry["file"].as<std::string>();
-  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos)
+  if (!isFileNameInRun(name))
     throw std::runtime_error(json + ": predictor.file must name a file in the run, got '" + name +
                              "'");
   return run_dir + "/" + name;

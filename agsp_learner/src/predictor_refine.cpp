@@ -182,8 +182,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   // The policy file named by policy.json is copied into the new run: a plain name only.
   const YAML::Node policy_node = YAML::Load(policy_json);
   const std::string weights = policy_node["weights"].as<std::string>("policy.pt");
-  if (weights.empty() || weights == "." || weights == ".." ||
-      weights.find('/') != std::string::npos)
+  if (!isFileNameInRun(weights))
     throw std::runtime_error(run_dir + "/policy.json: weights must name a file in the run, got '" +
                              weights + "'");
 

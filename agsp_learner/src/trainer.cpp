@@ -232,6 +232,10 @@ EvalSetup evalSetup(const std::string& run, int legs) {
   return e;
 }
 
+bool isFileNameInRun(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos;
+}
+
 TrainConfig loadRunConfig(const std::string& run_dir) {
   TrainConfig c;
   applyYamlFile(run_dir + "/config.yaml", &c);

@@ -35,6 +35,7 @@ class PredictorFeed {
   PredictorFeed(const leg_controller::ModuleView& view, const TrainConfig& config);
   int tokenDim() const { return token_dim_; }
   bool footForce() const { return foot_force_; }
+  int seqLen() const { return history_.seqLen(); }
   int windowSize() const { return history_.seqLen() * token_dim_; }
   /// \brief Starts an episode at state s.
   void start(const sim::AntState& s);

@@ -123,6 +123,10 @@ class Trainer {
 /// leaves the previous file in place, never a truncated one. Throws std::runtime_error.
 void writeAtomically(const std::string& path, const std::string& text);
 
+/// \brief Whether `name` (from a run's policy.json) is a plain file name, as the trainer writes
+/// them: not empty, not "." or "..", no '/' (so it cannot point outside the run directory).
+bool isFileNameInRun(const std::string& name);
+
 /// \brief Reads <run_dir>/config.yaml (the resolved config of a run).
 TrainConfig loadRunConfig(const std::string& run_dir);
 

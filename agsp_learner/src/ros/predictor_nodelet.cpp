@@ -53,7 +53,6 @@ class PredictorNodelet : public nodelet::Nodelet {
       if (!load(policy, &why)) throw std::runtime_error("~policy: " + why);
     }
     if (!feed_) feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_, foot_force_);
-    window_steps_ = seq_len_;
     pub_ = nh.advertise<agsp_msgs::PredictedDv>("predicted_dv", 4);
     sub_ = nh.subscribe("state", 4, &PredictorNodelet::onState, this, ros::TransportHints().tcpNoDelay());
     loader_ = std::make_unique<leg_controller::BackgroundLoader>([this](const std::string& dir) {
@@ -117,7 +116,6 @@ class PredictorNodelet : public nodelet::Nodelet {
       std::lock_guard<std::mutex> lock(swap_mutex_);
       if (next_feed_) {
         feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_, foot_force_);
-        window_steps_ = seq_len_;
         next_feed_ = false;
         running_ = false;
       }
@@ -142,12 +140,12 @@ class PredictorNodelet : public nodelet::Nodelet {
         // The actions that led here are unknown: zeros in this token (not the previous step's),
         // and no prediction while a window holds it.
         std::fill(actions_.begin(), actions_.end(), 0.0f);
-        unknown_actions_ = window_steps_;
+        unknown_actions_ = feed_->seqLen();
         NODELET_WARN_THROTTLE(
             5.0,
             "predictor: AntState.last_action is empty; no prediction (valid = false) "
             "for the %d steps whose window holds those unknown actions",
-            window_steps_);
+            feed_->seqLen());
       }
       feed_->advance(actions_.data(), state_);
     }
@@ -185,7 +183,6 @@ class PredictorNodelet : public nodelet::Nodelet {
   }
 
   int legs_ = 8, seq_len_ = 5;  // seq_len_ and foot_force_: under swap_mutex_ once running
-  int window_steps_ = 5;        // the sequence length of feed_ (the state thread's own copy)
   std::mutex load_mutex_;
   bool foot_force_ = false;
   std::unique_ptr<leg_controller::ModuleView> view_;
