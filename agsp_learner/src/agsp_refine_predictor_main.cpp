@@ -2,13 +2,21 @@
 // writes the result as a new run directory (policy unchanged), for agsp_eval.
 //   agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] [--noise 0.1]
 //                         [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N]
+//                         [--swa-from N] [--swa-every K]
 // --max-steps N stops the rollouts after N env steps (the episode in progress is cut there), so
 // a refinement can be held to what is left of a step budget. --buffer-pairs N adds the newest N
 // pairs of the training's own pair buffer (the run's checkpoint.bin); with --episodes 0 they are
 // all the refinement trains on, and it takes no env step beyond the training. --lr and --batch
 // set the refinement's Adam step size and batch (default, or 0: the run's agsp_lr / agsp_batch).
+// --swa-from N [--swa-every K] (stochastic weight averaging): the refined predictor is the mean of
+// its weights after update N and every K updates (default 1000) from there to the last.
+//   agsp_refine_predictor --average DIR,DIR[,...] --out DIR
+// averages the predictor weights of refined runs of one source made on the same rollouts (they
+// may differ in updates, --lr, --batch): a new run with no env step beyond those rollouts.
 #include <iostream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "agsp_learner/predictor_refine.h"
 #include "agsp_learner/td3.h"
@@ -17,14 +25,35 @@
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] "
-      "[--noise 0.1] [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N]";
+      "[--noise 0.1] [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N] "
+      "[--swa-from N] [--swa-every K]\n"
+      "       agsp_refine_predictor --average DIR,DIR[,...] --out DIR";
   try {
-    agsp::learner::cli::Args args(argc, argv,
-                                  {"run", "out", "episodes", "updates", "noise", "seed",
-                                   "max-steps", "buffer-pairs", "lr", "batch"},
-                                  {"help"});
+    agsp::learner::cli::Args args(
+        argc, argv,
+        {"run", "out", "episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs", "lr",
+         "batch", "swa-from", "swa-every", "average"},
+        {"help"});
     if (args.has("help")) {
       std::cout << usage << "\n";
+      return 0;
+    }
+    if (args.has("average")) {
+      if (!args.has("out") || args.has("run"))
+        throw std::invalid_argument("--average DIR,DIR[,...] needs --out DIR and no --run");
+      for (const char* other : {"episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs",
+                                "lr", "batch", "swa-from", "swa-every"})
+        if (args.has(other))
+          throw std::invalid_argument(std::string("--") + other +
+                                      " is a refinement option; --average only averages");
+      std::vector<std::string> members;
+      std::istringstream list(args.str("average"));
+      for (std::string dir; std::getline(list, dir, ',');) {
+        if (dir.empty()) throw std::invalid_argument("--average: an empty directory in the list");
+        members.push_back(dir);
+      }
+      const auto a = agsp::learner::averageRefinements(members, args.str("out"));
+      std::cout << agsp::learner::averageSummaryJson(args.str("out"), a) << "\n";
       return 0;
     }
     if (!args.has("run") || !args.has("out"))
@@ -38,6 +67,10 @@ int main(int argc, char** argv) {
     if (args.has("noise")) o.noise = args.real("noise", 0);
     if (args.has("lr")) o.lr = args.real("lr", 0);
     if (args.has("batch")) o.batch = static_cast<int>(args.integer("batch", 0));
+    if (args.has("swa-from")) o.swa_from = static_cast<int>(args.integer("swa-from", 1));
+    if (args.has("swa-every")) o.swa_every = static_cast<int>(args.integer("swa-every", 1));
+    if (args.has("swa-every") && !args.has("swa-from"))
+      throw std::invalid_argument("--swa-every K needs --swa-from N");
     agsp::learner::useSingleThread();
     const auto r = agsp::learner::refinePredictor(args.str("run"), args.str("out"), o);
     std::cout << agsp::learner::refineSummaryJson(args.str("run"), args.str("out"), r, o) << "\n";

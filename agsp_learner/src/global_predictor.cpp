@@ -205,14 +205,34 @@ bool GlobalPredictor::learningStep() {
 }
 
 double GlobalPredictor::refine(const float* windows, const float* targets, int rows, int updates,
-                               std::uint64_t seed) {
+                               std::uint64_t seed, int swa_from, int swa_every) {
   auto& m = *impl_;
   if (!m.model || !ready_)
     throw std::invalid_argument("refine needs a trained transformer predictor (predictor: agsp)");
   if (rows < 1 || updates < 0)
     throw std::invalid_argument("refine needs at least one pair and updates >= 0");
   m.finishJob();
-  return m.model->fitUniform(windows, targets, rows, updates, seed).loss;
+  predictor::TailAverage tail;
+  tail.from = swa_from;
+  tail.every = swa_every;
+  return m.model->fitUniform(windows, targets, rows, updates, seed, tail).loss;
+}
+
+void GlobalPredictor::averageOf(const std::vector<const GlobalPredictor*>& members) {
+  auto& m = *impl_;
+  if (!m.model)
+    throw std::invalid_argument("only the transformer predictor (predictor: agsp) is averaged");
+  std::vector<const predictor::AgspModel*> models;
+  bool ready = true;
+  for (const GlobalPredictor* g : members) {
+    if (!g->impl_->model)
+      throw std::invalid_argument("a predictor average takes transformers only (predictor: agsp)");
+    models.push_back(g->impl_->model.get());
+    ready = ready && g->ready_;
+  }
+  m.finishJob();
+  m.model->averageOf(models);
+  ready_ = ready;
 }
 
 std::int64_t GlobalPredictor::newestPairs(std::int64_t max_pairs, std::vector<float>* windows,

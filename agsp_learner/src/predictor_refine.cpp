@@ -16,6 +16,7 @@
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_predictor/agsp_model.h"
 #include "agsp_sim/ant_env.h"
 
 namespace agsp::learner {
@@ -123,6 +124,63 @@ std::string readFile(const std::string& path) {
   return s.str();
 }
 
+// A new run is written to a missing or empty directory only: a run is never overwritten.
+void checkOutputDir(const std::string& out_dir, const char* tool) {
+  if (fs::exists(out_dir) && (!fs::is_directory(out_dir) || !fs::is_empty(out_dir)))
+    throw std::invalid_argument(
+        std::string(tool) + ": the output '" + out_dir +
+        "' exists and is not an empty directory (the run is never overwritten)");
+}
+
+// The policy file a run's policy.json names: a plain name in the run (it is copied by name).
+std::string policyWeightsName(const std::string& run_dir, const std::string& policy_json) {
+  const std::string weights = YAML::Load(policy_json)["weights"].as<std::string>("policy.pt");
+  if (!isFileNameInRun(weights))
+    throw std::runtime_error(run_dir + "/policy.json: weights must name a file in the run, got '" +
+                             weights + "'");
+  return weights;
+}
+
+// The token size of a run's predictor (its legs and its config's token fields).
+int runTokenDim(int legs, const TrainConfig& config) {
+  sim::AntEnvConfig probe_cfg;
+  probe_cfg.model.legs = legs;
+  const sim::AntEnv probe(probe_cfg);
+  const AgentInterface agent(probe.legs(), AgentKind::kModules);
+  return PredictorFeed(agent.view(), config).tokenDim();
+}
+
+// Writes a complete run to out_dir: run_dir's policy weights and config.yaml, and its
+// policy.json with the predictor line replaced by `predictor`'s export and the record
+// "refined": {"from": from, <record_fields>} (on the same line, so refining a refined run
+// replaces the older record). Everything goes to a staging directory renamed at the end, so a
+// failure leaves no half run.
+void writeRunWithPredictor(const std::string& run_dir, const std::string& out_dir,
+                           const GlobalPredictor& predictor, const std::string& from,
+                           const std::string& record_fields) {
+  const std::string policy_json = readFile(run_dir + "/policy.json");
+  const std::string config_yaml = readFile(run_dir + "/config.yaml");
+  const std::string weights = policyWeightsName(run_dir, policy_json);
+  const std::string key = "\n  \"predictor\": ";
+  const std::size_t at = policy_json.find(key);
+  const std::size_t end = at == std::string::npos ? at : policy_json.find('\n', at + key.size());
+  if (end == std::string::npos)
+    throw std::runtime_error(run_dir + "/policy.json: no predictor line in the trainer's format");
+  const std::string staging = out_dir + ".partial";
+  fs::remove_all(staging);
+  fs::create_directories(staging);
+  fs::copy_file(run_dir + "/" + weights, staging + "/" + weights);
+  writeAtomically(staging + "/config.yaml", config_yaml);
+  std::ostringstream block;
+  block << key << predictor.exportTo(staging) << ", \"refined\": {\"from\": \"" << jsonEscaped(from)
+        << "\", " << record_fields << "}" << (policy_json[end - 1] == ',' ? "," : "");
+  std::string out_json = policy_json;
+  out_json.replace(at, end - at, block.str());
+  writeAtomically(staging + "/policy.json", out_json);
+  if (fs::exists(out_dir)) fs::remove(out_dir);  // empty (checked by the caller)
+  fs::rename(staging, out_dir);
+}
+
 }  // namespace
 
 std::string refineRecordFields(const RefineReport& r, const RefineOptions& options) {
@@ -132,7 +190,9 @@ std::string refineRecordFields(const RefineReport& r, const RefineOptions& optio
     << ", \"buffer_pairs\": " << r.buffer_pairs << ", \"noise\": " << options.noise
     << ", \"seed\": " << options.seed << ", \"run_updates\": " << r.run_updates
     << ", \"updates\": " << r.updates << ", \"lr\": " << r.lr << ", \"batch\": " << r.batch
-    << ", \"mse_before\": " << r.loss_before << ", \"mse_after\": " << r.loss_after;
+    << ", \"swa_from\": " << options.swa_from << ", \"swa_every\": " << options.swa_every
+    << ", \"swa_snapshots\": " << r.swa_snapshots << ", \"mse_before\": " << r.loss_before
+    << ", \"mse_after\": " << r.loss_after;
   return o.str();
 }
 
@@ -150,12 +210,17 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
     throw std::invalid_argument(
         "refine: episodes >= 0, buffer_pairs >= 0, updates >= 0, noise >= 0, max_env_steps >= 0, "
         "lr >= 0 (0: the run's) and batch >= 0 (0: the run's) are needed");
+  if (options.swa_from < 0 ||
+      (options.swa_from > 0 && (options.swa_every < 1 || options.swa_from > options.updates)))
+    throw std::invalid_argument(
+        "refine: swa_from must be in [1, updates] (0: off) and swa_every "
+        ">= 1, got swa_from " +
+        std::to_string(options.swa_from) + ", swa_every " + std::to_string(options.swa_every) +
+        " for " + std::to_string(options.updates) + " updates");
   if (options.episodes == 0 && options.buffer_pairs == 0)
     throw std::invalid_argument(
         "refine: no pairs to train on (episodes and buffer_pairs are both 0)");
-  if (fs::exists(out_dir) && (!fs::is_directory(out_dir) || !fs::is_empty(out_dir)))
-    throw std::invalid_argument("refine: the output '" + out_dir +
-                                "' exists and is not an empty directory (the run is never overwritten)");
+  checkOutputDir(out_dir, "refine");
   leg_controller::PolicyRuntime policy(run_dir);
   if (policy.info().method != "agsp")
     throw std::invalid_argument("refine: " + run_dir + " is a " + policy.info().method +
@@ -164,27 +229,18 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   if (config.predictor != "agsp")
     throw std::invalid_argument("refine: " + run_dir + " predicts with '" + config.predictor +
                                 "'; only the transformer (predictor: agsp) trains by updates");
-  sim::AntEnvConfig probe_cfg;
-  probe_cfg.model.legs = policy.info().legs;
-  const sim::AntEnv probe(probe_cfg);
-  const AgentInterface agent(probe.legs(), AgentKind::kModules);
-  const PredictorFeed feed(agent.view(), config);
+  const int token_dim = runTokenDim(policy.info().legs, config);
   // Two copies: the run's predictor drives the rollouts (the gait the policy was trained
   // with), the other is trained on them.
-  const auto driver = GlobalPredictor::fromRun(run_dir, config, feed.tokenDim());
+  const auto driver = GlobalPredictor::fromRun(run_dir, config, token_dim);
   TrainConfig refine_config = config;  // only the step size and batch may differ
   if (options.lr > 0) refine_config.agsp_lr = options.lr;
   if (options.batch > 0) refine_config.agsp_batch = options.batch;
-  auto refined = GlobalPredictor::fromRun(run_dir, refine_config, feed.tokenDim());
+  auto refined = GlobalPredictor::fromRun(run_dir, refine_config, token_dim);
   if (!driver->ready()) throw std::invalid_argument("refine: " + run_dir + "'s predictor was never trained");
   const std::string policy_json = readFile(run_dir + "/policy.json");
-  const std::string config_yaml = readFile(run_dir + "/config.yaml");
-  // The policy file named by policy.json is copied into the new run: a plain name only.
   const YAML::Node policy_node = YAML::Load(policy_json);
-  const std::string weights = policy_node["weights"].as<std::string>("policy.pt");
-  if (!isFileNameInRun(weights))
-    throw std::runtime_error(run_dir + "/policy.json: weights must name a file in the run, got '" +
-                             weights + "'");
+  policyWeightsName(run_dir, policy_json);  // checked before the rollouts, not after them
 
   // The training's own newest pairs first (older than any rollout), then the rollouts'.
   PairSet pairs;
@@ -230,32 +286,104 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   r.run_updates = recorded ? recorded.as<std::int64_t>() : -1;
   r.loss_before = meanSquaredError(*refined, pairs);
   refined->refine(pairs.windows.data(), pairs.targets.data(), pairs.rows(), options.updates,
-                  options.seed + 1);
+                  options.seed + 1, options.swa_from, options.swa_every);
+  predictor::TailAverage tail;
+  tail.from = options.swa_from;
+  tail.every = options.swa_every;
+  r.swa_snapshots = tail.snapshots(options.updates);
   r.loss_after = meanSquaredError(*refined, pairs);
 
-  // The trainer's policy.json with its predictor line replaced (the refinement record on the
-  // same line, so refining a refined run replaces the older record).
-  const std::string key = "\n  \"predictor\": ";
-  const std::size_t at = policy_json.find(key);
-  const std::size_t end = at == std::string::npos ? at : policy_json.find('\n', at + key.size());
-  if (end == std::string::npos)
-    throw std::runtime_error(run_dir + "/policy.json: no predictor line in the trainer's format");
-  // Everything goes to a staging directory renamed at the end: a failure leaves no half run.
-  const std::string staging = out_dir + ".partial";
-  fs::remove_all(staging);
-  fs::create_directories(staging);
-  fs::copy_file(run_dir + "/" + weights, staging + "/" + weights);
-  writeAtomically(staging + "/config.yaml", config_yaml);
-  std::ostringstream block;
-  block << key << refined->exportTo(staging) << ", \"refined\": {\"from\": \""
-        << jsonEscaped(run_dir) << "\", " << refineRecordFields(r, options) << "}"
-        << (policy_json[end - 1] == ',' ? "," : "");
-  std::string out_json = policy_json;
-  out_json.replace(at, end - at, block.str());
-  writeAtomically(staging + "/policy.json", out_json);
-  if (fs::exists(out_dir)) fs::remove(out_dir);  // empty (checked above)
-  fs::rename(staging, out_dir);
+  writeRunWithPredictor(run_dir, out_dir, *refined, run_dir, refineRecordFields(r, options));
   return r;
+}
+
+std::string averageRecordFields(const AverageReport& a) {
+  std::ostringstream o;
+  o << "\"episodes\": " << a.episodes << ", \"env_steps\": " << a.env_steps
+    << ", \"max_env_steps\": " << a.max_env_steps << ", \"pairs\": " << a.pairs
+    << ", \"buffer_pairs\": " << a.buffer_pairs << ", \"noise\": " << a.noise
+    << ", \"seed\": " << a.seed << ", \"run_updates\": " << a.run_updates
+    << ", \"updates\": " << a.updates << ", \"average_of\": [";
+  for (std::size_t i = 0; i < a.members.size(); ++i)
+    o << (i ? ", " : "") << "\"" << jsonEscaped(a.members[i]) << "\"";
+  o << "]";
+  return o.str();
+}
+
+std::string averageSummaryJson(const std::string& out_dir, const AverageReport& a) {
+  return "{\"run\": \"" + jsonEscaped(a.from) + "\", \"out\": \"" + jsonEscaped(out_dir) + "\", " +
+         averageRecordFields(a) + "}";
+}
+
+AverageReport averageRefinements(const std::vector<std::string>& members,
+                                 const std::string& out_dir) {
+  if (members.size() < 2)
+    throw std::invalid_argument("average: at least two refined runs are needed");
+  checkOutputDir(out_dir, "average");
+  const std::string& first = members.front();
+  const TrainConfig config = loadRunConfig(first);
+  if (config.predictor != "agsp")
+    throw std::invalid_argument("average: " + first + " predicts with '" + config.predictor +
+                                "'; only transformer predictors are averaged");
+  const std::string config_yaml = readFile(first + "/config.yaml");
+  const std::string policy_json = readFile(first + "/policy.json");
+  const std::string weights = policyWeightsName(first, policy_json);
+  const std::string policy_weights = readFile(first + "/" + weights);
+  const int legs = YAML::Load(policy_json)["legs"].as<int>(0);
+  const int token_dim = runTokenDim(legs, config);
+
+  // What makes the members refinements on the same pairs; updates, lr and batch may differ.
+  static const char* const kShared[] = {"from",          "episodes", "env_steps",
+                                        "max_env_steps", "pairs",    "buffer_pairs",
+                                        "noise",         "seed",     "run_updates"};
+  // Records written before buffer_pairs existed refined on rollouts only.
+  const auto field = [](const YAML::Node& record, const char* key) -> std::string {
+    if (record[key]) return record[key].as<std::string>();
+    return std::string(key) == "buffer_pairs" ? "0" : "";
+  };
+  const YAML::Node shared = YAML::Load(policy_json)["refined"];  // member 0's (checked below)
+  AverageReport a;
+  std::vector<std::unique_ptr<GlobalPredictor>> loaded;
+  for (const std::string& dir : members) {
+    const std::string json = readFile(dir + "/policy.json");
+    const YAML::Node record = YAML::Load(json)["refined"];
+    if (!record || !record.IsMap())
+      throw std::invalid_argument(
+          "average: " + dir + " is not a refined run (its policy.json has no \"refined\" record)");
+    for (const char* key : kShared) {
+      if (field(record, key).empty() || field(record, key) != field(shared, key))
+        throw std::invalid_argument("average: " + dir + "'s refinement differs from " + first +
+                                    "'s in '" + key +
+                                    "' (members must refine one run on the same pairs)");
+    }
+    if (readFile(dir + "/config.yaml") != config_yaml || policyWeightsName(dir, json) != weights ||
+        readFile(dir + "/" + weights) != policy_weights)
+      throw std::invalid_argument("average: " + dir + " has another policy or config.yaml than " +
+                                  first);
+    a.updates += record["updates"].as<std::int64_t>(0);
+    loaded.push_back(GlobalPredictor::fromRun(dir, config, token_dim));
+    a.members.push_back(dir);
+  }
+  try {
+    a.from = shared["from"].as<std::string>();
+    a.episodes = shared["episodes"].as<int>();
+    a.env_steps = shared["env_steps"].as<long>();
+    a.max_env_steps = shared["max_env_steps"].as<long>();
+    a.pairs = shared["pairs"].as<long>();
+    a.buffer_pairs = std::stol(field(shared, "buffer_pairs"));
+    a.noise = shared["noise"].as<double>();
+    a.seed = shared["seed"].as<std::uint64_t>();
+    a.run_updates = shared["run_updates"].as<std::int64_t>();
+  } catch (const std::exception& e) {  // YAML conversion or std::stol
+    throw std::runtime_error(first + "/policy.json: its \"refined\" record is malformed (" +
+                             e.what() + ")");
+  }
+  std::vector<const GlobalPredictor*> parts;
+  for (const auto& g : loaded) parts.push_back(g.get());
+  auto averaged = GlobalPredictor::fromRun(first, config, token_dim);
+  averaged->averageOf(parts);
+  writeRunWithPredictor(first, out_dir, *averaged, a.from, averageRecordFields(a));
+  return a;
 }
 
 }  // namespace agsp::learner

@@ -939,6 +939,31 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
   EXPECT_DOUBLE_EQ(lr_record["lr"].as<double>(), 3 * c.agsp_lr);
   EXPECT_EQ(lr_record["batch"].as<int>(), c.agsp_batch);
   EXPECT_EQ(batch_record["batch"].as<int>(), c.agsp_batch + 8);
+  // Weight averaging (swa): one snapshot at the last update is the plain refinement; a tail
+  // average of several is another predictor, recorded with its snapshots.
+  const auto refineSwa = [&](int from, int every, const std::string& name) {
+    agsp::learner::RefineOptions q = o;
+    q.swa_from = from;
+    q.swa_every = every;
+    const std::string dir = freshDir(name);
+    const auto report = agsp::learner::refinePredictor(d, dir, q);
+    return std::make_pair(dir, report.swa_snapshots);
+  };
+  const auto [swa_last, last_snapshots] = refineSwa(o.updates, 1000, "refine_swa_last");
+  const auto [swa_tail, tail_snapshots] = refineSwa(o.updates / 2, 2, "refine_swa_tail");
+  EXPECT_EQ(last_snapshots, 1);
+  EXPECT_EQ(tail_snapshots, 1 + (o.updates - o.updates / 2) / 2);
+  EXPECT_TRUE(fileBytes(swa_last + "/predictor.pt") == fileBytes(by_default + "/predictor.pt"));
+  EXPECT_TRUE(fileBytes(swa_tail + "/predictor.pt") != fileBytes(by_default + "/predictor.pt"));
+  const YAML::Node swa_record = YAML::LoadFile(swa_tail + "/policy.json")["refined"];
+  EXPECT_EQ(swa_record["swa_from"].as<int>(), o.updates / 2);
+  EXPECT_EQ(swa_record["swa_every"].as<int>(), 2);
+  EXPECT_EQ(swa_record["swa_snapshots"].as<int>(), tail_snapshots);
+  EXPECT_EQ(YAML::LoadFile(by_default + "/policy.json")["refined"]["swa_snapshots"].as<int>(), 0);
+  agsp::learner::RefineOptions late = o;
+  late.swa_from = o.updates + 1;
+  EXPECT_THROW(agsp::learner::refinePredictor(d, freshDir("refine_swa_late"), late),
+               std::invalid_argument);
   // A policy.json whose weights name a path, not a file of the run, is refused before anything
   // is written (the policy itself loads from there).
   const std::string odd = freshDir("refine_odd"), odd_out = freshDir("refine_odd_out");
@@ -977,6 +1002,96 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
                 std::string::npos)
           << e.what();
     }
+  }
+}
+
+// agsp_refine_predictor --average: refinements of one run on the same rollouts (other updates
+// or step sizes) average into one predictor of a new run, which takes no env step of its own;
+// members that refined other pairs, another run or nothing are refused.
+TEST(PredictorRefine, AveragesRefinementsMadeOnTheSameRollouts) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 600;
+  const std::string d = freshDir("average_run");
+  Trainer(c, d, false, nullptr).run();
+  const auto refineWith = [&](int updates, double lr, std::uint64_t seed, const std::string& name) {
+    agsp::learner::RefineOptions o;
+    o.episodes = 1;
+    o.max_env_steps = 40;
+    o.updates = updates;
+    o.lr = lr;
+    o.seed = seed;
+    const std::string dir = freshDir(name);
+    agsp::learner::refinePredictor(d, dir, o);
+    return dir;
+  };
+  const std::string m1 = refineWith(30, 0, 0, "average_m1"),
+                    m2 = refineWith(30, 3e-3, 0, "average_m2"),
+                    m3 = refineWith(60, 0, 0, "average_m3"),
+                    elsewhere = refineWith(30, 0, 1, "average_m4");
+  const std::string out = freshDir("average_out");
+  const auto a = agsp::learner::averageRefinements({m1, m2, m3}, out);
+  EXPECT_EQ(a.from, d);
+  EXPECT_EQ(a.env_steps, 40);
+  EXPECT_EQ(a.updates, 120);
+  EXPECT_TRUE(fileBytes(out + "/policy.pt") == fileBytes(d + "/policy.pt"));
+  for (const std::string& m : {m1, m2, m3})
+    EXPECT_TRUE(fileBytes(out + "/predictor.pt") != fileBytes(m + "/predictor.pt")) << m;
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+  const YAML::Node j = YAML::LoadFile(out + "/policy.json");
+  EXPECT_EQ(j["refined"]["from"].as<std::string>(), d);
+  EXPECT_EQ(j["refined"]["env_steps"].as<long>(), 40);
+  EXPECT_EQ(j["refined"]["updates"].as<long>(), 120);
+  ASSERT_EQ(j["refined"]["average_of"].size(), 3u);
+  EXPECT_EQ(j["refined"]["average_of"][1].as<std::string>(), m2);
+  const YAML::Node summary = YAML::Load(agsp::learner::averageSummaryJson(out, a));
+  EXPECT_EQ(summary["run"].as<std::string>(), d);  // scripts count the source's env steps once
+  EXPECT_EQ(summary["env_steps"].as<long>(), 40);
+  // A member averaged with itself is that member: the written run predicts as it does.
+  const std::string same = freshDir("average_same");
+  agsp::learner::averageRefinements({m1, m1}, same);
+  const TrainConfig back = agsp::learner::loadRunConfig(same);
+  agsp::sim::AntEnvConfig env;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const agsp::learner::PredictorFeed feed(view, back);
+  const auto p_same = agsp::learner::GlobalPredictor::fromRun(same, back, feed.tokenDim());
+  const auto p_m1 = agsp::learner::GlobalPredictor::fromRun(m1, back, feed.tokenDim());
+  const auto p_avg = agsp::learner::GlobalPredictor::fromRun(out, back, feed.tokenDim());
+  EXPECT_TRUE(p_avg->ready());
+  std::vector<float> window(feed.windowSize());
+  for (std::size_t i = 0; i < window.size(); ++i) window[i] = 0.1f * std::sin(0.3f * i);
+  float ps[3], pm[3], pa[3];
+  p_same->predict(window.data(), ps);
+  p_m1->predict(window.data(), pm);
+  p_avg->predict(window.data(), pa);
+  for (int k = 0; k < 3; ++k) EXPECT_FLOAT_EQ(ps[k], pm[k]) << k;
+  EXPECT_TRUE(pa[0] != pm[0] || pa[1] != pm[1] || pa[2] != pm[2]);
+
+  const auto refuses = [](const std::vector<std::string>& members, const std::string& why) {
+    const std::string dest = freshDir("average_refused");
+    try {
+      agsp::learner::averageRefinements(members, dest);
+      ADD_FAILURE() << "averaged, expected: " << why;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dest));
+    EXPECT_FALSE(fs::exists(dest + ".partial"));
+  };
+  refuses({m1}, "at least two");
+  refuses({m1, elsewhere}, "differs from " + m1 + "'s in 'seed'");
+  refuses({m1, d}, "is not a refined run");
+  const std::string tampered = freshDir("average_tampered");
+  fs::create_directories(tampered);
+  copyRunFiles(m2, tampered);
+  std::ofstream(tampered + "/policy.pt", std::ios::app) << "x";
+  refuses({m1, tampered}, "another policy or config.yaml");
+  try {
+    agsp::learner::averageRefinements({m1, m2}, out);
+    ADD_FAILURE() << "wrote into a run";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("is not an empty directory"), std::string::npos)
+        << e.what();
   }
 }
 

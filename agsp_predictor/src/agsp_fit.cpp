@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "agsp_predictor/agsp_model.h"
@@ -12,9 +13,15 @@
 namespace agsp::predictor {
 
 AgspLosses AgspModel::fitUniform(const float* windows, const float* targets, int rows, int updates,
-                                 std::uint64_t seed) {
+                                 std::uint64_t seed, const TailAverage& tail) {
   if (rows < 1 || updates < 0)
     throw std::invalid_argument("fitUniform needs at least one pair and updates >= 0");
+  if (tail.from < 0 || (tail.from > 0 && (tail.every < 1 || tail.from > updates)))
+    throw std::invalid_argument(
+        "fitUniform: a tail average needs from in [1, updates] and every >= 1 (from 0: off), got "
+        "from " +
+        std::to_string(tail.from) + ", every " + std::to_string(tail.every) + " for " +
+        std::to_string(updates) + " updates");
   const int batch = config().batch;
   const std::size_t window = static_cast<std::size_t>(config().seq_len) * config().token_dim;
   std::vector<float> w(static_cast<std::size_t>(batch) * window),
@@ -29,7 +36,11 @@ AgspLosses AgspModel::fitUniform(const float* windows, const float* targets, int
       std::copy_n(targets + 3 * i, 3, t.data() + 3 * static_cast<std::size_t>(b));
     }
     last = update(w.data(), t.data(), batch);
+    const int done = u + 1;
+    if (tail.from > 0 && done >= tail.from && (done - tail.from) % tail.every == 0)
+      addWeightSnapshot();
   }
+  if (tail.from > 0) predictWithSnapshotMean();
   return last;
 }
 

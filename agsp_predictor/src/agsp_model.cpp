@@ -277,6 +277,8 @@ struct AgspModel::Impl {
   Tensor in_mean, in_std, out_mean, out_std;  // normalization buffers
   std::int64_t updates = 0;
   torch::Generator gen;
+  std::vector<Tensor> snapshot_sum;  // fitUniform's tail average (float64), empty between calls
+  int snapshots = 0;
   // Batch-1 inference copy of the weights, refreshed on the first prediction after a change.
   mutable std::mutex fast_mutex;
   mutable FastForward fast;
@@ -337,6 +339,20 @@ struct AgspModel::Impl {
 
   /// The weights that predict and are exported.
   AgspNet inference() const { return avg ? avg : net; }
+
+  // Weight means in float64 (a mean of many float32 snapshots keeps its precision).
+  static void addWeights(const AgspNet& from, std::vector<Tensor>& sum) {
+    torch::NoGradGuard ng;
+    const auto ps = from->parameters();
+    if (sum.empty())
+      for (const auto& p : ps) sum.push_back(torch::zeros_like(p, torch::kFloat64));
+    for (std::size_t k = 0; k < ps.size(); ++k) sum[k].add_(ps[k].to(torch::kFloat64));
+  }
+  static void writeMean(const std::vector<Tensor>& sum, int n, AgspNet& to) {
+    torch::NoGradGuard ng;
+    auto dst = to->parameters();
+    for (std::size_t k = 0; k < dst.size(); ++k) dst[k].copy_(sum[k] / static_cast<double>(n));
+  }
 
   Tensor normalize(const float* windows, int rows) const {
     Tensor x = torch::from_blob(const_cast<float*>(windows), {rows, cfg.seq_len, cfg.token_dim});
@@ -439,6 +455,63 @@ AgspLosses AgspModel::update(const float* windows, const float* targets, int row
   std::lock_guard<std::mutex> lock(m.fast_mutex);
   m.fast_stale = true;
   return l;
+}
+
+void AgspModel::averageOf(const std::vector<const AgspModel*>& models) {
+  auto& m = *impl_;
+  if (models.empty()) throw std::invalid_argument("AGSP average: no models");
+  const AgspConfig& c = m.cfg;
+  for (std::size_t i = 0; i < models.size(); ++i) {
+    const Impl& o = *models[i]->impl_;
+    const AgspConfig& oc = o.cfg;
+    if (oc.token_dim != c.token_dim || oc.seq_len != c.seq_len || oc.d_model != c.d_model ||
+        oc.layers != c.layers || oc.heads != c.heads || oc.expansion != c.expansion ||
+        oc.bound != c.bound)
+      throw std::invalid_argument("AGSP average: model " + std::to_string(i) +
+                                  " has another architecture (token_dim, seq_len, d_model, "
+                                  "layers, heads, expansion, bound)");
+    const Impl& f = *models.front()->impl_;
+    if (!torch::equal(o.in_mean, f.in_mean) || !torch::equal(o.in_std, f.in_std) ||
+        !torch::equal(o.out_mean, f.out_mean) || !torch::equal(o.out_std, f.out_std))
+      throw std::invalid_argument("AGSP average: model " + std::to_string(i) +
+                                  " has another normalization than model 0 (not fine-tunes of "
+                                  "one predictor)");
+  }
+  {
+    // Summed into fresh tensors first: `this` may be one of the models.
+    std::vector<Tensor> sum;
+    for (const AgspModel* o : models) Impl::addWeights(o->impl_->inference(), sum);
+    const Impl& f = *models.front()->impl_;
+    const Tensor stats[] = {f.in_mean.clone(), f.in_std.clone(), f.out_mean.clone(),
+                            f.out_std.clone()};
+    AgspNet target = m.inference();
+    Impl::writeMean(sum, static_cast<int>(models.size()), target);
+    m.in_mean.copy_(stats[0]);
+    m.in_std.copy_(stats[1]);
+    m.out_mean.copy_(stats[2]);
+    m.out_std.copy_(stats[3]);
+  }
+  std::lock_guard<std::mutex> lock(m.fast_mutex);
+  m.fast_stale = true;
+}
+
+void AgspModel::addWeightSnapshot() {
+  auto& m = *impl_;
+  Impl::addWeights(m.inference(), m.snapshot_sum);
+  ++m.snapshots;
+}
+
+void AgspModel::predictWithSnapshotMean() {
+  auto& m = *impl_;
+  if (m.snapshots > 0) {
+    // Under averaging (ema) the mean replaces the averaged copy; the trained copy goes on.
+    AgspNet target = m.inference();
+    Impl::writeMean(m.snapshot_sum, m.snapshots, target);
+  }
+  m.snapshot_sum.clear();
+  m.snapshots = 0;
+  std::lock_guard<std::mutex> lock(m.fast_mutex);
+  m.fast_stale = true;
 }
 
 void AgspModel::save(std::ostream& out) const {

@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <map>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "agsp_net.h"
 #include "agsp_predictor/agsp_model.h"
+#include "agsp_predictor/sequence.h"
 
 using agsp::predictor::AgspConfig;
 using agsp::predictor::AgspNet;
@@ -207,4 +210,79 @@ TEST(AgspModel, ImportRefusesNonFiniteWeightsAndInvalidStatistics) {
     const std::string why = refusal(name, value);
     EXPECT_NE(why.find(name), std::string::npos) << name << ": '" << why << "'";
   }
+}
+
+// averageOf: the exported weights are the element-wise mean of the members' predicting weights
+// (the averaged copy of a member that averages), the normalization is theirs, and the model
+// averaged into may be a member itself.
+TEST(AgspModel, AverageOfIsTheMeanOfTheMembersWeights) {
+  AgspConfig c = config(2);
+  c.batch = 4;
+  std::vector<float> w(4 * 5 * 7), t(4 * 3);
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::sin(0.37f * static_cast<float>(i));
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = 0.2f * std::cos(0.5f * static_cast<float>(i));
+  AgspConfig ca = c, cb = c;
+  ca.seed = 1;
+  cb.seed = 2;
+  cb.ema = 0.9;
+  agsp::predictor::AgspModel a(ca), b(cb);
+  agsp::predictor::RunningStats tokens(7), targets(3);
+  for (int r = 0; r < 20; ++r) tokens.add(&w[static_cast<std::size_t>(r) * 7]);
+  for (int r = 0; r < 4; ++r) targets.add(&t[static_cast<std::size_t>(r) * 3]);
+  a.setNormalization(tokens, targets);
+  b.setNormalization(tokens, targets);
+  for (int u = 0; u < 3; ++u) {
+    a.update(w.data(), t.data(), 4);
+    b.update(w.data(), t.data(), 4);
+  }
+  agsp::predictor::AgspModel avg(c);
+  avg.averageOf({&a, &b});
+  const std::string dir = testing::TempDir();
+  a.exportTo(dir + "avg_a.pt");
+  b.exportTo(dir + "avg_b.pt");
+  avg.exportTo(dir + "avg_ab.pt");
+  torch::serialize::InputArchive ia, ib, iab;
+  ia.load_from(dir + "avg_a.pt");
+  ib.load_from(dir + "avg_b.pt");
+  iab.load_from(dir + "avg_ab.pt");
+  AgspNet na(c), nb(c), nab(c);
+  na->load(ia);
+  nb->load(ib);
+  nab->load(iab);
+  const auto wa = na->named_parameters(), wb = nb->named_parameters(),
+             wab = nab->named_parameters();
+  ASSERT_GT(wab.size(), 10u);
+  for (const auto& item : wab) {
+    const torch::Tensor x = wa[item.key()], y = wb[item.key()];
+    EXPECT_TRUE(torch::allclose(item.value(), (x + y) / 2, 1e-6, 1e-7)) << item.key();
+    EXPECT_FALSE(torch::equal(item.value(), x)) << item.key() << " is member a's, not the mean";
+  }
+  for (const char* key : {"norm.in_mean", "norm.in_std", "norm.out_mean", "norm.out_std"}) {
+    torch::Tensor x, z;
+    ASSERT_TRUE(ia.try_read(key, x) && iab.try_read(key, z)) << key;
+    EXPECT_TRUE(torch::equal(x, z)) << key;
+  }
+
+  // Averaged into a member: the same weights as into a third model.
+  std::vector<float> pa(12), pab(12);
+  a.averageOf({&a, &b});
+  a.predict(w.data(), 4, pa.data());
+  avg.predict(w.data(), 4, pab.data());
+  EXPECT_EQ(pa, pab);
+
+  // Refused: no member, another architecture, another normalization (not one predictor's).
+  EXPECT_THROW(avg.averageOf({}), std::invalid_argument);
+  AgspConfig narrow = c;
+  narrow.d_model = 16;
+  agsp::predictor::AgspModel other_arch(narrow);
+  EXPECT_THROW(avg.averageOf({&b, &other_arch}), std::invalid_argument);
+  agsp::predictor::AgspModel other_norm(c);
+  try {
+    avg.averageOf({&b, &other_norm});
+    ADD_FAILURE() << "members of another normalization were averaged";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("normalization"), std::string::npos) << e.what();
+  }
+  avg.predict(w.data(), 4, pa.data());
+  EXPECT_EQ(pa, pab) << "a refused average changed the model";
 }

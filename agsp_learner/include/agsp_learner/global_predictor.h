@@ -56,9 +56,16 @@ class GlobalPredictor {
   /// \brief Further supervised training of a ready transformer on `rows` given pairs (windows
   /// of this predictor's tokens, heading-frame targets): `updates` updates of agsp_batch pairs
   /// drawn uniformly (seeded), normalization unchanged (agsp_refine_predictor). Returns the last
-  /// update's loss. Throws std::invalid_argument for the Kalman baseline or a predictor not ready.
+  /// update's loss. swa_from > 0: the weights after update swa_from and every swa_every updates
+  /// after it are averaged and predict at the end (predictor::TailAverage). Throws
+  /// std::invalid_argument for the Kalman baseline, a predictor not ready or a bad tail average.
   double refine(const float* windows, const float* targets, int rows, int updates,
-                std::uint64_t seed);
+                std::uint64_t seed, int swa_from = 0, int swa_every = 1000);
+  /// \brief Predicts with the weight average of `members` from now on (fine-tunes of one
+  /// transformer on the same normalization, e.g. refinements of one run: see
+  /// predictor::AgspModel::averageOf); ready if all of them are. Throws std::invalid_argument
+  /// for the Kalman baseline, an empty list, or members of another kind or architecture.
+  void averageOf(const std::vector<const GlobalPredictor*>& members);
   /// \brief Copies the newest `max_pairs` (or all, if fewer) training pairs of the transformer's
   /// pair buffer, oldest first: windows (rows x window size) and heading-frame targets (rows x 3),
   /// as the training draws them. Returns the rows copied. Throws std::invalid_argument for the

@@ -60,6 +60,10 @@ struct RefineOptions {
   long buffer_pairs = 0;
   double lr = 0;  ///< the refinement's Adam step size; 0: the run's agsp_lr
   int batch = 0;  ///< windows per refinement update; 0: the run's agsp_batch
+  /// Stochastic weight averaging: > 0 makes the refined predictor the mean of its weights after
+  /// update swa_from and every swa_every updates from there to the last (0: the last weights).
+  int swa_from = 0;
+  int swa_every = 1000;
 };
 
 /// \brief What refinePredictor did (also written to the output's policy.json, "refined").
@@ -71,6 +75,7 @@ struct RefineReport {
   std::int64_t run_updates = 0;  ///< the run's predictor updates (its policy.json; -1 if absent)
   double lr = 0;                 ///< the step size the refinement used (the run's unless set)
   int batch = 0;                 ///< the batch the refinement used (the run's unless set)
+  int swa_snapshots = 0;         ///< weight snapshots averaged (0: no weight averaging)
   double loss_before = 0, loss_after = 0;  ///< mean squared error on the pairs, (m/s)^2
 };
 
@@ -96,5 +101,37 @@ std::string refineSummaryJson(const std::string& run_dir, const std::string& out
 /// out_dir that exists and is not empty; std::runtime_error for unreadable files.
 RefineReport refinePredictor(const std::string& run_dir, const std::string& out_dir,
                              const RefineOptions& options);
+
+/// \brief What averageRefinements did (also written to the output's policy.json, "refined").
+struct AverageReport {
+  std::string from;  ///< the run the members refined
+  std::vector<std::string> members;
+  /// The members' shared refinement record (the same rollouts and buffer pairs).
+  int episodes = 0;
+  long env_steps = 0, max_env_steps = 0, pairs = 0, buffer_pairs = 0;
+  double noise = 0;
+  std::uint64_t seed = 0;
+  std::int64_t run_updates = 0;
+  std::int64_t updates = 0;  ///< the members' refinement updates together
+};
+
+/// \brief The average's record as JSON members (no braces): the shared refinement fields,
+/// "updates" (all members') and "average_of" (the member directories).
+std::string averageRecordFields(const AverageReport& report);
+
+/// \brief What agsp_average_predictors prints (scripts/average_refinements keeps it as
+/// refine.json): {"run": from, "out": out_dir, <averageRecordFields>}.
+std::string averageSummaryJson(const std::string& out_dir, const AverageReport& report);
+
+/// \brief Averages the predictor weights of refinements of one run that trained on the same
+/// pairs (agsp_average_predictors): the members must be refined runs (policy.json's "refined"
+/// record) of the same source with the same rollouts (episodes, env steps, step cap, noise, seed)
+/// and buffer pairs, the same policy weights and config; they may differ in updates, step size and
+/// batch. The average needs no env step beyond the members' shared rollouts. Writes a complete
+/// run to `out_dir` as refinePredictor does (member 0's policy and config, the averaged
+/// predictor). Throws std::invalid_argument for fewer than two members, members that differ, or
+/// an out_dir that exists and is not empty; std::runtime_error for unreadable files.
+AverageReport averageRefinements(const std::vector<std::string>& member_dirs,
+                                 const std::string& out_dir);
 
 }  // namespace agsp::learner

@@ -45,6 +45,16 @@ struct AgspLosses {
   double mean_reward = 0.0;  ///< rl only: mean of -normalized error of the explored predictions
 };
 
+/// \brief Tail averaging for AgspModel::fitUniform (stochastic weight averaging): with from > 0
+/// the predicting weights after update `from` of the call and after every `every` updates from
+/// there to the last one are summed, and their mean predicts (and is exported) at the end.
+struct TailAverage {
+  int from = 0;  ///< 0: off
+  int every = 1000;
+  /// \brief Snapshots a call of `updates` updates averages (0 when off).
+  int snapshots(int updates) const { return from > 0 ? 1 + (updates - from) / every : 0; }
+};
+
 /// \brief The attention-based global state predictor: a transformer encoder over the last
 /// seq_len step tokens that predicts the change of the torso's linear velocity over the next
 /// step (dvx, dvy, dvz, world frame). LibTorch stays inside agsp_model.cpp.
@@ -79,10 +89,21 @@ class AgspModel {
   /// \brief `updates` updates on batches of config().batch rows drawn uniformly (std::mt19937_64
   /// seeded with `seed`, with replacement) from `rows` given pairs (windows as in update(),
   /// rows x 3 targets); normalization unchanged. Returns the last update's losses.
-  /// Throws std::invalid_argument if rows < 1 or updates < 0.
+  /// With `tail` on, the predicting weights end as the mean of its snapshots (the draws are those
+  /// of the same call without it; under averaging, ema > 0, the mean replaces the averaged copy
+  /// and training goes on from the trained one, without it the mean is the trained weights). Throws
+  /// std::invalid_argument if rows < 1, updates < 0, or tail is on with every < 1 or from >
+  /// updates.
   AgspLosses fitUniform(const float* windows, const float* targets, int rows, int updates,
-                        std::uint64_t seed);
+                        std::uint64_t seed, const TailAverage& tail = {});
   std::int64_t updates() const;
+  /// \brief Makes the weights that predict (and are exported) the element-wise mean of the
+  /// predicting weights of `models` (a weight average, "model soup"; this model may be one of
+  /// them) and copies their normalization. For fine-tunes of one predictor: every model must
+  /// have this model's architecture and exactly the same normalization, or the mean is not one
+  /// predictor's. Training state (the trained copy under averaging, optimizer, update count) is
+  /// left as it was. Throws std::invalid_argument for an empty list or a model that differs.
+  void averageOf(const std::vector<const AgspModel*>& models);
 
   /// \brief Full state (weights, normalization, optimizer moments) for checkpoints.
   void save(std::ostream& out) const;
@@ -93,6 +114,10 @@ class AgspModel {
   void importFrom(const std::string& path);
 
  private:
+  // fitUniform's tail average (in agsp_model.cpp: fitUniform itself needs no LibTorch).
+  void addWeightSnapshot();
+  void predictWithSnapshotMean();
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
