@@ -227,7 +227,12 @@ def recipe_label(policy_k, records):
         parts.append("+ %dk rollouts%s" % (r["env_steps"] // 1000, ", noise 0" if r.get("noise") == 0 else ""))
     if r.get("buffer_pairs"):
         parts.append("+ newest %dk\ntraining pairs" % (r["buffer_pairs"] // 1000))
-    parts.append("%d updates" % r["updates"] + (", lr %g" % r["lr"] if "lr" in r else ""))
+    if "average_of" in r:
+        parts.append("average of %d\nrefinements" % len(r["average_of"]))
+    else:
+        parts.append("%d updates" % r["updates"] + (", lr %g" % r["lr"] if "lr" in r else ""))
+    if r.get("swa_snapshots"):
+        parts.append("weights averaged\nfrom %dk" % (r["swa_from"] // 1000))
     return "\n".join(parts)
 
 

@@ -164,11 +164,14 @@ def refined_rows(root):
         out.append({
             "legs": e["legs"], "refined run": d.parts[-2], "seed": int(d.parts[-1][4:]),
             "refine episodes / env steps / buffer pairs / updates":
-                f"{r['episodes']} / {r['env_steps']} / {r.get('buffer_pairs', 0)} / {r['updates']}",
+                f"{r['episodes']} / {r['env_steps']} / {r.get('buffer_pairs', 0)} / {r['updates']}"
+                + (f" (weights averaged from {r['swa_from']} every {r['swa_every']})"
+                   if r.get("swa_snapshots") else ""),
             "noise": r["noise"] if r["episodes"] > 0 else "-",
             # records before the lr / batch options trained with the run's (1e-3 / 64 in every
             # committed config)
-            "lr / batch": f"{r['lr']:g} / {r['batch']}" if "lr" in r else "run's",
+            "lr / batch": (f"average of {len(r['average_of'])} refinements" if "average_of" in r
+                           else f"{r['lr']:g} / {r['batch']}" if "lr" in r else "run's"),
             "env steps in all": env_steps_in_all(root.parent, d.relative_to(root.parent)),
             "within_30 run -> refined": f"{po['within_30']:.4f} -> {pe['within_30']:.4f}",
             "within_30_l2 run -> refined": f"{po.get('within_30_l2', float('nan')):.4f} -> {pe['within_30_l2']:.4f}",
@@ -209,6 +212,38 @@ def second_eval_rows(root):
             "scored_steps second": pb["scored_steps"],
             "r2_mean first -> second": f"{sum(pa['r2']) / 3:.4f} -> {sum(pb['r2']) / 3:.4f}",
             "failure_rate first -> second": f"{a['failure_rate']:.2f} -> {b['failure_rate']:.2f}",
+        })
+    return out
+
+
+def eval_set_rows(root):
+    """Refined recipes evaluated on more than one set of 100 episodes: the cell's within 30% on
+    each set (mean over seeds, and pooled over the seeds' scored steps) and over all sets, for
+    recipes whose every seed has that set."""
+    out = []
+    for recipe in sorted({d.parent for d in root.glob("refined/ant*/*/seed*")}):
+        seeds = sorted(d for d in recipe.glob("seed*") if (d / "eval_100.json").exists())
+        if not seeds:
+            continue
+        names = set.intersection(*({f.name for f in d.glob("eval_100*.json")} for d in seeds))
+        if len(names) < 2:
+            continue
+        names = sorted(names, key=lambda n: (n != "eval_100.json", n))
+        total_w = total_s = 0.0
+        cells = []
+        for n in names:
+            preds = [json.loads((d / n).read_text())["prediction"] for d in seeds]
+            w = sum(p["within_30"] * p["scored_steps"] for p in preds)
+            sc = sum(p["scored_steps"] for p in preds)
+            total_w, total_s = total_w + w, total_s + sc
+            first = json.loads((seeds[0] / n).read_text())
+            cells.append(f"{first['seed']}: {sum(p['within_30'] for p in preds) / len(preds):.4f} "
+                         f"({w / sc:.4f})")
+        out.append({
+            "legs": int(recipe.parent.name[3:]), "refined run": recipe.name, "seeds": len(seeds),
+            "within_30 per evaluation set, env seeds from: mean over seeds (pooled)": "; ".join(cells),
+            "episodes in all": 100 * len(names) * len(seeds),
+            "within_30 pooled over all sets": f"{total_w / total_s:.4f}",
         })
     return out
 
@@ -264,6 +299,8 @@ def main(root):
     refined_table = table(rr, list(rr[0].keys())) if rr else "(no refined runs)"
     se = second_eval_rows(root)
     second_table = table(se, list(se[0].keys())) if se else "(no second evaluations)"
+    es = eval_set_rows(root)
+    sets_table = table(es, list(es[0].keys())) if es else "(no recipe evaluated on several sets)"
     g = goals_rows(rows)
     goals_table = table(g, list(g[0].keys())) if g else "(no evaluated runs)"
     text = ("<!-- AUTO-TABLES: written by scripts/summarize_results.py from the runs' CSV/JSON; do not edit -->\n"
@@ -282,6 +319,8 @@ def main(root):
             "\n\n### A second evaluation on other episodes (eval_100_seed<S>.json: agsp_eval --episodes 100 "
             "--seed S, env seeds no training, refinement or first evaluation of these runs used)\n\n" +
             second_table +
+            "\n\n### Refined recipes on every evaluation set (cells whose every seed has the set; env seeds "
+            "from: the set's first episode's)\n\n" + sets_table +
             "\n\n### How AGSP's normalized error is distributed (the first evaluation episode, dv_trace.csv; "
             "larger half: the steps whose true |dV| is at or above the episode's median)\n\n" + trace_table +
             "\n<!-- END AUTO-TABLES -->")
