@@ -4,6 +4,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -32,9 +33,9 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
-// 2: optional predictor section; 3: the observation the next action sees and the input cursor (1
-// and 2 still load).
-constexpr std::uint32_t kCheckpointVersion = 3;
+// 2: optional predictor section; 3: the observation the next action sees and the input cursor;
+// 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked).
+constexpr std::uint32_t kCheckpointVersion = 4;
 const char* kMetricsHeader = "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_s\n";
 const char* kPredictionHeader =
     "env_steps,steps,normalized_error,within_30,r2_x,r2_y,r2_z,mae_x,mae_y,mae_z,zero_normalized_error,"
@@ -70,6 +71,26 @@ std::string getString(std::istream& i) {
   std::string s(n, '\0');
   i.read(s.data(), static_cast<std::streamsize>(n));
   return s;
+}
+
+// FNV-1a (64 bit) of a file's first `bytes` bytes: version 4 checkpoints end with it, so a byte
+// damaged after writing (disk, copy) is refused instead of resuming with, e.g., a changed
+// replay buffer, which no length or trailer check would notice.
+std::uint64_t fileChecksum(const std::string& path, std::uint64_t bytes) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> buf(1 << 20);
+  std::uint64_t h = 1469598103934665603ULL;
+  while (bytes > 0) {
+    const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(bytes, buf.size()));
+    if (!in.read(buf.data(), static_cast<std::streamsize>(n)))
+      throw std::runtime_error("cannot read " + path);
+    for (std::size_t k = 0; k < n; ++k) {
+      h ^= static_cast<unsigned char>(buf[k]);
+      h *= 1099511628211ULL;
+    }
+    bytes -= n;
+  }
+  return h;
 }
 
 // fsync of a file (or, with O_DIRECTORY, of the directory entry a rename just changed).
@@ -578,6 +599,9 @@ void Trainer::checkpoint() {
           static_cast<std::streamsize>(s.obs.size() * sizeof(float)));
   putPod(o, s.input_cursor);
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
+  o.flush();
+  if (!o) throw std::runtime_error("cannot write " + tmp);
+  putPod(o, fileChecksum(tmp, static_cast<std::uint64_t>(o.tellp())));
   commitFile(o, tmp, path);  // atomic: the old checkpoint stays valid until this point
 }
 
@@ -592,6 +616,17 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is not an agsp_train checkpoint");
   if (version < 1 || version > kCheckpointVersion)
     throw std::runtime_error(path + ": unsupported checkpoint version");
+  if (version >= 4) {  // before any field is trusted
+    const std::uint64_t size = fs::file_size(path);
+    std::uint64_t stored = 0;
+    std::ifstream tail(path, std::ios::binary);
+    if (size < 2 * sizeof(std::uint32_t) + sizeof(stored) ||
+        !tail.seekg(static_cast<std::streamoff>(size - sizeof(stored))) ||
+        !tail.read(reinterpret_cast<char*>(&stored), sizeof(stored)) ||
+        stored != fileChecksum(path, size - sizeof(stored)))
+      throw std::runtime_error(
+          path + " is corrupt (checksum mismatch: damaged or cut after it was written)");
+  }
   TrainConfig no_steps = config;
   no_steps.steps = 0;
   // Compare as configs, not text: keys added to TrainConfig later take their defaults.

@@ -217,23 +217,75 @@ TEST(Trainer, OneTrainerPerRunDirectory) {
   EXPECT_NO_THROW(Trainer(c, d, true, nullptr));  // released with the first trainer
 }
 
+namespace {
+
+// The checkpoint format's checksum (its last 8 bytes): FNV-1a 64 of every byte before them.
+std::uint64_t fnv1a(const std::string& bytes) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+// Overwrites `bytes` at `at` in a checkpoint; with `reseal`, the checksum is made to match again.
+void damageCheckpoint(const std::string& path, std::size_t at, const std::string& bytes,
+                      bool reseal) {
+  std::string file = fileBytes(path);
+  ASSERT_LE(at + bytes.size(), file.size() - 8);
+  file.replace(at, bytes.size(), bytes);
+  if (reseal) {
+    const std::uint64_t h = fnv1a(file.substr(0, file.size() - 8));
+    file.replace(file.size() - 8, 8, reinterpret_cast<const char*>(&h), 8);
+  }
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << file;
+}
+
+std::string resumeRefusal(const TrainConfig& c, const std::string& d) {
+  try {
+    Trainer(c, d, true, nullptr);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+// One byte changed anywhere (here in the middle of the file, inside the networks or the replay
+// buffer, where no field check would notice) refuses the resume by its checksum.
+TEST(Trainer, ACheckpointWithAChangedByteIsRefusedByItsChecksum) {
+  TrainConfig c = small();
+  c.steps = 300;
+  const std::string d = freshDir("changed_byte"), path = d + "/checkpoint.bin";
+  Trainer(c, d, false, nullptr).run();
+  const std::string intact = fileBytes(path);
+  EXPECT_EQ(resumeRefusal(c, d), "");
+  const std::size_t middle = intact.size() / 2;
+  damageCheckpoint(path, middle, std::string(1, static_cast<char>(intact[middle] ^ 0x10)), false);
+  const std::string why = resumeRefusal(c, d);
+  EXPECT_NE(why.find("checksum mismatch"), std::string::npos) << why;
+  EXPECT_NE(why.find(path), std::string::npos) << why;
+  // Cut short: the same refusal (the trailer moved).
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << intact.substr(0, intact.size() - 100);
+  EXPECT_NE(resumeRefusal(c, d).find("checksum mismatch"), std::string::npos);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << intact;
+  EXPECT_EQ(resumeRefusal(c, d), "") << "the intact file must resume";
+}
+
 TEST(Trainer, ACheckpointWithADamagedLengthIsRefusedBeforeAllocating) {
   TrainConfig c = small();
   c.steps = 300;
   const std::string d = freshDir("damaged_length");
   Trainer(c, d, false, nullptr).run();
-  // The config string's length (after magic and version) claims 1 GiB in a file of a few MB.
-  std::fstream f(d + "/checkpoint.bin", std::ios::in | std::ios::out | std::ios::binary);
-  f.seekp(2 * sizeof(std::uint32_t));
+  // The config string's length (after magic and version) claims 1 GiB in a file of a few MB;
+  // resealed, so the checksum passes and the length check itself is what refuses it.
   const std::uint64_t huge = 1ULL << 30;
-  f.write(reinterpret_cast<const char*>(&huge), sizeof(huge));
-  f.close();
-  try {
-    Trainer(c, d, true, nullptr);
-    FAIL() << "a damaged checkpoint was accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("bad string length"), std::string::npos) << e.what();
-  }
+  damageCheckpoint(d + "/checkpoint.bin", 2 * sizeof(std::uint32_t),
+                   std::string(reinterpret_cast<const char*>(&huge), sizeof(huge)), true);
+  const std::string why = resumeRefusal(c, d);
+  EXPECT_NE(why.find("bad string length"), std::string::npos) << why;
 }
 
 // A CSV shorter than at the checkpoint (a file restored from elsewhere) refuses the resume, and
