@@ -22,7 +22,7 @@ add_library(agsp_leg_controller_core src/module_view.cpp)
 target_include_directories(agsp_leg_controller_core PUBLIC include)
 
 # ROS-free core: the exported actor's runtime (LibTorch stays inside the .cpp).
-add_library(agsp_policy_runtime src/policy_runtime.cpp)
+add_library(agsp_policy_runtime src/policy_runtime.cpp src/file_checksum.cpp)
 target_include_directories(agsp_policy_runtime PUBLIC include)
 target_link_libraries(agsp_policy_runtime PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
 

@@ -18,6 +18,7 @@
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
+#include "agsp_leg_controller/file_checksum.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
@@ -327,7 +328,8 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
     }
     if (std::rename(tmp.c_str(), (dir + "/" + file).c_str()) != 0) throw std::runtime_error("cannot write " + file);
   }
-  j << "{\"kind\": \"" << kind_ << "\", \"file\": \"" << file
+  j << "{\"kind\": \"" << kind_ << "\", \"file\": \"" << file << "\", \"file_fnv1a\": \""
+    << leg_controller::checksumHex(leg_controller::fileChecksum(dir + "/" + file))
     << "\", \"ready\": " << (ready_ ? "true" : "false") << ", \"token_dim\": " << impl_->token_dim
     << ", \"seq_len\": " << config_.agsp_seq_len << ", \"d_model\": " << config_.agsp_d_model
     << ", \"layers\": " << config_.agsp_layers << ", \"heads\": " << config_.agsp_heads
@@ -403,6 +405,10 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
   predict_only.predictor_async = false;
   auto g = std::make_unique<GlobalPredictor>(predict_only, token_dim);
   const std::string file = runPredictorPath(run_dir, p);
+  // Written before policy.json by the same export: another file here (an interrupted export)
+  // must not predict for this policy.
+  if (p["file_fnv1a"])
+    leg_controller::checkFileChecksum(file, p["file_fnv1a"].as<std::string>(), "predictor weights");
   if (g->impl_->model) {
     g->impl_->model->importFrom(file);
   } else {

@@ -26,6 +26,7 @@
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/td3.h"
+#include "agsp_leg_controller/file_checksum.h"
 
 namespace agsp::learner {
 namespace fs = std::filesystem;
@@ -71,26 +72,6 @@ std::string getString(std::istream& i) {
   std::string s(n, '\0');
   i.read(s.data(), static_cast<std::streamsize>(n));
   return s;
-}
-
-// FNV-1a (64 bit) of a file's first `bytes` bytes: version 4 checkpoints end with it, so a byte
-// damaged after writing (disk, copy) is refused instead of resuming with, e.g., a changed
-// replay buffer, which no length or trailer check would notice.
-std::uint64_t fileChecksum(const std::string& path, std::uint64_t bytes) {
-  std::ifstream in(path, std::ios::binary);
-  std::vector<char> buf(1 << 20);
-  std::uint64_t h = 1469598103934665603ULL;
-  while (bytes > 0) {
-    const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(bytes, buf.size()));
-    if (!in.read(buf.data(), static_cast<std::streamsize>(n)))
-      throw std::runtime_error("cannot read " + path);
-    for (std::size_t k = 0; k < n; ++k) {
-      h ^= static_cast<unsigned char>(buf[k]);
-      h *= 1099511628211ULL;
-    }
-    bytes -= n;
-  }
-  return h;
 }
 
 // fsync of a file (or, with O_DIRECTORY, of the directory entry a rename just changed).
@@ -536,13 +517,19 @@ void Trainer::exportPolicy(const std::string& dir) {
     << "\",\n  \"legs\": " << config_.legs << ",\n  \"obs_dim\": " << s.agent.obsDim()
     << ",\n  \"act_dim\": " << s.agent.actDim() << ",\n  \"hidden\": " << jsonList(hidden)
     << ",\n  \"activation\": \"relu\",\n  \"output\": \"tanh\",\n  \"weights\": \"policy.pt\""
+    << ",\n  \"weights_fnv1a\": \""
+    << leg_controller::checksumHex(leg_controller::fileChecksum(dir + "/policy.pt")) << "\""
     << ",\n  \"obs_layout\": {\"body\": 11, \"per_leg\": 4, \"legs_observed\": " << config_.legs
     << ", \"prediction\": " << (s.agent.kind() == AgentKind::kModules ? 3 : 0)
-    << ", \"body_fields\": \"z, mount-frame quaternion wxyz, world linear velocity, mount-frame angular velocity\""
-    << ", \"leg_fields\": \"hip angle, knee angle * knee_sign, hip velocity, knee velocity * knee_sign\""
-    << ", \"leg_order\": \"" << (s.agent.kind() == AgentKind::kModules ? "own leg first, then clockwise" : "legs 0..N-1")
-    << "\"},\n  \"leg_angles_deg\": " << jsonList(angles) << ",\n  \"knee_sign\": " << jsonList(signs)
-    << ",\n  \"ctrl_cost_mode\": \"" << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
+    << ", \"body_fields\": \"z, mount-frame quaternion wxyz, world linear velocity, mount-frame "
+       "angular velocity\""
+    << ", \"leg_fields\": \"hip angle, knee angle * knee_sign, hip velocity, knee velocity * "
+       "knee_sign\""
+    << ", \"leg_order\": \""
+    << (s.agent.kind() == AgentKind::kModules ? "own leg first, then clockwise" : "legs 0..N-1")
+    << "\"},\n  \"leg_angles_deg\": " << jsonList(angles)
+    << ",\n  \"knee_sign\": " << jsonList(signs) << ",\n  \"ctrl_cost_mode\": \""
+    << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
     << ",\n  \"seed\": " << config_.seed;
   if (s.predictor) j << ",\n  \"predictor\": " << s.predictor->exportTo(dir);
   j << "\n}\n";
@@ -601,7 +588,9 @@ void Trainer::checkpoint() {
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) throw std::runtime_error("cannot write " + tmp);
-  putPod(o, fileChecksum(tmp, static_cast<std::uint64_t>(o.tellp())));
+  // Version 4's checksum (leg_controller::fileChecksum, FNV-1a): a byte damaged after writing
+  // (disk, copy) is refused instead of resuming with, e.g., a changed replay buffer.
+  putPod(o, leg_controller::fileChecksum(tmp, static_cast<std::uint64_t>(o.tellp())));
   commitFile(o, tmp, path);  // atomic: the old checkpoint stays valid until this point
 }
 
@@ -623,7 +612,7 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     if (size < 2 * sizeof(std::uint32_t) + sizeof(stored) ||
         !tail.seekg(static_cast<std::streamoff>(size - sizeof(stored))) ||
         !tail.read(reinterpret_cast<char*>(&stored), sizeof(stored)) ||
-        stored != fileChecksum(path, size - sizeof(stored)))
+        stored != leg_controller::fileChecksum(path, size - sizeof(stored)))
       throw std::runtime_error(
           path + " is corrupt (checksum mismatch: damaged or cut after it was written)");
   }

@@ -19,6 +19,7 @@
 #include "agsp_learner/predictor_refine.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
+#include "agsp_leg_controller/file_checksum.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_sim/ant_env.h"
 
@@ -70,6 +71,12 @@ std::string fileBytes(const std::string& path) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// The plain files of a run directory (not best/) copied into `to`, which must exist.
+void copyRunFiles(const std::string& from, const std::string& to) {
+  for (const auto& f : fs::directory_iterator(from))
+    if (f.is_regular_file()) fs::copy_file(f.path(), to + "/" + f.path().filename().string());
 }
 
 // Drops the wall-clock columns (wall_s, updates_per_s / wall_s), which legitimately differ.
@@ -272,6 +279,60 @@ TEST(Trainer, ACheckpointWithAChangedByteIsRefusedByItsChecksum) {
   EXPECT_NE(resumeRefusal(c, d).find("checksum mismatch"), std::string::npos);
   std::ofstream(path, std::ios::binary | std::ios::trunc) << intact;
   EXPECT_EQ(resumeRefusal(c, d), "") << "the intact file must resume";
+}
+
+// An export writes policy.pt, then the predictor, then policy.json: a process killed in between
+// leaves weights that are not the ones policy.json (and the other file) were written with. Each
+// file's checksum in policy.json refuses such a pair by name; exports without it still load.
+TEST(Trainer, AnExportsFilesMustBeTheOnesItsPolicyJsonWasWrittenWith) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 400;
+  const std::string d = freshDir("export_pair"), other = freshDir("export_other");
+  Trainer(c, d, false, nullptr).run();
+  c.seed = 4;
+  Trainer(c, other, false, nullptr).run();
+  const YAML::Node j = YAML::LoadFile(d + "/policy.json");
+  ASSERT_TRUE(j["weights_fnv1a"]);
+  ASSERT_TRUE(j["predictor"]["file_fnv1a"]);
+  EXPECT_EQ(
+      j["weights_fnv1a"].as<std::string>(),
+      agsp::leg_controller::checksumHex(agsp::leg_controller::fileChecksum(d + "/policy.pt")));
+  const TrainConfig back = agsp::learner::loadRunConfig(d);
+  agsp::sim::AntEnvConfig env;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const int token_dim = agsp::learner::PredictorFeed(view, back).tokenDim();
+  EXPECT_NO_THROW(agsp::leg_controller::PolicyRuntime{d});
+  EXPECT_NO_THROW(agsp::learner::GlobalPredictor::fromRun(d, back, token_dim));
+  const auto mixed = [&](const std::string& file) {
+    const std::string m = freshDir("export_mixed");
+    fs::create_directories(m);
+    copyRunFiles(d, m);
+    fs::copy_file(other + "/" + file, m + "/" + file, fs::copy_options::overwrite_existing);
+    return m;
+  };
+  const std::string why = "is not the file its policy.json was written with";
+  try {
+    agsp::leg_controller::PolicyRuntime runtime(mixed("policy.pt"));
+    ADD_FAILURE() << "ran another export's policy.pt";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("policy.pt"), std::string::npos) << e.what();
+  }
+  try {
+    agsp::learner::GlobalPredictor::fromRun(mixed("predictor.pt"), back, token_dim);
+    ADD_FAILURE() << "predicted with another export's predictor.pt";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+  }
+  // An export from before the checksums (no such fields) loads as before.
+  const std::string old = mixed("policy.pt");
+  std::string text = fileBytes(old + "/policy.json");
+  const std::string field = "\"weights_fnv1a\": \"" + j["weights_fnv1a"].as<std::string>() + "\",";
+  ASSERT_NE(text.find(field), std::string::npos);
+  text.erase(text.find(field), field.size());
+  std::ofstream(old + "/policy.json", std::ios::trunc) << text;
+  EXPECT_NO_THROW(agsp::leg_controller::PolicyRuntime{old});
 }
 
 TEST(Trainer, ACheckpointWithADamagedLengthIsRefusedBeforeAllocating) {
@@ -891,16 +952,6 @@ TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
   ASSERT_NE(resumed.predictor(), nullptr);
   EXPECT_GT(resumed.predictor()->updates(), 0);
 }
-
-namespace {
-
-// The plain files of a run directory (not best/) copied into `to`, which must exist.
-void copyRunFiles(const std::string& from, const std::string& to) {
-  for (const auto& f : fs::directory_iterator(from))
-    if (f.is_regular_file()) fs::copy_file(f.path(), to + "/" + f.path().filename().string());
-}
-
-}  // namespace
 
 // agsp_refine_predictor: a copy of the run's predictor trains on the final policy's own pairs
 // and is written, with the unchanged policy, to a new run that evaluates; the run stays as it was.

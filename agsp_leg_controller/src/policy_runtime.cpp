@@ -1,5 +1,6 @@
 #include "agsp_leg_controller/policy_runtime.h"
 
+#include <sys/stat.h>
 #include <torch/torch.h>
 #include <yaml-cpp/yaml.h>
 
@@ -8,7 +9,8 @@
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
-#include <sys/stat.h>
+
+#include "agsp_leg_controller/file_checksum.h"
 
 namespace agsp::leg_controller {
 namespace {
@@ -66,6 +68,8 @@ PolicyInfo readPolicyInfo(const std::string& path) {
   const std::string weights = field<std::string>(root, "weights", json, "the weights file name");
   const auto slash = json.find_last_of('/');
   info.weights_path = (slash == std::string::npos ? std::string(".") : json.substr(0, slash)) + "/" + weights;
+  if (root["weights_fnv1a"])
+    info.weights_fnv1a = field<std::string>(root, "weights_fnv1a", json, "16 hex digits");
   if (info.legs < 4 || info.legs % 2 || static_cast<int>(info.leg_angles_deg.size()) != info.legs ||
       static_cast<int>(info.knee_sign.size()) != info.legs) {
     throw std::runtime_error(json + ": legs, leg_angles_deg and knee_sign disagree");
@@ -84,6 +88,10 @@ PolicyRuntime::PolicyRuntime(const std::string& path) : info_(readPolicyInfo(pat
   if (!std::ifstream(info_.weights_path).good()) {
     throw std::runtime_error("policy weights '" + info_.weights_path + "' do not exist or are unreadable");
   }
+  // An export writes the weights before policy.json: a process killed between them leaves new
+  // weights under an older policy.json (and predictor), which must not run as a pair.
+  if (!info_.weights_fnv1a.empty())
+    checkFileChecksum(info_.weights_path, info_.weights_fnv1a, "policy weights");
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(info_.weights_path);

@@ -18,6 +18,9 @@ struct PolicyInfo {
   std::vector<double> knee_sign;
   long env_steps = 0;            ///< training steps when exported
   std::string weights_path;      ///< absolute path of the weights file
+  /// The weights file's checksum (leg_controller::checksumHex) as exported; empty in exports
+  /// that predate it (then the file is not checked).
+  std::string weights_fnv1a;
   bool centralized() const { return method == "centralized"; }
 };
 

@@ -1,0 +1,24 @@
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+
+namespace agsp::leg_controller {
+
+/// \brief FNV-1a (64 bit) of the first `bytes` bytes of a file (all of it by default). Exports
+/// record it for their weight files and checkpoints end with it, so a file that is not the one
+/// written with them (an interrupted export, a damaged copy) is refused instead of run.
+/// Throws std::runtime_error if the file cannot be read that far.
+std::uint64_t fileChecksum(const std::string& path,
+                           std::uint64_t bytes = std::numeric_limits<std::uint64_t>::max());
+
+/// \brief The checksum as 16 lower-case hex digits (as policy.json stores it).
+std::string checksumHex(std::uint64_t checksum);
+
+/// \brief Throws std::runtime_error naming `path` and `what` unless the file's checksum is
+/// `expected_hex` (as written by checksumHex).
+void checkFileChecksum(const std::string& path, const std::string& expected_hex,
+                       const std::string& what);
+
+}  // namespace agsp::leg_controller
