@@ -22,6 +22,7 @@ AgspLosses AgspModel::fitUniform(const float* windows, const float* targets, int
         "from " +
         std::to_string(tail.from) + ", every " + std::to_string(tail.every) + " for " +
         std::to_string(updates) + " updates");
+  if (tail.from > 0) discardWeightSnapshots();
   const int batch = config().batch;
   const std::size_t window = static_cast<std::size_t>(config().seq_len) * config().token_dim;
   std::vector<float> w(static_cast<std::size_t>(batch) * window),

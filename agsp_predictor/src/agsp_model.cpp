@@ -501,6 +501,11 @@ void AgspModel::addWeightSnapshot() {
   ++m.snapshots;
 }
 
+void AgspModel::discardWeightSnapshots() {
+  impl_->snapshot_sum.clear();
+  impl_->snapshots = 0;
+}
+
 void AgspModel::predictWithSnapshotMean() {
   auto& m = *impl_;
   if (m.snapshots > 0) {
@@ -508,8 +513,7 @@ void AgspModel::predictWithSnapshotMean() {
     AgspNet target = m.inference();
     Impl::writeMean(m.snapshot_sum, m.snapshots, target);
   }
-  m.snapshot_sum.clear();
-  m.snapshots = 0;
+  discardWeightSnapshots();
   std::lock_guard<std::mutex> lock(m.fast_mutex);
   m.fast_stale = true;
 }

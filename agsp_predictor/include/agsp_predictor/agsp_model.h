@@ -117,6 +117,7 @@ class AgspModel {
   // fitUniform's tail average (in agsp_model.cpp: fitUniform itself needs no LibTorch).
   void addWeightSnapshot();
   void predictWithSnapshotMean();
+  void discardWeightSnapshots();  // what a call that threw left behind
 
   struct Impl;
   std::unique_ptr<Impl> impl_;
