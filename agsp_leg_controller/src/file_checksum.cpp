@@ -39,7 +39,8 @@ void checkFileChecksum(const std::string& path, const std::string& expected_hex,
                        const std::string& what) {
   const std::string actual = checksumHex(fileChecksum(path));
   if (actual != expected_hex)
-    throw std::runtime_error(what + " '" + path + "' is not the file its policy.json was written with (checksum " +
+    throw std::runtime_error(what + " '" + path +
+                             "' is not the file its policy.json was written with (checksum " +
                              actual + ", policy.json has " + expected_hex +
                              "): an interrupted export or a file copied from elsewhere");
 }

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "agsp_leg_controller/background_loader.h"
+#include "agsp_leg_controller/command_timing.h"
 #include "agsp_leg_controller/leg_controller.h"
 #include "agsp_leg_controller/ros/conversions.h"
 
@@ -38,6 +39,7 @@ namespace agsp::leg_controller {
 /// `~watchdog_timeout` seconds of the monotonic clock (a wall-clock step cannot silence or trip
 /// it) -> zero-torque commands and a throttled warning; unloading the nodelet commands zero
 /// torque once more on its way out.
+/// The wait and the watchdog are CommandTiming's rules (ROS-free, unit-tested with a given clock).
 /// `~latency` (std_msgs/Float64MultiArray: p50, p99, max in microseconds, count) every 5 s.
 class LegControllerNodelet : public nodelet::Nodelet {
  public:
@@ -101,7 +103,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
     }
     // Everything the callbacks touch is set before the first subscription: nodelet callbacks may
     // run on the manager's threads while onInit is still going.
-    last_state_wall_ = ros::SteadyTime::now().toSec();
+    timing_ = std::make_unique<Timing>(prediction_timeout_, watchdog_timeout_, use_prediction_,
+                                       ros::SteadyTime::now().toSec());
     latencies_.reserve(4096);
     command_pub_ = nh.advertise<agsp_msgs::LegCommand>("leg_commands", 8);
     latency_pub_ = pnh.advertise<std_msgs::Float64MultiArray>("latency", 2);
@@ -122,29 +125,25 @@ class LegControllerNodelet : public nodelet::Nodelet {
   }
 
   void onState(const agsp_msgs::AntState::ConstPtr& s) {
-    last_state_wall_ = ros::SteadyTime::now().toSec();
-    watchdog_tripped_ = false;
+    const double now = ros::SteadyTime::now().toSec();
+    timing_->heard(now);
     const int expected = legs_ > 0 ? legs_ : (controller_->policy() ? controller_->policy()->runtime->info().legs : 0);
     const std::string err = agsp::msgs::validate(*s, expected);
     if (!err.empty()) {
       NODELET_ERROR_THROTTLE(1.0, "leg %d: rejected state (%s): zero torque", controller_->options().leg, err.c_str());
       // An older state still waiting for its prediction must not be answered after the zero.
-      pending_.reset();
+      timing_->drop();
       publish(*s, 0.0, 0.0);
       return;
     }
     if (controller_->options().leg >= s->legs) {
       NODELET_ERROR_THROTTLE(1.0, "leg %d: the state has only %u legs: zero torque",
                              controller_->options().leg, s->legs);
-      pending_.reset();
+      timing_->drop();
       publish(*s, 0.0, 0.0);
       return;
     }
-    // A newer state replaces one still waiting for its prediction (that one is stale now), but
-    // the wait keeps running from the first unanswered state: otherwise a silent predictor and
-    // states faster than ~prediction_timeout would leave the leg without any command.
-    if (!pending_) pending_since_ = last_state_wall_;
-    pending_ = s;
+    timing_->wait(s, now);  // replaces a stale waiting state; the wait runs from the first
     if (!use_prediction_) {
       act(nullptr);
     } else if (dv_ && dv_->step == s->step && dv_->episode == s->episode) {
@@ -154,23 +153,24 @@ class LegControllerNodelet : public nodelet::Nodelet {
 
   void onDv(const agsp_msgs::PredictedDv::ConstPtr& d) {
     dv_ = d;
-    if (pending_ && d->step == pending_->step && d->episode == pending_->episode) act(d.get());
+    const auto& pending = timing_->pending();
+    if (pending && d->step == pending->step && d->episode == pending->episode) act(d.get());
   }
 
   void onTimer(const ros::SteadyTimerEvent&) {
-    const double now = ros::SteadyTime::now().toSec();
-    if (pending_ && now - pending_since_ > prediction_timeout_) {
-      NODELET_WARN_THROTTLE(5.0, "leg %d: no prediction for step %u within %.3f s: acting with zeros",
-                            controller_->options().leg, pending_->step, prediction_timeout_);
+    const auto t = timing_->tick(ros::SteadyTime::now().toSec());
+    if (t.prediction_late) {
+      NODELET_WARN_THROTTLE(
+          5.0, "leg %d: no prediction for step %u within %.3f s: acting with zeros",
+          controller_->options().leg, timing_->pending()->step, prediction_timeout_);
       act(nullptr);
     }
-    if (now - last_state_wall_ > watchdog_timeout_) {
-      if (!watchdog_tripped_) {
+    if (t.watchdog) {  // the waiting state, if any, was dropped: never answered this late
+      if (t.tripped_now) {
         NODELET_WARN("leg %d: no state for %.3f s: zero torque", controller_->options().leg, watchdog_timeout_);
       }
-      NODELET_WARN_THROTTLE(10.0, "leg %d: still no state: zero torque", controller_->options().leg);
-      watchdog_tripped_ = true;
-      pending_.reset();  // a state older than the watchdog is never answered
+      NODELET_WARN_THROTTLE(10.0, "leg %d: still no state: zero torque",
+                            controller_->options().leg);
       publishZero();
     }
   }
@@ -185,7 +185,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
   }
 
   void act(const agsp_msgs::PredictedDv* d) {
-    const agsp_msgs::AntState& s = *pending_;
+    const agsp_msgs::AntState::ConstPtr state = timing_->pending();  // held: drop() releases it
+    const agsp_msgs::AntState& s = *state;
     const auto t0 = std::chrono::steady_clock::now();
     fromMsg(s, &robot_);
     double dv[3] = {0, 0, 0};
@@ -199,7 +200,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
     if (latencies_.size() < latencies_.capacity()) latencies_.push_back(us);
     if (!c.accepted) NODELET_ERROR_THROTTLE(1.0, "leg %d: rejected input (%s): zero torque", controller_->options().leg, c.error.c_str());
     publish(s, c.accepted ? c.hip : 0.0, c.accepted ? c.knee : 0.0);
-    pending_.reset();
+    timing_->drop();
   }
 
   void publish(const agsp_msgs::AntState& s, double hip, double knee) {
@@ -262,9 +263,9 @@ class LegControllerNodelet : public nodelet::Nodelet {
   int legs_ = 0;
   bool use_prediction_ = false;
   double prediction_timeout_ = 0.05, watchdog_timeout_ = 0.5;
-  double last_state_wall_ = 0.0, pending_since_ = 0.0;  // ros::SteadyTime seconds
-  bool watchdog_tripped_ = false;
-  agsp_msgs::AntState::ConstPtr pending_;
+  // Which state waits for its prediction, and the watchdog (ros::SteadyTime seconds).
+  using Timing = CommandTiming<agsp_msgs::AntState::ConstPtr>;
+  std::unique_ptr<Timing> timing_;
   agsp_msgs::PredictedDv::ConstPtr dv_;
   RobotState robot_;
   std::vector<double> latencies_;
