@@ -14,6 +14,7 @@
 // averages the predictor weights of refined runs of one source made on the same rollouts (they
 // may differ in updates, --lr, --batch): a new run with no env step beyond those rollouts.
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -47,7 +48,10 @@ int main(int argc, char** argv) {
           throw std::invalid_argument(std::string("--") + other +
                                       " is a refinement option; --average only averages");
       std::vector<std::string> members;
-      std::istringstream list(args.str("average"));
+      const std::string listed = args.str("average");
+      if (listed.empty() || listed.back() == ',')
+        throw std::invalid_argument("--average: an empty directory in the list");
+      std::istringstream list(listed);
       for (std::string dir; std::getline(list, dir, ',');) {
         if (dir.empty()) throw std::invalid_argument("--average: an empty directory in the list");
         members.push_back(dir);
@@ -67,8 +71,17 @@ int main(int argc, char** argv) {
     if (args.has("noise")) o.noise = args.real("noise", 0);
     if (args.has("lr")) o.lr = args.real("lr", 0);
     if (args.has("batch")) o.batch = static_cast<int>(args.integer("batch", 0));
-    if (args.has("swa-from")) o.swa_from = static_cast<int>(args.integer("swa-from", 1));
-    if (args.has("swa-every")) o.swa_every = static_cast<int>(args.integer("swa-every", 1));
+    // Update counts are ints: a larger number must not wrap into a small one.
+    const auto count = [&args](const char* key, long min) {
+      const long v = args.integer(key, min);
+      if (v > std::numeric_limits<int>::max())
+        throw std::invalid_argument(std::string("--") + key + " is " + std::to_string(v) +
+                                    ": expected at most " +
+                                    std::to_string(std::numeric_limits<int>::max()));
+      return static_cast<int>(v);
+    };
+    if (args.has("swa-from")) o.swa_from = count("swa-from", 1);
+    if (args.has("swa-every")) o.swa_every = count("swa-every", 1);
     if (args.has("swa-every") && !args.has("swa-from"))
       throw std::invalid_argument("--swa-every K needs --swa-from N");
     agsp::learner::useSingleThread();

@@ -223,6 +223,10 @@ void GlobalPredictor::averageOf(const std::vector<const GlobalPredictor*>& membe
   auto& m = *impl_;
   if (!m.model)
     throw std::invalid_argument("only the transformer predictor (predictor: agsp) is averaged");
+  // A training in a second thread would hand its own weights over the average later.
+  if (m.trainer)
+    throw std::invalid_argument(
+        "a predictor average needs a synchronous predictor (predictor_async off)");
   std::vector<const predictor::AgspModel*> models;
   bool ready = true;
   for (const GlobalPredictor* g : members) {
@@ -406,14 +410,15 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
   auto g = std::make_unique<GlobalPredictor>(predict_only, token_dim);
   const std::string file = runPredictorPath(run_dir, p);
   // Written before policy.json by the same export: another file here (an interrupted export)
-  // must not predict for this policy.
+  // must not predict for this policy. Read once, so the bytes checked are the bytes loaded.
+  const std::string bytes = leg_controller::readWholeFile(file, "predictor weights");
   if (p["file_fnv1a"])
-    leg_controller::checkFileChecksum(file, p["file_fnv1a"].as<std::string>(), "predictor weights");
+    leg_controller::checkChecksum(bytes, file, p["file_fnv1a"].as<std::string>(),
+                                  "predictor weights");
   if (g->impl_->model) {
-    g->impl_->model->importFrom(file);
+    g->impl_->model->importFromBytes(bytes, file);
   } else {
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw std::runtime_error("predictor file '" + file + "' is missing");
+    std::istringstream in(bytes);
     g->impl_->kalman->load(in);
   }
   g->ready_ = p["ready"] && p["ready"].as<bool>();

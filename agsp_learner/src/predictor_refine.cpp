@@ -320,6 +320,15 @@ AverageReport averageRefinements(const std::vector<std::string>& members,
   if (members.size() < 2)
     throw std::invalid_argument("average: at least two refined runs are needed");
   checkOutputDir(out_dir, "average");
+  // A member listed twice would weigh double without saying so.
+  const auto canonical = [](const std::string& dir) {
+    fs::path p = fs::weakly_canonical(dir);
+    return p.has_filename() ? p : p.parent_path();  // "run/" is "run"
+  };
+  for (std::size_t i = 0; i < members.size(); ++i)
+    for (std::size_t k = 0; k < i; ++k)
+      if (canonical(members[i]) == canonical(members[k]))
+        throw std::invalid_argument("average: " + members[i] + " is listed twice");
   const std::string& first = members.front();
   const TrainConfig config = loadRunConfig(first);
   if (config.predictor != "agsp")

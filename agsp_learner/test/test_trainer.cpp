@@ -333,6 +333,14 @@ TEST(Trainer, AnExportsFilesMustBeTheOnesItsPolicyJsonWasWrittenWith) {
   text.erase(text.find(field), field.size());
   std::ofstream(old + "/policy.json", std::ios::trunc) << text;
   EXPECT_NO_THROW(agsp::leg_controller::PolicyRuntime{old});
+  const std::string old_predictor = mixed("predictor.pt");
+  text = fileBytes(old_predictor + "/policy.json");
+  const std::string predictor_field =
+      "\"file_fnv1a\": \"" + j["predictor"]["file_fnv1a"].as<std::string>() + "\", ";
+  ASSERT_NE(text.find(predictor_field), std::string::npos);
+  text.erase(text.find(predictor_field), predictor_field.size());
+  std::ofstream(old_predictor + "/policy.json", std::ios::trunc) << text;
+  EXPECT_NO_THROW(agsp::learner::GlobalPredictor::fromRun(old_predictor, back, token_dim));
 }
 
 TEST(Trainer, ACheckpointWithADamagedLengthIsRefusedBeforeAllocating) {
@@ -1150,9 +1158,11 @@ TEST(PredictorRefine, AveragesRefinementsMadeOnTheSameRollouts) {
   const YAML::Node summary = YAML::Load(agsp::learner::averageSummaryJson(out, a));
   EXPECT_EQ(summary["run"].as<std::string>(), d);  // scripts count the source's env steps once
   EXPECT_EQ(summary["env_steps"].as<long>(), 40);
-  // A member averaged with itself is that member: the written run predicts as it does.
-  const std::string same = freshDir("average_same");
-  agsp::learner::averageRefinements({m1, m1}, same);
+  // A member averaged with a copy of itself is that member: the written run predicts as it does.
+  const std::string same = freshDir("average_same"), m1_copy = freshDir("average_m1_copy");
+  fs::create_directories(m1_copy);
+  copyRunFiles(m1, m1_copy);
+  agsp::learner::averageRefinements({m1, m1_copy}, same);
   const TrainConfig back = agsp::learner::loadRunConfig(same);
   agsp::sim::AntEnvConfig env;
   const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
@@ -1182,6 +1192,7 @@ TEST(PredictorRefine, AveragesRefinementsMadeOnTheSameRollouts) {
     EXPECT_FALSE(fs::exists(dest + ".partial"));
   };
   refuses({m1}, "at least two");
+  refuses({m1, m2, m1 + "/"}, "is listed twice");
   refuses({m1, elsewhere}, "differs from " + m1 + "'s in 'seed'");
   refuses({m1, d}, "is not a refined run");
   const std::string tampered = freshDir("average_tampered");

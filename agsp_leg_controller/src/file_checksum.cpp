@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 #include <vector>
 
@@ -35,9 +36,26 @@ std::string checksumHex(std::uint64_t checksum) {
   return s;
 }
 
-void checkFileChecksum(const std::string& path, const std::string& expected_hex,
-                       const std::string& what) {
-  const std::string actual = checksumHex(fileChecksum(path));
+std::uint64_t bytesChecksum(const std::string& bytes) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+std::string readWholeFile(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(what + " '" + path + "' do not exist or are unreadable");
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw std::runtime_error(what + " '" + path + "' cannot be read");
+  return bytes;
+}
+
+void checkChecksum(const std::string& bytes, const std::string& path,
+                   const std::string& expected_hex, const std::string& what) {
+  const std::string actual = checksumHex(bytesChecksum(bytes));
   if (actual != expected_hex)
     throw std::runtime_error(what + " '" + path +
                              "' is not the file its policy.json was written with (checksum " +

@@ -85,16 +85,15 @@ struct PolicyRuntime::Impl {
 };
 
 PolicyRuntime::PolicyRuntime(const std::string& path) : info_(readPolicyInfo(path)), impl_(std::make_unique<Impl>()) {
-  if (!std::ifstream(info_.weights_path).good()) {
-    throw std::runtime_error("policy weights '" + info_.weights_path + "' do not exist or are unreadable");
-  }
+  // Read once: the bytes checked are the bytes loaded.
+  const std::string bytes = readWholeFile(info_.weights_path, "policy weights");
   // An export writes the weights before policy.json: a process killed between them leaves new
   // weights under an older policy.json (and predictor), which must not run as a pair.
   if (!info_.weights_fnv1a.empty())
-    checkFileChecksum(info_.weights_path, info_.weights_fnv1a, "policy weights");
+    checkChecksum(bytes, info_.weights_path, info_.weights_fnv1a, "policy weights");
   torch::serialize::InputArchive archive;
   try {
-    archive.load_from(info_.weights_path);
+    archive.load_from(bytes.data(), bytes.size());
   } catch (const c10::Error& e) {
     throw std::runtime_error("policy weights '" + info_.weights_path + "' are corrupt: " + e.what_without_backtrace());
   }

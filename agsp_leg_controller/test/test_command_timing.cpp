@@ -81,3 +81,16 @@ TEST(CommandTiming, TimeoutsAreChecked) {
   EXPECT_THROW(Timing(0.6, 0.5, true, 0.0), std::invalid_argument);
   EXPECT_NO_THROW(Timing(0.6, 0.5, false, 0.0));  // no prediction to wait for
 }
+
+// A prediction that comes after the watchdog time (the queue starved before the timer could
+// trip) does not answer its state either; within the time it does.
+TEST(CommandTiming, APredictionAfterTheWatchdogTimeAnswersNothing) {
+  Timing t(0.05, 0.5, true, 0.0);
+  t.heard(1.0);
+  t.wait(state(3), 1.0);
+  EXPECT_FALSE(t.dropIfStale(1.4));
+  ASSERT_TRUE(t.pending());
+  EXPECT_TRUE(t.dropIfStale(1.51));
+  EXPECT_FALSE(t.pending());
+  EXPECT_FALSE(t.dropIfStale(1.6));  // nothing left to drop
+}

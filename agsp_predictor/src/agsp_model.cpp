@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -591,10 +593,17 @@ void AgspModel::exportTo(const std::string& path) const {
 }
 
 void AgspModel::importFrom(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("AGSP weights '" + path + "' do not exist or are unreadable");
+  importFromBytes(
+      std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), path);
+}
+
+void AgspModel::importFromBytes(const std::string& bytes, const std::string& path) {
   auto& m = *impl_;
   torch::serialize::InputArchive a;
   try {
-    a.load_from(path);
+    a.load_from(bytes.data(), bytes.size());
     loadChecked(*m.net, a, "AGSP weights '" + path + "'");
     refuseExtra(*m.net, a, "", "AGSP weights '" + path + "'", "norm.");
     if (m.avg) Impl::copyWeights(m.net, m.avg);

@@ -187,43 +187,49 @@ TEST(AgspModel, FitUniformDrawsSeededBatches) {
 // one call is the weight average of three calls stopped there (the same draws); one snapshot at
 // the last update is the call without it. The trained copy (ema) goes on as without it.
 TEST(AgspModel, FitUniformTailAverageIsTheMeanOfItsSnapshots) {
-  const Oscillator data(40, 5, 5);
-  AgspConfig c = small(3);
-  c.batch = 16;
-  c.ema = 0.9;
-  const auto fitted = [&](int updates, const TailAverage& tail) {
-    auto m = std::make_unique<AgspModel>(c);
-    m->fitUniform(data.windows.data(), data.targets.data(), data.rows(), updates, 7, tail);
-    return m;
-  };
-  const auto m10 = fitted(10, {}), m15 = fitted(15, {}), m20 = fitted(20, {});
-  TailAverage tail;
-  tail.from = 10;
-  tail.every = 5;
-  EXPECT_EQ(tail.snapshots(20), 3);
-  const auto swa = fitted(20, tail);
-  AgspModel mean(c);
-  mean.averageOf({m10.get(), m15.get(), m20.get()});
-  std::vector<float> ps(data.rows() * 3), pm(ps.size()), p20(ps.size());
-  swa->predict(data.windows.data(), data.rows(), ps.data());
-  mean.predict(data.windows.data(), data.rows(), pm.data());
-  m20->predict(data.windows.data(), data.rows(), p20.data());
-  EXPECT_EQ(ps, pm);
-  EXPECT_NE(ps, p20);
-  TailAverage last;
-  last.from = 20;
-  const auto one = fitted(20, last);
-  one->predict(data.windows.data(), data.rows(), pm.data());
-  EXPECT_EQ(pm, p20);
-  std::vector<float> t(16 * 3, 0.1f);
-  EXPECT_EQ(swa->update(data.windows.data(), t.data(), 16).loss,
-            m20->update(data.windows.data(), t.data(), 16).loss)
-      << "the trained copy must go on as without the tail average";
-  for (const auto& [from, every] : {std::pair<int, int>{21, 1}, {-1, 1}, {5, 0}}) {
-    TailAverage bad;
-    bad.from = from;
-    bad.every = every;
-    EXPECT_THROW(fitted(20, bad), std::invalid_argument) << from << " / " << every;
+  for (const double ema : {0.9, 0.0}) {  // the averaged copy's snapshots, or the trained weights'
+    SCOPED_TRACE(ema);
+    const Oscillator data(40, 5, 5);
+    AgspConfig c = small(3);
+    c.batch = 16;
+    c.ema = ema;
+    const auto fitted = [&](int updates, const TailAverage& tail) {
+      auto m = std::make_unique<AgspModel>(c);
+      m->fitUniform(data.windows.data(), data.targets.data(), data.rows(), updates, 7, tail);
+      return m;
+    };
+    const auto m10 = fitted(10, {}), m15 = fitted(15, {}), m20 = fitted(20, {});
+    TailAverage tail;
+    tail.from = 10;
+    tail.every = 5;
+    EXPECT_EQ(tail.snapshots(20), 3);
+    const auto swa = fitted(20, tail);
+    AgspModel mean(c);
+    mean.averageOf({m10.get(), m15.get(), m20.get()});
+    std::vector<float> ps(data.rows() * 3), pm(ps.size()), p20(ps.size());
+    swa->predict(data.windows.data(), data.rows(), ps.data());
+    mean.predict(data.windows.data(), data.rows(), pm.data());
+    m20->predict(data.windows.data(), data.rows(), p20.data());
+    EXPECT_EQ(ps, pm);
+    EXPECT_NE(ps, p20);
+    TailAverage last;
+    last.from = 20;
+    const auto one = fitted(20, last);
+    one->predict(data.windows.data(), data.rows(), pm.data());
+    EXPECT_EQ(pm, p20);
+    std::vector<float> t(16 * 3, 0.1f);
+    if (ema >
+        0) {  // without averaging the mean is the trained weights, and training goes on from it
+      EXPECT_EQ(swa->update(data.windows.data(), t.data(), 16).loss,
+                m20->update(data.windows.data(), t.data(), 16).loss)
+          << "the trained copy must go on as without the tail average";
+    }
+    for (const auto& [from, every] : {std::pair<int, int>{21, 1}, {-1, 1}, {5, 0}}) {
+      TailAverage bad;
+      bad.from = from;
+      bad.every = every;
+      EXPECT_THROW(fitted(20, bad), std::invalid_argument) << from << " / " << every;
+    }
   }
 }
 

@@ -54,6 +54,14 @@ class CommandTiming {
   const Ptr& pending() const { return pending_; }
   /// \brief The waiting state was answered, or must never be (a rejected state came after it).
   void drop() { pending_ = Ptr(); }
+  /// \brief For a prediction arriving at `now`: drops the waiting state if no state came for
+  /// watchdog_timeout (a starved queue), so not even its own prediction answers it that late.
+  /// Returns true if it dropped one.
+  bool dropIfStale(double now) {
+    if (!pending_ || !(now - last_state_ > watchdog_timeout_)) return false;
+    drop();
+    return true;
+  }
   /// \brief The timer. The watchdog comes first: a state older than watchdog_timeout is dropped,
   /// never answered late.
   Tick tick(double now) {

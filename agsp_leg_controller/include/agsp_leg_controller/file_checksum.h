@@ -16,9 +16,17 @@ std::uint64_t fileChecksum(const std::string& path,
 /// \brief The checksum as 16 lower-case hex digits (as policy.json stores it).
 std::string checksumHex(std::uint64_t checksum);
 
-/// \brief Throws std::runtime_error naming `path` and `what` unless the file's checksum is
-/// `expected_hex` (as written by checksumHex).
-void checkFileChecksum(const std::string& path, const std::string& expected_hex,
-                       const std::string& what);
+/// \brief FNV-1a (64 bit) of bytes in memory (equal to fileChecksum of a file holding them).
+std::uint64_t bytesChecksum(const std::string& bytes);
+
+/// \brief A whole file's bytes. Throws std::runtime_error naming `what` and `path` if it does not
+/// exist or cannot be read.
+std::string readWholeFile(const std::string& path, const std::string& what);
+
+/// \brief Throws std::runtime_error naming `what` and `path` unless `bytes` (the file as read
+/// once, the same bytes the caller then loads: a file renamed into place between a check and a
+/// second read cannot slip through) have the checksum `expected_hex` (as written by checksumHex).
+void checkChecksum(const std::string& bytes, const std::string& path,
+                   const std::string& expected_hex, const std::string& what);
 
 }  // namespace agsp::leg_controller

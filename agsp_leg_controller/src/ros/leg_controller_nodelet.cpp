@@ -153,6 +153,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
 
   void onDv(const agsp_msgs::PredictedDv::ConstPtr& d) {
     dv_ = d;
+    timing_->dropIfStale(ros::SteadyTime::now().toSec());  // the watchdog's, not answered
     const auto& pending = timing_->pending();
     if (pending && d->step == pending->step && d->episode == pending->episode) act(d.get());
   }

@@ -52,7 +52,9 @@ struct TailAverage {
   int from = 0;  ///< 0: off
   int every = 1000;
   /// \brief Snapshots a call of `updates` updates averages (0 when off).
-  int snapshots(int updates) const { return from > 0 ? 1 + (updates - from) / every : 0; }
+  int snapshots(int updates) const {
+    return from > 0 && every > 0 && from <= updates ? 1 + (updates - from) / every : 0;
+  }
 };
 
 /// \brief The attention-based global state predictor: a transformer encoder over the last
@@ -112,6 +114,9 @@ class AgspModel {
   void exportTo(const std::string& path) const;
   /// \brief Loads an archive written by exportTo (for evaluation and the predictor node).
   void importFrom(const std::string& path);
+  /// \brief The same from the archive's bytes (`name` for messages): a caller that checked the
+  /// bytes loads exactly those.
+  void importFromBytes(const std::string& bytes, const std::string& name);
 
  private:
   // fitUniform's tail average (in agsp_model.cpp: fitUniform itself needs no LibTorch).
