@@ -226,16 +226,6 @@ TEST(Trainer, OneTrainerPerRunDirectory) {
 
 namespace {
 
-// The checkpoint format's checksum (its last 8 bytes): FNV-1a 64 of every byte before them.
-std::uint64_t fnv1a(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (const char c : bytes) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
-
 // Overwrites `bytes` at `at` in a checkpoint; with `reseal`, the checksum is made to match again.
 void damageCheckpoint(const std::string& path, std::size_t at, const std::string& bytes,
                       bool reseal) {
@@ -243,7 +233,8 @@ void damageCheckpoint(const std::string& path, std::size_t at, const std::string
   ASSERT_LE(at + bytes.size(), file.size() - 8);
   file.replace(at, bytes.size(), bytes);
   if (reseal) {
-    const std::uint64_t h = fnv1a(file.substr(0, file.size() - 8));
+    // The format's checksum (its last 8 bytes): FNV-1a 64 of every byte before them.
+    const std::uint64_t h = agsp::leg_controller::bytesChecksum(file.substr(0, file.size() - 8));
     file.replace(file.size() - 8, 8, reinterpret_cast<const char*>(&h), 8);
   }
   std::ofstream(path, std::ios::binary | std::ios::trunc) << file;
