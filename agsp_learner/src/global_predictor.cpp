@@ -206,16 +206,13 @@ bool GlobalPredictor::learningStep() {
 }
 
 double GlobalPredictor::refine(const float* windows, const float* targets, int rows, int updates,
-                               std::uint64_t seed, int swa_from, int swa_every) {
+                               std::uint64_t seed, const predictor::TailAverage& tail) {
   auto& m = *impl_;
   if (!m.model || !ready_)
     throw std::invalid_argument("refine needs a trained transformer predictor (predictor: agsp)");
   if (rows < 1 || updates < 0)
     throw std::invalid_argument("refine needs at least one pair and updates >= 0");
   m.finishJob();
-  predictor::TailAverage tail;
-  tail.from = swa_from;
-  tail.every = swa_every;
   return m.model->fitUniform(windows, targets, rows, updates, seed, tail).loss;
 }
 

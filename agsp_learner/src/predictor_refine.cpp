@@ -210,13 +210,10 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
     throw std::invalid_argument(
         "refine: episodes >= 0, buffer_pairs >= 0, updates >= 0, noise >= 0, max_env_steps >= 0, "
         "lr >= 0 (0: the run's) and batch >= 0 (0: the run's) are needed");
-  if (options.swa_from < 0 ||
-      (options.swa_from > 0 && (options.swa_every < 1 || options.swa_from > options.updates)))
-    throw std::invalid_argument(
-        "refine: swa_from must be in [1, updates] (0: off) and swa_every "
-        ">= 1, got swa_from " +
-        std::to_string(options.swa_from) + ", swa_every " + std::to_string(options.swa_every) +
-        " for " + std::to_string(options.updates) + " updates");
+  predictor::TailAverage tail;
+  tail.from = options.swa_from;
+  tail.every = options.swa_every;
+  tail.check(options.updates);  // before the rollouts, not after them
   if (options.episodes == 0 && options.buffer_pairs == 0)
     throw std::invalid_argument(
         "refine: no pairs to train on (episodes and buffer_pairs are both 0)");
@@ -286,10 +283,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   r.run_updates = recorded ? recorded.as<std::int64_t>() : -1;
   r.loss_before = meanSquaredError(*refined, pairs);
   refined->refine(pairs.windows.data(), pairs.targets.data(), pairs.rows(), options.updates,
-                  options.seed + 1, options.swa_from, options.swa_every);
-  predictor::TailAverage tail;
-  tail.from = options.swa_from;
-  tail.every = options.swa_every;
+                  options.seed + 1, tail);
   r.swa_snapshots = tail.snapshots(options.updates);
   r.loss_after = meanSquaredError(*refined, pairs);
 

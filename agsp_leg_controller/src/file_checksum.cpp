@@ -8,22 +8,33 @@
 #include <vector>
 
 namespace agsp::leg_controller {
+namespace {
+
+constexpr std::uint64_t kFnvOffset = 1469598103934665603ULL;
+
+// FNV-1a over n more bytes, continuing from h.
+std::uint64_t fnv1a(std::uint64_t h, const char* data, std::size_t n) {
+  for (std::size_t k = 0; k < n; ++k) {
+    h ^= static_cast<unsigned char>(data[k]);
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+}  // namespace
 
 std::uint64_t fileChecksum(const std::string& path, std::uint64_t bytes) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot read " + path);
   std::vector<char> buf(1 << 20);
-  std::uint64_t h = 1469598103934665603ULL;
+  std::uint64_t h = kFnvOffset;
   const bool whole = bytes == std::numeric_limits<std::uint64_t>::max();
   while (bytes > 0) {
     const std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(bytes, buf.size()));
     in.read(buf.data(), static_cast<std::streamsize>(want));
     const std::size_t n = static_cast<std::size_t>(in.gcount());
     if (n < want && !(whole && in.eof())) throw std::runtime_error("cannot read " + path);
-    for (std::size_t k = 0; k < n; ++k) {
-      h ^= static_cast<unsigned char>(buf[k]);
-      h *= 1099511628211ULL;
-    }
+    h = fnv1a(h, buf.data(), n);
     if (n < want) break;  // the end of the file (whole file)
     bytes -= n;
   }
@@ -37,12 +48,7 @@ std::string checksumHex(std::uint64_t checksum) {
 }
 
 std::uint64_t bytesChecksum(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (const char c : bytes) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ULL;
-  }
-  return h;
+  return fnv1a(kFnvOffset, bytes.data(), bytes.size());
 }
 
 std::string readWholeFile(const std::string& path, const std::string& what) {

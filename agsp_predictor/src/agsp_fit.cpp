@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <random>
 #include <stdexcept>
-#include <string>
 #include <vector>
 
 #include "agsp_predictor/agsp_model.h"
@@ -16,12 +15,7 @@ AgspLosses AgspModel::fitUniform(const float* windows, const float* targets, int
                                  std::uint64_t seed, const TailAverage& tail) {
   if (rows < 1 || updates < 0)
     throw std::invalid_argument("fitUniform needs at least one pair and updates >= 0");
-  if (tail.from < 0 || (tail.from > 0 && (tail.every < 1 || tail.from > updates)))
-    throw std::invalid_argument(
-        "fitUniform: a tail average needs from in [1, updates] and every >= 1 (from 0: off), got "
-        "from " +
-        std::to_string(tail.from) + ", every " + std::to_string(tail.every) + " for " +
-        std::to_string(updates) + " updates");
+  tail.check(updates);
   if (tail.from > 0) discardWeightSnapshots();
   const int batch = config().batch;
   const std::size_t window = static_cast<std::size_t>(config().seq_len) * config().token_dim;

@@ -463,6 +463,7 @@ void AgspModel::averageOf(const std::vector<const AgspModel*>& models) {
   auto& m = *impl_;
   if (models.empty()) throw std::invalid_argument("AGSP average: no models");
   const AgspConfig& c = m.cfg;
+  const Impl& f = *models.front()->impl_;
   for (std::size_t i = 0; i < models.size(); ++i) {
     const Impl& o = *models[i]->impl_;
     const AgspConfig& oc = o.cfg;
@@ -472,7 +473,6 @@ void AgspModel::averageOf(const std::vector<const AgspModel*>& models) {
       throw std::invalid_argument("AGSP average: model " + std::to_string(i) +
                                   " has another architecture (token_dim, seq_len, d_model, "
                                   "layers, heads, expansion, bound)");
-    const Impl& f = *models.front()->impl_;
     if (!torch::equal(o.in_mean, f.in_mean) || !torch::equal(o.in_std, f.in_std) ||
         !torch::equal(o.out_mean, f.out_mean) || !torch::equal(o.out_std, f.out_std))
       throw std::invalid_argument("AGSP average: model " + std::to_string(i) +
@@ -483,15 +483,12 @@ void AgspModel::averageOf(const std::vector<const AgspModel*>& models) {
     // Summed into fresh tensors first: `this` may be one of the models.
     std::vector<Tensor> sum;
     for (const AgspModel* o : models) Impl::addWeights(o->impl_->inference(), sum);
-    const Impl& f = *models.front()->impl_;
-    const Tensor stats[] = {f.in_mean.clone(), f.in_std.clone(), f.out_mean.clone(),
-                            f.out_std.clone()};
     AgspNet target = m.inference();
     Impl::writeMean(sum, static_cast<int>(models.size()), target);
-    m.in_mean.copy_(stats[0]);
-    m.in_std.copy_(stats[1]);
-    m.out_mean.copy_(stats[2]);
-    m.out_std.copy_(stats[3]);
+    m.in_mean.copy_(f.in_mean);  // a no-op when this model is model 0
+    m.in_std.copy_(f.in_std);
+    m.out_mean.copy_(f.out_mean);
+    m.out_std.copy_(f.out_std);
   }
   std::lock_guard<std::mutex> lock(m.fast_mutex);
   m.fast_stale = true;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "agsp_learner/train_config.h"
+#include "agsp_predictor/agsp_model.h"  // TailAverage (no LibTorch in it)
 
 namespace agsp::learner {
 
@@ -56,11 +57,11 @@ class GlobalPredictor {
   /// \brief Further supervised training of a ready transformer on `rows` given pairs (windows
   /// of this predictor's tokens, heading-frame targets): `updates` updates of agsp_batch pairs
   /// drawn uniformly (seeded), normalization unchanged (agsp_refine_predictor). Returns the last
-  /// update's loss. swa_from > 0: the weights after update swa_from and every swa_every updates
-  /// after it are averaged and predict at the end (predictor::TailAverage). Throws
-  /// std::invalid_argument for the Kalman baseline, a predictor not ready or a bad tail average.
+  /// update's loss. With `tail` on, the weights after its snapshots are averaged and predict at
+  /// the end (predictor::TailAverage). Throws std::invalid_argument for the Kalman baseline, a
+  /// predictor not ready or a bad tail average.
   double refine(const float* windows, const float* targets, int rows, int updates,
-                std::uint64_t seed, int swa_from = 0, int swa_every = 1000);
+                std::uint64_t seed, const predictor::TailAverage& tail = {});
   /// \brief Predicts with the weight average of `members` from now on (fine-tunes of one
   /// transformer on the same normalization, e.g. refinements of one run: see
   /// predictor::AgspModel::averageOf); ready if all of them are. Throws std::invalid_argument

@@ -58,7 +58,7 @@ class CommandTiming {
   /// watchdog_timeout (a starved queue), so not even its own prediction answers it that late.
   /// Returns true if it dropped one.
   bool dropIfStale(double now) {
-    if (!pending_ || !(now - last_state_ > watchdog_timeout_)) return false;
+    if (!pending_ || !silent(now)) return false;
     drop();
     return true;
   }
@@ -66,7 +66,7 @@ class CommandTiming {
   /// never answered late.
   Tick tick(double now) {
     Tick t;
-    if (now - last_state_ > watchdog_timeout_) {
+    if (silent(now)) {
       t.watchdog = true;
       t.tripped_now = !tripped_;
       tripped_ = true;
@@ -77,10 +77,10 @@ class CommandTiming {
     return t;
   }
   bool tripped() const { return tripped_; }
-  double predictionTimeout() const { return prediction_timeout_; }
-  double watchdogTimeout() const { return watchdog_timeout_; }
 
  private:
+  bool silent(double now) const { return now - last_state_ > watchdog_timeout_; }
+
   double prediction_timeout_, watchdog_timeout_;
   double last_state_ = 0.0, pending_since_ = 0.0;
   bool tripped_ = false;

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,16 @@ struct TailAverage {
   /// \brief Snapshots a call of `updates` updates averages (0 when off).
   int snapshots(int updates) const {
     return from > 0 && every > 0 && from <= updates ? 1 + (updates - from) / every : 0;
+  }
+  /// \brief Throws std::invalid_argument unless off (from 0) or from in [1, updates] with
+  /// every >= 1, for a call of `updates` updates.
+  void check(int updates) const {
+    if (from < 0 || (from > 0 && (every < 1 || from > updates)))
+      throw std::invalid_argument(
+          "a tail average (swa) needs from in [1, updates] and every >= 1 (from 0: off), got "
+          "from " +
+          std::to_string(from) + ", every " + std::to_string(every) + " for " +
+          std::to_string(updates) + " updates");
   }
 };
 
