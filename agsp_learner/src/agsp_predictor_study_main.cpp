@@ -4,7 +4,8 @@
 // training episodes, and scores all of them and the naive predictors on held-out episodes.
 //   agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] [--updates 2000]
 //                        [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32]
-//                        [--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3]
+//                        [--oracle-action | --provisional-action] [--foot-force] [--loss
+//                        mse|normalized] [--lr 1e-3]
 //                        [--batch 256] [--objectives supervised,rl] [--ema D] [--run-predictor]
 // --run-predictor (agsp runs): the run's own exported predictor fills the policy's dV slots, so
 // the rollouts are the gait the policy was trained for (without it an agsp policy sees zeros
@@ -19,6 +20,10 @@
 // own step instead of the step before, so the window holds a_t, the action whose effect dV_t is.
 // A module cannot have it (a_t is chosen from the prediction); the difference to the causal
 // window measures how much of dV the missing a_t leaves unpredictable.
+// --provisional-action is causal: every token carries its own step's provisional action, the
+// deterministic policy's action with the previous step's prediction in the dV slots (what a
+// module could send before the step's prediction exists); "provisional_gap" is its mean
+// distance to the applied action (training, held-out rollouts).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -74,14 +79,16 @@ int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_predictor_study --run DIR [--train-episodes 20] [--test-episodes 5] "
       "[--updates 2000] [--seed S] [--noise 0.1] [--test-noise N] [--d-model 32] "
-      "[--oracle-action] [--foot-force] [--loss mse|normalized] [--lr 1e-3] [--batch 256] "
+      "[--oracle-action | --provisional-action] [--foot-force] [--loss mse|normalized] "
+      "[--lr 1e-3] [--batch 256] "
       "[--objectives supervised,rl] [--ema D] [--run-predictor [--fine-tune]]";
   try {
     agsp::learner::cli::Args args(
         argc, argv,
         {"run", "train-episodes", "test-episodes", "updates", "seed", "noise", "test-noise",
          "d-model", "loss", "lr", "batch", "objectives", "ema"},
-        {"help", "oracle-action", "foot-force", "run-predictor", "fine-tune"});
+        {"help", "oracle-action", "provisional-action", "foot-force", "run-predictor",
+         "fine-tune"});
     if (args.has("help") || !args.has("run")) {
       std::cout << usage << "\n";
       return args.has("help") ? 0 : 2;
@@ -122,6 +129,9 @@ int main(int argc, char** argv) {
 
     agsp::leg_controller::PolicyRuntime policy(args.str("run"));
     const bool oracle = args.has("oracle-action"), foot_force = args.has("foot-force");
+    const bool provisional = args.has("provisional-action");
+    if (oracle && provisional)
+      throw std::invalid_argument("--oracle-action and --provisional-action exclude each other");
     std::unique_ptr<agsp::learner::GlobalPredictor> run_predictor;
     if (args.has("run-predictor")) {
       if (policy.info().method != "agsp")
@@ -137,7 +147,7 @@ int main(int argc, char** argv) {
           agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
     }
     const bool fine_tune = args.has("fine-tune");
-    if (fine_tune && (!run_predictor || run_predictor->kind() != "agsp" || oracle ||
+    if (fine_tune && (!run_predictor || run_predictor->kind() != "agsp" || oracle || provisional ||
                       foot_force != run_predictor->config().agsp_foot_force ||
                       run_predictor->config().agsp_seq_len != 5))
       throw std::invalid_argument(
@@ -146,6 +156,7 @@ int main(int argc, char** argv) {
     if (fine_tune) d_model = run_predictor->config().agsp_d_model;
     agsp::learner::PairRollout rollout;
     rollout.oracle_action = oracle;
+    rollout.provisional_action = provisional;
     rollout.foot_force = foot_force;
     rollout.episodes = train_eps;
     rollout.seed = 5000 + seed * 100;
@@ -211,15 +222,18 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"run\": \"%s\", \"legs\": %d, \"train_steps\": %d, \"test_steps\": %d, \"updates\": %d, "
         "\"d_model\": %d, \"lr\": %g, \"batch\": %d, \"ema\": %g, \"noise\": %.3f, "
-        "\"test_noise\": %.3f, \"oracle_action\": %s, \"foot_force\": %s, \"run_predictor\": %s, "
+        "\"test_noise\": %.3f, \"oracle_action\": %s, \"provisional_action\": %s, "
+        "\"provisional_gap\": [%.4f, %.4f], \"foot_force\": %s, \"run_predictor\": %s, "
         "\"fine_tune\": %s, "
         "\"loss\": "
         "\"%s\", \"target_std\": [%.4f, %.4f, %.4f], \"kalman_ridge\": %g, "
         "\"kalman_validation\": [%s], \"results\": [\n",
         args.str("run").c_str(), policy.info().legs, train.rows(), test.rows(), updates, d_model,
-        lr, batch, ema, noise, test_noise, oracle ? "true" : "false", foot_force ? "true" : "false",
-        run_predictor ? "true" : "false", fine_tune ? "true" : "false", loss.c_str(), tstd[0],
-        tstd[1], tstd[2], best_ridge, validation.c_str());
+        lr, batch, ema, noise, test_noise, oracle ? "true" : "false",
+        provisional ? "true" : "false", train.provisional_gap, test.provisional_gap,
+        foot_force ? "true" : "false", run_predictor ? "true" : "false",
+        fine_tune ? "true" : "false", loss.c_str(), tstd[0], tstd[1], tstd[2], best_ridge,
+        validation.c_str());
     report("zero", zero, false);
     report("last", last, false);
     report("kalman", kalman, false);

@@ -40,6 +40,14 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
   std::mt19937_64 rng(rollout.seed);
   std::normal_distribution<float> g(0.0f, 1.0f);
   const float noise = static_cast<float>(rollout.noise);
+  if (rollout.oracle_action && rollout.provisional_action)
+    throw std::invalid_argument(
+        "collectPairs: oracle_action and provisional_action exclude each other");
+  const int na = agent.view().envActionDim();
+  std::vector<float> prov_act(act.size()), prov_hist;  // prov_hist: the episode's, step by step
+  std::vector<double> prov_env(env.actionDim());
+  double prev_dv[3] = {0, 0, 0};
+  double gap_sum = 0;
   PairSet d;
   const auto budget_left = [&] {
     return rollout.max_env_steps <= 0 || d.env_steps < rollout.max_env_steps;
@@ -49,11 +57,22 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
     env.reset(rollout.seed + static_cast<std::uint64_t>(e));
     feed.start(env.state());
     if (run_feed) run_feed->start(env.state());
+    prov_hist.clear();
+    for (double& v : prev_dv) v = 0.0;
     while (!env.done() && budget_left()) {
+      if (rollout.provisional_action) {
+        agent.observe(env.state(), run_feed ? prev_dv : nullptr, obs.data());
+        policy.act(obs.data(), agent.rows(), prov_act.data());
+        for (auto& a : prov_act) a = std::clamp(a, -1.0f, 1.0f);
+        agent.toEnv(prov_act.data(), prov_env.data());
+        prov_hist.resize(prov_hist.size() + na);
+        agent.view().envToLegActions(prov_env.data(), &prov_hist[prov_hist.size() - na]);
+      }
       if (run_feed) {
         run_predictor->predictWorld(*run_feed, dv);
         for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
       }
+      for (int k = 0; k < 3; ++k) prev_dv[k] = dvd[k];
       agent.observe(env.state(), run_feed ? dvd : nullptr, obs.data());
       policy.act(obs.data(), agent.rows(), act.data());
       for (auto& a : act) a = std::clamp(a + noise * g(rng), -1.0f, 1.0f);
@@ -80,6 +99,20 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
         float* w = &d.windows[row];
         for (int j = 0; j + 1 < seq; ++j) std::copy_n(w + (j + 1) * td + td - na, na, w + j * td + td - na);
         std::copy_n(feed.currentToken() + td - na, na, w + (seq - 1) * td + td - na);
+      } else if (rollout.provisional_action) {
+        // Token j (step t - seq + 1 + j) gets that step's provisional action; padding stays 0.
+        const int td = feed.tokenDim(), seq = feed.windowSize() / td;
+        const long steps = static_cast<long>(prov_hist.size() / na), t = steps - 1;
+        float* w = &d.windows[row];
+        for (int j = 0; j < seq; ++j) {
+          const long step = t - (seq - 1) + j;
+          float* slot = w + j * td + td - na;
+          if (step < 0)
+            std::fill_n(slot, na, 0.0f);
+          else
+            std::copy_n(&prov_hist[step * na], na, slot);
+        }
+        for (int i = 0; i < na; ++i) gap_sum += std::abs(prov_hist[t * na + i] - legs[i]);
       }
       d.targets.insert(d.targets.end(), feed.lastTarget(), feed.lastTarget() + 3);
       d.world.insert(d.world.end(), feed.lastTargetWorld(), feed.lastTargetWorld() + 3);
@@ -87,6 +120,8 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
       d.yaw_cs.push_back(r[1]);
     }
   }
+  if (rollout.provisional_action && d.rows() > 0)
+    d.provisional_gap = gap_sum / (double(d.rows()) * na);
   return d;
 }
 

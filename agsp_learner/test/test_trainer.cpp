@@ -1247,6 +1247,41 @@ TEST(PredictorRefine, RefusesWhatItCannotRefine) {
   refuses(kalman, freshDir("refine_z"), "batch >= 0", bad_batch);
 }
 
+// The provisional action is the deterministic policy's own choice: without exploration noise it
+// is the applied action, so its windows equal the oracle's (a_t in every token); with noise the
+// two differ by the noise while the trajectory (and so every target) stays the same.
+TEST(PredictorRefine, ProvisionalActionIsTheNoiseFreeAction) {
+  TrainConfig c = small();
+  c.steps = 300;
+  const std::string run = freshDir("provisional_run");
+  Trainer(c, run, false, nullptr).run();
+  agsp::leg_controller::PolicyRuntime policy(run);
+  agsp::learner::PairRollout r;
+  r.env.max_steps = 30;
+  r.episodes = 2;
+  r.noise = 0.0;
+  r.oracle_action = true;
+  const auto oracle = agsp::learner::collectPairs(policy, r, nullptr);
+  r.oracle_action = false;
+  const auto causal = agsp::learner::collectPairs(policy, r, nullptr);
+  r.provisional_action = true;
+  const auto exact = agsp::learner::collectPairs(policy, r, nullptr);
+  ASSERT_GT(exact.rows(), 0);
+  EXPECT_EQ(exact.provisional_gap, 0.0);
+  EXPECT_TRUE(exact.windows == oracle.windows);
+  EXPECT_FALSE(exact.windows == causal.windows);
+  r.noise = 0.2;
+  const auto noisy = agsp::learner::collectPairs(policy, r, nullptr);
+  r.provisional_action = false;
+  r.oracle_action = true;
+  const auto noisy_oracle = agsp::learner::collectPairs(policy, r, nullptr);
+  EXPECT_GT(noisy.provisional_gap, 0.05);
+  EXPECT_TRUE(noisy.targets == noisy_oracle.targets);
+  EXPECT_FALSE(noisy.windows == noisy_oracle.windows);
+  r.provisional_action = true;
+  EXPECT_THROW(agsp::learner::collectPairs(policy, r, nullptr), std::invalid_argument);
+}
+
 // The tools' number options: the whole value must parse, finite, at least the minimum.
 TEST(CliArgs, NumbersAreCheckedWhole) {
   const char* argv[] = {"tool", "--lr", "3e-4", "--noise", "0.1x",  "--ema", "-0.5",

@@ -23,6 +23,9 @@ struct PairSet {
   std::vector<float> yaw_cs;    ///< rows x 2: cos, sin of the step's yaw (heading -> world)
   std::vector<int> episode_start;  ///< row of each episode's first pair
   long env_steps = 0;              ///< steps simulated (a diverged step makes no pair)
+  /// With provisional_action: mean |provisional - applied action| over the pairs' newest tokens
+  /// (normalized units; the applied action includes the exploration noise).
+  double provisional_gap = 0;
   int rows() const { return static_cast<int>(targets.size() / 3); }
 };
 
@@ -39,6 +42,10 @@ struct PairRollout {
   bool foot_force = false;  ///< tokens carry the legs' contact forces (agsp_foot_force)
   /// Diagnostic only: token j carries the action of its own step (the window holds a_t).
   bool oracle_action = false;
+  /// Token j carries the provisional action of its own step: the deterministic policy's action
+  /// with the previous step's prediction in the dV slots, chosen before the prediction of the
+  /// step exists (causal). Exclusive with oracle_action.
+  bool provisional_action = false;
 };
 
 /// \brief Rolls out `policy` in the environment of its legs and collects the causal pairs.
