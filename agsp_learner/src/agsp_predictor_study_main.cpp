@@ -20,10 +20,11 @@
 // own step instead of the step before, so the window holds a_t, the action whose effect dV_t is.
 // A module cannot have it (a_t is chosen from the prediction); the difference to the causal
 // window measures how much of dV the missing a_t leaves unpredictable.
-// --provisional-action is causal: every token carries its own step's provisional action, the
-// deterministic policy's action with the previous step's prediction in the dV slots (what a
-// module could send before the step's prediction exists); "provisional_gap" is its mean
-// distance to the applied action (training, held-out rollouts).
+// --provisional-action is causal: every token also carries its own step's provisional action
+// (2N more values, the tokens of agsp_provisional_action: the deterministic policy's action with
+// the previous step's prediction in the dV slots, what a module can send before the step's
+// prediction exists); "provisional_gap" is its mean distance to the applied action (training,
+// held-out rollouts).
 #include <algorithm>
 #include <array>
 #include <cmath>

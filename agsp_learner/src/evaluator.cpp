@@ -22,6 +22,10 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
   EvalResult r;
   std::unique_ptr<PredictorFeed> feed;
   if (predictor) feed = std::make_unique<PredictorFeed>(agent.view(), predictor->config());
+  // agsp_provisional_action: each step's tokens get the action the policy would take with the
+  // previous step's prediction, before this step's prediction exists.
+  std::unique_ptr<ProvisionalAction> provisional;
+  if (feed && feed->provisional()) provisional = std::make_unique<ProvisionalAction>(agent);
   if (trace && predictor) *trace << "step,true_dvx,true_dvy,true_dvz,pred_dvx,pred_dvy,pred_dvz\n";
   r.has_prediction = predictor != nullptr;
   float dv[3] = {0, 0, 0}, last_dv[3] = {0, 0, 0};
@@ -37,8 +41,10 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
     if (feed) {
       feed->start(s);
       std::fill_n(last_dv, 3, 0.0f);
+      std::fill_n(dvd, 3, 0.0);
     }
     while (!env.done()) {
+      if (provisional) feed->setProvisional(provisional->compute(s, dvd, act));
       if (feed) {
         predictor->predictWorld(*feed, dv);
         for (int k = 0; k < 3; ++k) dvd[k] = dv[k];

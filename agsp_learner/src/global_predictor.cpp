@@ -168,7 +168,7 @@ void GlobalPredictor::predictWorld(const PredictorFeed& feed, float* dv) const {
     throw std::invalid_argument(
         "predictor: the feed's window (" + std::to_string(feed.windowSize()) +
         " values) is not the predictor's (" + std::to_string(impl_->window) +
-        "): agsp_seq_len or agsp_foot_force differ");
+        "): agsp_seq_len, agsp_foot_force or agsp_provisional_action differ");
   }
   float heading[3];
   predict(feed.window().data(), heading);
@@ -214,6 +214,29 @@ double GlobalPredictor::refine(const float* windows, const float* targets, int r
     throw std::invalid_argument("refine needs at least one pair and updates >= 0");
   m.finishJob();
   return m.model->fitUniform(windows, targets, rows, updates, seed, tail).loss;
+}
+
+void GlobalPredictor::widenToProvisionalAction(int action_dim) {
+  auto& m = *impl_;
+  if (!m.model || !ready_ || m.trainer)
+    throw std::invalid_argument(
+        "the provisional action widens a trained, synchronous transformer predictor (predictor: "
+        "agsp)");
+  if (config_.agsp_provisional_action)
+    throw std::invalid_argument("the predictor's tokens already carry the provisional action");
+  if (action_dim < 1 || action_dim >= m.token_dim)
+    throw std::invalid_argument("widenToProvisionalAction: action_dim " +
+                                std::to_string(action_dim) + " for tokens of " +
+                                std::to_string(m.token_dim));
+  // The previous step's actions are the token's last action_dim values: the same kind of input.
+  m.model->appendTokenInputs(m.token_dim - action_dim, action_dim);
+  TrainConfig c = config_;
+  c.agsp_provisional_action = true;
+  c.predictor_buffer = 1;  // it refines on given pairs, not on a buffer of its own
+  auto wide = std::make_unique<Impl>(c, m.token_dim + action_dim);
+  wide->model = std::move(m.model);
+  impl_ = std::move(wide);
+  config_.agsp_provisional_action = true;
 }
 
 void GlobalPredictor::averageOf(const std::vector<const GlobalPredictor*>& members) {
@@ -338,9 +361,12 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
     << config_.agsp_objective << "\", \"loss\": \"" << config_.agsp_loss
     << "\", \"updates\": " << updates()
     << ", \"foot_force\": " << (config_.agsp_foot_force ? "true" : "false")
+    << ", \"provisional_action\": " << (config_.agsp_provisional_action ? "true" : "false")
     << ", \"token\": \"whole-body observation (11 + 4N) in the torso heading frame"
     << (config_.agsp_foot_force ? " + log(1 + foot force) per leg (N)" : "")
-    << " + previous module actions (2N)\""
+    << " + previous module actions (2N)"
+    << (config_.agsp_provisional_action ? " + provisional module actions of the step (2N)" : "")
+    << "\""
     << ", \"output\": \"dV of the torso linear velocity over the next step in the heading frame of "
        "the last token, m/s, in [-3, 3]; rotate by that step yaw for the world frame\"}";
   return j.str();

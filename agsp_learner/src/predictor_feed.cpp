@@ -12,16 +12,20 @@
 
 namespace agsp::learner {
 
-PredictorFeed::PredictorFeed(const leg_controller::ModuleView& view, int seq_len, bool foot_force)
+PredictorFeed::PredictorFeed(const leg_controller::ModuleView& view, int seq_len, bool foot_force,
+                             bool provisional)
     : view_(view),
       foot_force_(foot_force),
-      token_dim_(view.centralizedObsDim() + (foot_force ? view.legs() : 0) + view.envActionDim()),
+      provisional_(provisional),
+      token_dim_(view.centralizedObsDim() + (foot_force ? view.legs() : 0) +
+                 (provisional ? 2 : 1) * view.envActionDim()),
       history_(seq_len, token_dim_),
       token_(token_dim_),
       last_window_(static_cast<std::size_t>(seq_len) * token_dim_) {}
 
 PredictorFeed::PredictorFeed(const leg_controller::ModuleView& view, const TrainConfig& config)
-    : PredictorFeed(view, config.agsp_seq_len, config.agsp_foot_force) {}
+    : PredictorFeed(view, config.agsp_seq_len, config.agsp_foot_force,
+                    config.agsp_provisional_action) {}
 
 void PredictorFeed::buildToken(const sim::AntState& s, const float* prev_actions) {
   toRobotState(s, &robot_);
@@ -56,7 +60,15 @@ void PredictorFeed::buildToken(const sim::AntState& s, const float* prev_actions
   } else {
     std::fill_n(a, view_.envActionDim(), 0.0f);
   }
+  if (provisional_) std::fill_n(a + view_.envActionDim(), view_.envActionDim(), 0.0f);
   velocity_ = s.linear_velocity;
+}
+
+void PredictorFeed::setProvisional(const float* leg_actions) {
+  if (!provisional_)
+    throw std::logic_error("predictor feed: setProvisional on tokens without provisional actions");
+  std::copy_n(leg_actions, view_.envActionDim(), token_.data() + token_dim_ - view_.envActionDim());
+  history_.replaceNewest(token_.data());
 }
 
 void PredictorFeed::start(const sim::AntState& s) {
@@ -75,6 +87,23 @@ void PredictorFeed::advance(const float* leg_actions, const sim::AntState& next)
   last_target_[2] = last_target_world_[2];
   buildToken(next, leg_actions);
   history_.push(token_.data());
+}
+
+ProvisionalAction::ProvisionalAction(AgentInterface& agent)
+    : agent_(agent),
+      obs_(static_cast<std::size_t>(agent.rows()) * agent.obsDim()),
+      act_(static_cast<std::size_t>(agent.rows()) * agent.actDim()),
+      legs_(agent.view().envActionDim()),
+      env_action_(agent.view().envActionDim()) {}
+
+const float* ProvisionalAction::compute(const sim::AntState& s, const double* prev_dv,
+                                        const Act& act) {
+  agent_.observe(s, prev_dv, obs_.data());
+  act(obs_.data(), agent_.rows(), act_.data());
+  for (float& a : act_) a = std::clamp(a, -1.0f, 1.0f);
+  agent_.toEnv(act_.data(), env_action_.data());
+  agent_.view().envToLegActions(env_action_.data(), legs_.data());
+  return legs_.data();
 }
 
 void PredictorFeed::toWorld(const float* dv_heading, float* dv_world) const {

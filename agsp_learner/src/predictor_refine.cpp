@@ -24,12 +24,15 @@ namespace fs = std::filesystem;
 
 PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& rollout,
                      const GlobalPredictor* run_predictor) {
+  if (rollout.oracle_action && rollout.provisional_action)
+    throw std::invalid_argument(
+        "collectPairs: oracle_action and provisional_action exclude each other");
   const auto& info = policy.info();
   sim::AntEnvConfig cfg = rollout.env;
   cfg.model.legs = info.legs;
   sim::AntEnv env(cfg);
   AgentInterface agent(env.legs(), agentKindOf(info.method));
-  PredictorFeed feed(agent.view(), rollout.seq_len, rollout.foot_force);
+  PredictorFeed feed(agent.view(), rollout.seq_len, rollout.foot_force, rollout.provisional_action);
   std::unique_ptr<PredictorFeed> run_feed;
   if (run_predictor) run_feed = std::make_unique<PredictorFeed>(agent.view(), run_predictor->config());
   float dv[3] = {0, 0, 0};
@@ -40,13 +43,13 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
   std::mt19937_64 rng(rollout.seed);
   std::normal_distribution<float> g(0.0f, 1.0f);
   const float noise = static_cast<float>(rollout.noise);
-  if (rollout.oracle_action && rollout.provisional_action)
-    throw std::invalid_argument(
-        "collectPairs: oracle_action and provisional_action exclude each other");
   const int na = agent.view().envActionDim();
-  std::vector<float> prov_act(act.size()), prov_hist;  // prov_hist: the episode's, step by step
-  std::vector<double> prov_env(env.actionDim());
-  double prev_dv[3] = {0, 0, 0};
+  const bool provisional = rollout.provisional_action || (run_feed && run_feed->provisional());
+  ProvisionalAction prov(agent);
+  const ProvisionalAction::Act deterministic = [&policy](const float* o, int rows, float* out) {
+    policy.act(o, rows, out);
+  };
+  const float* prov_legs = nullptr;
   double gap_sum = 0;
   PairSet d;
   const auto budget_left = [&] {
@@ -57,22 +60,17 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
     env.reset(rollout.seed + static_cast<std::uint64_t>(e));
     feed.start(env.state());
     if (run_feed) run_feed->start(env.state());
-    prov_hist.clear();
-    for (double& v : prev_dv) v = 0.0;
+    for (double& v : dvd) v = 0.0;  // the previous step's prediction: none yet
     while (!env.done() && budget_left()) {
-      if (rollout.provisional_action) {
-        agent.observe(env.state(), run_feed ? prev_dv : nullptr, obs.data());
-        policy.act(obs.data(), agent.rows(), prov_act.data());
-        for (auto& a : prov_act) a = std::clamp(a, -1.0f, 1.0f);
-        agent.toEnv(prov_act.data(), prov_env.data());
-        prov_hist.resize(prov_hist.size() + na);
-        agent.view().envToLegActions(prov_env.data(), &prov_hist[prov_hist.size() - na]);
+      if (provisional) {
+        prov_legs = prov.compute(env.state(), run_feed ? dvd : nullptr, deterministic);
+        if (feed.provisional()) feed.setProvisional(prov_legs);
+        if (run_feed && run_feed->provisional()) run_feed->setProvisional(prov_legs);
       }
       if (run_feed) {
         run_predictor->predictWorld(*run_feed, dv);
         for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
       }
-      for (int k = 0; k < 3; ++k) prev_dv[k] = dvd[k];
       agent.observe(env.state(), run_feed ? dvd : nullptr, obs.data());
       policy.act(obs.data(), agent.rows(), act.data());
       for (auto& a : act) a = std::clamp(a + noise * g(rng), -1.0f, 1.0f);
@@ -81,6 +79,8 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
       // A diverged step (MuJoCo reset the state) has no true dV: not a pair, as in training.
       if (env.step(env_action).non_finite) break;
       agent.view().envToLegActions(env_action.data(), legs.data());
+      if (rollout.provisional_action)
+        for (int i = 0; i < na; ++i) gap_sum += std::abs(prov_legs[i] - legs[i]);
       // toWorld before advance uses step t's yaw: recover it from a unit x vector.
       const float ex[3] = {1, 0, 0};
       float r[3];
@@ -95,24 +95,10 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
       if (rollout.oracle_action) {
         // Token j of the window gets the action slots of token j+1 (its own step's action);
         // the last token gets a_t, which the feed just put into its newest token.
-        const int td = feed.tokenDim(), na = agent.view().envActionDim(), seq = feed.windowSize() / td;
+        const int td = feed.tokenDim(), seq = feed.windowSize() / td;
         float* w = &d.windows[row];
         for (int j = 0; j + 1 < seq; ++j) std::copy_n(w + (j + 1) * td + td - na, na, w + j * td + td - na);
         std::copy_n(feed.currentToken() + td - na, na, w + (seq - 1) * td + td - na);
-      } else if (rollout.provisional_action) {
-        // Token j (step t - seq + 1 + j) gets that step's provisional action; padding stays 0.
-        const int td = feed.tokenDim(), seq = feed.windowSize() / td;
-        const long steps = static_cast<long>(prov_hist.size() / na), t = steps - 1;
-        float* w = &d.windows[row];
-        for (int j = 0; j < seq; ++j) {
-          const long step = t - (seq - 1) + j;
-          float* slot = w + j * td + td - na;
-          if (step < 0)
-            std::fill_n(slot, na, 0.0f);
-          else
-            std::copy_n(&prov_hist[step * na], na, slot);
-        }
-        for (int i = 0; i < na; ++i) gap_sum += std::abs(prov_hist[t * na + i] - legs[i]);
       }
       d.targets.insert(d.targets.end(), feed.lastTarget(), feed.lastTarget() + 3);
       d.world.insert(d.world.end(), feed.lastTargetWorld(), feed.lastTargetWorld() + 3);
@@ -185,16 +171,18 @@ int runTokenDim(int legs, const TrainConfig& config) {
   return PredictorFeed(agent.view(), config).tokenDim();
 }
 
-// Writes a complete run to out_dir: run_dir's policy weights and config.yaml, and its
+// Writes a complete run to out_dir: run_dir's policy weights and config.yaml (or config_text),
+// and its
 // policy.json with the predictor line replaced by `predictor`'s export and the record
 // "refined": {"from": from, <record_fields>} (on the same line, so refining a refined run
 // replaces the older record). Everything goes to a staging directory renamed at the end, so a
 // failure leaves no half run.
 void writeRunWithPredictor(const std::string& run_dir, const std::string& out_dir,
                            const GlobalPredictor& predictor, const std::string& from,
-                           const std::string& record_fields) {
+                           const std::string& record_fields, const std::string& config_text = "") {
   const std::string policy_json = readFile(run_dir + "/policy.json");
-  const std::string config_yaml = readFile(run_dir + "/config.yaml");
+  const std::string config_yaml =
+      config_text.empty() ? readFile(run_dir + "/config.yaml") : config_text;
   const std::string weights = policyWeightsName(run_dir, policy_json);
   const std::string key = "\n  \"predictor\": ";
   const std::size_t at = policy_json.find(key);
@@ -226,8 +214,9 @@ std::string refineRecordFields(const RefineReport& r, const RefineOptions& optio
     << ", \"seed\": " << options.seed << ", \"run_updates\": " << r.run_updates
     << ", \"updates\": " << r.updates << ", \"lr\": " << r.lr << ", \"batch\": " << r.batch
     << ", \"swa_from\": " << options.swa_from << ", \"swa_every\": " << options.swa_every
-    << ", \"swa_snapshots\": " << r.swa_snapshots << ", \"mse_before\": " << r.loss_before
-    << ", \"mse_after\": " << r.loss_after;
+    << ", \"swa_snapshots\": " << r.swa_snapshots
+    << ", \"provisional_action\": " << (options.provisional_action ? "true" : "false")
+    << ", \"mse_before\": " << r.loss_before << ", \"mse_after\": " << r.loss_after;
   return o.str();
 }
 
@@ -252,6 +241,10 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   if (options.episodes == 0 && options.buffer_pairs == 0)
     throw std::invalid_argument(
         "refine: no pairs to train on (episodes and buffer_pairs are both 0)");
+  if (options.provisional_action && (options.buffer_pairs > 0 || options.episodes == 0))
+    throw std::invalid_argument(
+        "refine: the provisional action needs rollouts and no buffer pairs (the training's pairs "
+        "have no provisional-action slots)");
   checkOutputDir(out_dir, "refine");
   leg_controller::PolicyRuntime policy(run_dir);
   if (policy.info().method != "agsp")
@@ -270,6 +263,12 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   if (options.batch > 0) refine_config.agsp_batch = options.batch;
   auto refined = GlobalPredictor::fromRun(run_dir, refine_config, token_dim);
   if (!driver->ready()) throw std::invalid_argument("refine: " + run_dir + "'s predictor was never trained");
+  if (options.provisional_action) {
+    if (config.agsp_provisional_action)
+      throw std::invalid_argument("refine: " + run_dir +
+                                  "'s predictor already has the provisional action");
+    refined->widenToProvisionalAction(2 * policy.info().legs);
+  }
   const std::string policy_json = readFile(run_dir + "/policy.json");
   const YAML::Node policy_node = YAML::Load(policy_json);
   policyWeightsName(run_dir, policy_json);  // checked before the rollouts, not after them
@@ -296,6 +295,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
     rollout.noise = options.noise;
     rollout.seq_len = config.agsp_seq_len;
     rollout.foot_force = config.agsp_foot_force;
+    rollout.provisional_action = refined->config().agsp_provisional_action;
     const PairSet rolled = collectPairs(policy, rollout, driver.get());
     pairs.windows.insert(pairs.windows.end(), rolled.windows.begin(), rolled.windows.end());
     pairs.targets.insert(pairs.targets.end(), rolled.targets.begin(), rolled.targets.end());
@@ -322,7 +322,10 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   r.swa_snapshots = tail.snapshots(options.updates);
   r.loss_after = meanSquaredError(*refined, pairs);
 
-  writeRunWithPredictor(run_dir, out_dir, *refined, run_dir, refineRecordFields(r, options));
+  TrainConfig out_config = config;
+  out_config.agsp_provisional_action = refined->config().agsp_provisional_action;
+  writeRunWithPredictor(run_dir, out_dir, *refined, run_dir, refineRecordFields(r, options),
+                        options.provisional_action ? toYaml(out_config) : "");
   return r;
 }
 

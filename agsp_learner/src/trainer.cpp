@@ -247,6 +247,10 @@ TrainConfig loadRunConfig(const std::string& run_dir) {
 Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool resume, std::ostream* log)
     : config_(config), dir_(run_dir), log_(log) {
   validate(config_);
+  if (config_.agsp_provisional_action)
+    throw std::invalid_argument(
+        "config field 'agsp_provisional_action' must be false for a training: a trained run's "
+        "predictor gets the provisional action from agsp_refine_predictor --provisional-action");
   const std::string ckpt = dir_ + "/checkpoint.bin";
   if (!resume && (fs::exists(ckpt) || fs::exists(dir_ + "/metrics.csv"))) {
     throw std::runtime_error("run directory '" + dir_ + "' already holds a run; pass --resume or choose another --out");

@@ -1248,8 +1248,9 @@ TEST(PredictorRefine, RefusesWhatItCannotRefine) {
 }
 
 // The provisional action is the deterministic policy's own choice: without exploration noise it
-// is the applied action, so its windows equal the oracle's (a_t in every token); with noise the
-// two differ by the noise while the trajectory (and so every target) stays the same.
+// is the applied action, so the tokens' provisional slots hold what the oracle window holds
+// (a_t in every token) next to the causal token; with noise the two differ by the noise while
+// the trajectory (and so every target) stays the same.
 TEST(PredictorRefine, ProvisionalActionIsTheNoiseFreeAction) {
   TrainConfig c = small();
   c.steps = 300;
@@ -1267,19 +1268,106 @@ TEST(PredictorRefine, ProvisionalActionIsTheNoiseFreeAction) {
   r.provisional_action = true;
   const auto exact = agsp::learner::collectPairs(policy, r, nullptr);
   ASSERT_GT(exact.rows(), 0);
+  ASSERT_EQ(exact.rows(), causal.rows());
   EXPECT_EQ(exact.provisional_gap, 0.0);
-  EXPECT_TRUE(exact.windows == oracle.windows);
-  EXPECT_FALSE(exact.windows == causal.windows);
+  const int na = 2 * c.legs, td = static_cast<int>(causal.windows.size() / causal.rows() / 5);
+  ASSERT_EQ(exact.windows.size() / exact.rows(), static_cast<std::size_t>(5 * (td + na)));
+  int differ_causal = 0, differ_oracle = 0;
+  bool nonzero = false;
+  for (int row = 0; row < exact.rows(); ++row)
+    for (int j = 0; j < 5; ++j) {
+      const float* w = &exact.windows[(static_cast<std::size_t>(row) * 5 + j) * (td + na)];
+      const float* cw = &causal.windows[(static_cast<std::size_t>(row) * 5 + j) * td];
+      const float* ow = &oracle.windows[(static_cast<std::size_t>(row) * 5 + j) * td];
+      differ_causal += !std::equal(cw, cw + td, w);
+      differ_oracle += !std::equal(ow + td - na, ow + td, w + td);
+      for (int i = 0; i < na; ++i) nonzero = nonzero || w[td + i] != 0.0f;
+    }
+  EXPECT_EQ(differ_causal, 0) << "the causal part of the token changed";
+  EXPECT_EQ(differ_oracle, 0) << "the provisional slots are not the noise-free a_t";
+  EXPECT_TRUE(nonzero);
+  EXPECT_TRUE(exact.targets == causal.targets);
   r.noise = 0.2;
   const auto noisy = agsp::learner::collectPairs(policy, r, nullptr);
   r.provisional_action = false;
-  r.oracle_action = true;
-  const auto noisy_oracle = agsp::learner::collectPairs(policy, r, nullptr);
+  const auto noisy_causal = agsp::learner::collectPairs(policy, r, nullptr);
   EXPECT_GT(noisy.provisional_gap, 0.05);
-  EXPECT_TRUE(noisy.targets == noisy_oracle.targets);
-  EXPECT_FALSE(noisy.windows == noisy_oracle.windows);
+  EXPECT_TRUE(noisy.targets == noisy_causal.targets) << "the provisional action moved the ant";
   r.provisional_action = true;
+  r.oracle_action = true;
   EXPECT_THROW(agsp::learner::collectPairs(policy, r, nullptr), std::invalid_argument);
+}
+
+// agsp_refine_predictor --provisional-action: the widened predictor predicts as the run's did
+// until it is trained; then its run (config agsp_provisional_action) evaluates with provisional
+// tokens, and what cannot have them refuses them.
+TEST(PredictorRefine, RefinesWithTheProvisionalAction) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 600;
+  const std::string d = freshDir("prov_refine_run");
+  Trainer(c, d, false, nullptr).run();
+  agsp::learner::RefineOptions o;
+  o.episodes = 2;
+  o.updates = 0;
+  o.provisional_action = true;
+  const std::string silent = freshDir("prov_refine_silent"), out = freshDir("prov_refine_out");
+  agsp::learner::refinePredictor(d, silent, o);
+  o.updates = 300;
+  const auto r = agsp::learner::refinePredictor(d, out, o);
+  EXPECT_GT(r.pairs, 0);
+  EXPECT_LT(r.loss_after, 0.9 * r.loss_before) << "the widened copy did not learn its pairs";
+  const TrainConfig back = agsp::learner::loadRunConfig(out);
+  EXPECT_TRUE(back.agsp_provisional_action);
+  EXPECT_FALSE(agsp::learner::loadRunConfig(d).agsp_provisional_action);
+  const YAML::Node j = YAML::LoadFile(out + "/policy.json");
+  EXPECT_TRUE(j["predictor"]["provisional_action"].as<bool>());
+  EXPECT_TRUE(j["refined"]["provisional_action"].as<bool>());
+
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = 50;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const agsp::learner::PredictorFeed narrow(view, c), wide(view, back);
+  EXPECT_EQ(wide.tokenDim(), narrow.tokenDim() + 2 * c.legs);
+  EXPECT_EQ(j["predictor"]["token_dim"].as<int>(), wide.tokenDim());
+  const auto original = agsp::learner::GlobalPredictor::fromRun(d, c, narrow.tokenDim());
+  const auto widened = agsp::learner::GlobalPredictor::fromRun(silent, back, wide.tokenDim());
+  const auto refined = agsp::learner::GlobalPredictor::fromRun(out, back, wide.tokenDim());
+  agsp::leg_controller::PolicyRuntime policy(d);
+  const auto act = [&](const float* obs, int rows, float* a) { policy.act(obs, rows, a); };
+  const auto eval = [&](const agsp::learner::GlobalPredictor* p) {
+    return agsp::learner::evaluate(env, agsp::learner::AgentKind::kModules, act, 1, 5, 1500.0, p);
+  };
+  const auto e0 = eval(original.get()), e1 = eval(widened.get()), e2 = eval(refined.get());
+  ASSERT_TRUE(e2.has_prediction);
+  ASSERT_GT(e0.prediction.steps(), 0);
+  EXPECT_EQ(e1.prediction.steps(), e0.prediction.steps());
+  EXPECT_NEAR(e1.prediction.normalizedError(), e0.prediction.normalizedError(), 1e-6)
+      << "zero weights on the new inputs: the same predictions";
+  EXPECT_NE(e2.prediction.normalizedError(), e0.prediction.normalizedError());
+  // A narrow feed is not the widened predictor's.
+  float dv[3];
+  EXPECT_THROW(refined->predictWorld(narrow, dv), std::invalid_argument);
+
+  // Refused: widening twice, the training's pairs (no provisional slots), a training with it,
+  // and the Kalman baseline.
+  EXPECT_THROW(agsp::learner::refinePredictor(out, freshDir("prov_twice"), o),
+               std::invalid_argument);
+  agsp::learner::RefineOptions from_buffer = o;
+  from_buffer.buffer_pairs = 100;
+  EXPECT_THROW(agsp::learner::refinePredictor(d, freshDir("prov_buffer"), from_buffer),
+               std::invalid_argument);
+  TrainConfig t = c;
+  t.agsp_provisional_action = true;
+  EXPECT_THROW(Trainer(t, freshDir("prov_train"), false, nullptr), std::invalid_argument);
+  t.predictor = "kalman";
+  EXPECT_THROW(agsp::learner::validate(t), std::invalid_argument);
+  // Refining the widened run again (without the flag) keeps its tokens.
+  o.provisional_action = false;
+  o.updates = 10;
+  const std::string again = freshDir("prov_again");
+  agsp::learner::refinePredictor(out, again, o);
+  EXPECT_TRUE(agsp::learner::loadRunConfig(again).agsp_provisional_action);
 }
 
 // The tools' number options: the whole value must parse, finite, at least the minimum.

@@ -517,6 +517,44 @@ void AgspModel::predictWithSnapshotMean() {
   m.fast_stale = true;
 }
 
+void AgspModel::appendTokenInputs(int like_first, int extra) {
+  const Impl& old = *impl_;
+  if (extra < 1 || like_first < 0 || like_first + extra > old.cfg.token_dim)
+    throw std::invalid_argument("AGSP appendTokenInputs: " + std::to_string(extra) +
+                                " inputs like inputs " + std::to_string(like_first) +
+                                "... of a token of " + std::to_string(old.cfg.token_dim));
+  if (old.cfg.objective != "supervised")
+    throw std::invalid_argument(
+        "AGSP appendTokenInputs: only the supervised objective (the rl critic sees the window)");
+  AgspConfig c = old.cfg;
+  const int f = c.token_dim;
+  c.token_dim += extra;
+  auto wide = std::make_unique<Impl>(c);
+  // Every parameter as it was; the embedding's new input columns zero.
+  const auto widen = [f](const AgspNet& from, AgspNet& to) {
+    torch::NoGradGuard ng;
+    const auto src = from->named_parameters();
+    auto dst = to->named_parameters();
+    for (const auto& p : src) {
+      Tensor d = dst[p.key()];
+      if (p.key() == "embed.weight") {
+        d.zero_();
+        d.narrow(1, 0, f).copy_(p.value());
+      } else {
+        d.copy_(p.value());
+      }
+    }
+  };
+  widen(old.net, wide->net);
+  if (wide->avg) widen(old.avg, wide->avg);
+  wide->in_mean = torch::cat({old.in_mean, old.in_mean.narrow(0, like_first, extra)});
+  wide->in_std = torch::cat({old.in_std, old.in_std.narrow(0, like_first, extra)});
+  wide->out_mean = old.out_mean.clone();
+  wide->out_std = old.out_std.clone();
+  wide->updates = old.updates;
+  impl_ = std::move(wide);  // the fresh Impl's batch-1 copy is stale: it is rebuilt on use
+}
+
 void AgspModel::save(std::ostream& out) const {
   auto& m = *impl_;
   torch::serialize::OutputArchive a;

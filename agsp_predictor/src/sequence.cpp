@@ -27,6 +27,12 @@ void TokenHistory::push(const float* token) {
   filled_ = std::min(filled_ + 1, seq_len_);
 }
 
+void TokenHistory::replaceNewest(const float* token) {
+  if (filled_ == 0) throw std::logic_error("TokenHistory::replaceNewest: no token yet");
+  std::memcpy(window_.data() + static_cast<std::size_t>(seq_len_ - 1) * token_dim_, token,
+              sizeof(float) * token_dim_);
+}
+
 void TokenHistory::restore(const std::vector<float>& window, int filled) {
   if (window.size() != window_.size() || filled < 0 || filled > seq_len_) {
     throw std::invalid_argument("TokenHistory::restore: window of another size");

@@ -476,3 +476,75 @@ TEST(AgspModel, WeightAveraging) {
     EXPECT_THROW(AgspModel m(b), std::invalid_argument) << bad;
   }
 }
+
+// appendTokenInputs: the new inputs start with zero embedding weights (the same predictions,
+// whatever they hold, batch 1 and batched, averaged weights too), take the normalization of the
+// inputs they are like, and training then uses them.
+TEST(AgspModel, AppendedTokenInputsStartSilentThenLearn) {
+  AgspConfig c = small(3);
+  c.ema = 0.9;
+  c.lr = 3e-3;
+  const int rows = 256, seq = c.seq_len;
+  std::mt19937 rng(11);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  std::vector<float> narrow(rows * seq * 3), wide(rows * seq * 4), targets(rows * 3);
+  for (int r = 0; r < rows; ++r) {
+    for (int t = 0; t < seq; ++t) {
+      for (int i = 0; i < 3; ++i)
+        narrow[(r * seq + t) * 3 + i] = wide[(r * seq + t) * 4 + i] = g(rng);
+      wide[(r * seq + t) * 4 + 3] = 2.0f + 3.0f * g(rng);  // the new input, far from N(0, 1)
+    }
+    // The target is the newest token's new input: invisible to the narrow model.
+    const float e = wide[(r * seq + seq - 1) * 4 + 3];
+    targets[r * 3] = 0.2f * (e - 2.0f);
+    targets[r * 3 + 1] = 0.1f * narrow[(r * seq + seq - 1) * 3];
+    targets[r * 3 + 2] = 0.0f;
+  }
+  RunningStats tokens(3), stats(3);
+  for (int k = 0; k < rows * seq; ++k) tokens.add(&narrow[k * 3]);
+  for (int r = 0; r < rows; ++r) stats.add(&targets[r * 3]);
+  AgspModel m(c);
+  m.setNormalization(tokens, stats);
+  m.fitUniform(narrow.data(), targets.data(), rows, 100, 1);
+  std::vector<float> before(rows * 3), after(rows * 3);
+  m.predict(narrow.data(), rows, before.data());
+
+  EXPECT_THROW(m.appendTokenInputs(2, 0), std::invalid_argument);
+  EXPECT_THROW(m.appendTokenInputs(3, 1), std::invalid_argument);  // like inputs that do not exist
+  EXPECT_THROW(m.appendTokenInputs(-1, 1), std::invalid_argument);
+  m.appendTokenInputs(2, 1);
+  EXPECT_EQ(m.config().token_dim, 4);
+  EXPECT_EQ(m.updates(), 100);
+  m.predict(wide.data(), rows, after.data());
+  for (int i = 0; i < rows * 3; ++i) EXPECT_NEAR(after[i], before[i], 1e-5) << i;
+  for (int r = 0; r < 4; ++r) {
+    float one[3];
+    m.predict(&wide[static_cast<std::size_t>(r) * seq * 4], 1, one);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(one[k], before[r * 3 + k], 1e-5) << "row " << r;
+  }
+
+  // Exported and imported as a 4-input model; then trained, the new input is used.
+  const std::string path = testing::TempDir() + "agsp_widened.pt";
+  m.exportTo(path);
+  AgspConfig c4 = c;
+  c4.token_dim = 4;
+  AgspModel loaded(c4);
+  loaded.importFrom(path);
+  std::vector<float> back(rows * 3);
+  loaded.predict(wide.data(), rows, back.data());
+  EXPECT_EQ(back, after);
+  const auto mse = [&](const std::vector<float>& p) {
+    double s = 0;
+    for (int i = 0; i < rows * 3; i += 3) s += (p[i] - targets[i]) * (p[i] - targets[i]);
+    return s / rows;
+  };
+  const double mse_before = mse(after);
+  m.fitUniform(wide.data(), targets.data(), rows, 300, 2);
+  m.predict(wide.data(), rows, after.data());
+  EXPECT_LT(mse(after), 0.5 * mse_before) << "the new input carries the target";
+
+  AgspConfig rl = small(3);
+  rl.objective = "rl";
+  AgspModel actor(rl);
+  EXPECT_THROW(actor.appendTokenInputs(2, 1), std::invalid_argument);
+}

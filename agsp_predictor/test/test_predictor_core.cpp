@@ -4,6 +4,7 @@
 #include <cstring>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include "agsp_predictor/kalman_predictor.h"
@@ -24,6 +25,12 @@ TEST(TokenHistory, OldestFirstZeroPaddedAndReset) {
   EXPECT_EQ(h.filled(), 3);
   h.reset();
   EXPECT_EQ(h.window(), (std::vector<float>(6, 0.0f)));
+  EXPECT_THROW(h.replaceNewest(a), std::logic_error);  // no token to replace yet
+  h.push(a);
+  h.push(b);
+  h.replaceNewest(c);  // only the newest token changes
+  EXPECT_EQ(h.window(), (std::vector<float>{0, 0, 1, 2, 5, 6}));
+  EXPECT_EQ(h.filled(), 2);
 }
 
 TEST(SequenceBuffer, WrapsAndSamplesStoredPairs) {

@@ -37,7 +37,8 @@ class GlobalPredictor {
 
   bool ready() const { return ready_; }
   const std::string& kind() const { return kind_; }
-  /// \brief The run's configuration (agsp_seq_len and agsp_foot_force define its tokens).
+  /// \brief The run's configuration (agsp_seq_len, agsp_foot_force and agsp_provisional_action
+  /// define its tokens).
   const TrainConfig& config() const { return config_; }
   /// \brief dV for the window ending at the current step; zeros while not ready.
   void predict(const float* window, float* dv) const;
@@ -62,6 +63,14 @@ class GlobalPredictor {
   /// predictor not ready or a bad tail average.
   double refine(const float* windows, const float* targets, int rows, int updates,
                 std::uint64_t seed, const predictor::TailAverage& tail = {});
+  /// \brief Widens a ready transformer to tokens with the provisional action
+  /// (agsp_provisional_action, PredictorFeed): `action_dim` (2N) more inputs per token,
+  /// normalized as the previous-action inputs, with zero embedding weights, so it predicts
+  /// exactly as before until refine() trains it; config().agsp_provisional_action is true
+  /// afterwards (agsp_refine_predictor --provisional-action). Throws std::invalid_argument for
+  /// the Kalman baseline, a predictor not ready, an asynchronous one, one that already has the
+  /// provisional action, or the rl objective.
+  void widenToProvisionalAction(int action_dim);
   /// \brief Predicts with the weight average of `members` from now on (fine-tunes of one
   /// transformer on the same normalization, e.g. refinements of one run: see
   /// predictor::AgspModel::averageOf); ready if all of them are. Throws std::invalid_argument

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <iosfwd>
 #include <vector>
 
@@ -11,6 +12,7 @@
 namespace agsp::learner {
 
 struct TrainConfig;
+class AgentInterface;
 
 /// \brief Builds the predictor's tokens from the env and keeps the causal window.
 ///
@@ -28,13 +30,28 @@ struct TrainConfig;
 /// values) every token also carries log(1 + |F|) of each leg's shin contact force (N values,
 /// AntState::foot_force, between the body values and the actions): the contacts decide how the
 /// body accelerates but are a discontinuous function of the joint values.
+///
+/// With provisional (config `agsp_provisional_action`, off by default) every token ends with
+/// 2N more values: the provisional collective action of its own step, set by
+/// setProvisional() before the step's prediction (zeros until then). A module cannot send the
+/// action of step t before the prediction of step t exists (it is chosen from it), but it can
+/// send what it would do with the previous prediction: the deterministic policy's action with
+/// the previous step's dV in its observation. The prediction stays causal (nothing from step
+/// t+1) and sees most of the action whose effect it predicts.
 class PredictorFeed {
  public:
-  PredictorFeed(const leg_controller::ModuleView& view, int seq_len, bool foot_force = false);
-  /// \brief The tokens a run's config asks for (agsp_seq_len, agsp_foot_force).
+  PredictorFeed(const leg_controller::ModuleView& view, int seq_len, bool foot_force = false,
+                bool provisional = false);
+  /// \brief The tokens a run's config asks for (agsp_seq_len, agsp_foot_force,
+  /// agsp_provisional_action).
   PredictorFeed(const leg_controller::ModuleView& view, const TrainConfig& config);
   int tokenDim() const { return token_dim_; }
   bool footForce() const { return foot_force_; }
+  bool provisional() const { return provisional_; }
+  /// \brief With provisional: the current step's provisional collective action (N x 2,
+  /// normalized, as advance() takes them) into the newest token, before the step's prediction.
+  /// Throws std::logic_error without provisional or before start().
+  void setProvisional(const float* leg_actions);
   int seqLen() const { return history_.seqLen(); }
   int windowSize() const { return history_.seqLen() * token_dim_; }
   /// \brief Starts an episode at state s.
@@ -61,7 +78,7 @@ class PredictorFeed {
   void buildToken(const sim::AntState& s, const float* prev_actions);
 
   const leg_controller::ModuleView& view_;
-  bool foot_force_;
+  bool foot_force_, provisional_;
   int token_dim_;
   predictor::TokenHistory history_;
   leg_controller::RobotState robot_;
@@ -69,6 +86,23 @@ class PredictorFeed {
   std::array<float, 3> last_target_{}, last_target_world_{};
   std::array<double, 3> velocity_{};
   double yaw_ = 0.0;
+};
+
+/// \brief The provisional collective action of a step (PredictorFeed::setProvisional): the
+/// deterministic policy's action, clamped to [-1, 1], for the step's state with the previous
+/// step's prediction in the dV slots (zeros at the start of an episode).
+class ProvisionalAction {
+ public:
+  using Act = std::function<void(const float* obs, int rows, float* out)>;
+  explicit ProvisionalAction(AgentInterface& agent);
+  /// \brief N x 2 leg actions (normalized, as PredictorFeed::advance takes them); prev_dv is
+  /// world-frame (3 values) or null for an agent without dV slots. Valid until the next call.
+  const float* compute(const sim::AntState& s, const double* prev_dv, const Act& act);
+
+ private:
+  AgentInterface& agent_;
+  std::vector<float> obs_, act_, legs_;
+  std::vector<double> env_action_;
 };
 
 }  // namespace agsp::learner

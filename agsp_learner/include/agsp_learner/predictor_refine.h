@@ -42,9 +42,9 @@ struct PairRollout {
   bool foot_force = false;  ///< tokens carry the legs' contact forces (agsp_foot_force)
   /// Diagnostic only: token j carries the action of its own step (the window holds a_t).
   bool oracle_action = false;
-  /// Token j carries the provisional action of its own step: the deterministic policy's action
-  /// with the previous step's prediction in the dV slots, chosen before the prediction of the
-  /// step exists (causal). Exclusive with oracle_action.
+  /// The pairs' tokens carry their step's provisional action (PredictorFeed with provisional,
+  /// ProvisionalAction with the driving predictor's previous prediction): the windows of a
+  /// predictor with agsp_provisional_action. Exclusive with oracle_action.
   bool provisional_action = false;
 };
 
@@ -71,6 +71,10 @@ struct RefineOptions {
   /// update swa_from and every swa_every updates from there to the last (0: the last weights).
   int swa_from = 0;
   int swa_every = 1000;
+  /// Widen the predictor to tokens with the provisional action first
+  /// (GlobalPredictor::widenToProvisionalAction); the output's config.yaml then has
+  /// agsp_provisional_action: true. Needs rollouts (the training's pairs have no such slots).
+  bool provisional_action = false;
 };
 
 /// \brief What refinePredictor did (also written to the output's policy.json, "refined").

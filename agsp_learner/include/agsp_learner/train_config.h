@@ -48,6 +48,9 @@ struct TrainConfig {
   std::string agsp_loss = "mse";              ///< supervised: mse | normalized (AgspConfig::loss)
   int agsp_seq_len = 5;
   bool agsp_foot_force = false;  ///< tokens also carry the legs' contact forces (PredictorFeed)
+  /// tokens also carry their step's provisional action (PredictorFeed); set by
+  /// agsp_refine_predictor --provisional-action, which widens a trained predictor to them
+  bool agsp_provisional_action = false;
   int agsp_d_model = 32;
   int agsp_layers = 8;
   int agsp_heads = 8;

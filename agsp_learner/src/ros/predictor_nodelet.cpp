@@ -71,6 +71,13 @@ class PredictorNodelet : public nodelet::Nodelet {
       const TrainConfig cfg = loadRunConfig(dir);
       if (cfg.method != "agsp") throw std::runtime_error(dir + " is a '" + cfg.method + "' run: no predictor");
       if (cfg.legs != legs_) throw std::runtime_error(dir + " has " + std::to_string(cfg.legs) + " legs, ~legs is " + std::to_string(legs_));
+      // Its tokens need each module's provisional action before the prediction of the step,
+      // which the ROS step (state -> prediction -> actions) does not carry.
+      if (cfg.agsp_provisional_action)
+        throw std::runtime_error(dir +
+                                 "'s predictor needs the modules' provisional actions "
+                                 "(agsp_provisional_action), which the ROS nodes do not publish; "
+                                 "evaluate it with agsp_eval");
       PredictorFeed probe(*view_, cfg);
       std::shared_ptr<const GlobalPredictor> p = GlobalPredictor::fromRun(dir, cfg, probe.tokenDim());
       std::lock_guard<std::mutex> lock(swap_mutex_);

@@ -118,6 +118,15 @@ class AgspModel {
   /// left as it was. Throws std::invalid_argument for an empty list or a model that differs.
   void averageOf(const std::vector<const AgspModel*>& models);
 
+  /// \brief Appends `extra` inputs to every token (the new last token_dim values), normalized
+  /// as the existing inputs like_first .. like_first + extra - 1 are (inputs of the same kind).
+  /// Their embedding weights start at zero, so the predictions stay exactly what they were
+  /// until training moves them. The trained and the averaged weights are widened alike; the
+  /// optimizer restarts (fresh moments), the update count stays. Supervised objective only (the
+  /// rl critic's input would change). Throws std::invalid_argument for extra < 1, inputs out of
+  /// range or the rl objective.
+  void appendTokenInputs(int like_first, int extra);
+
   /// \brief Full state (weights, normalization, optimizer moments) for checkpoints.
   void save(std::ostream& out) const;
   void load(std::istream& in);

@@ -18,6 +18,9 @@ class TokenHistory {
   void reset();
   /// \brief Appends the token of the current step (token_dim values).
   void push(const float* token);
+  /// \brief Overwrites the newest token (after a push: values of the current step that are
+  /// known only later in the step). Throws std::logic_error before the first push.
+  void replaceNewest(const float* token);
   /// \brief The window, seq_len x token_dim, oldest first; missing steps are zeros.
   const std::vector<float>& window() const { return window_; }
   int seqLen() const { return seq_len_; }
