@@ -36,7 +36,7 @@ namespace {
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked).
-constexpr std::uint32_t kCheckpointVersion = 4;
+constexpr std::uint32_t kCheckpointVersion = 5;
 const char* kMetricsHeader = "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_s\n";
 const char* kPredictionHeader =
     "env_steps,steps,normalized_error,within_30,r2_x,r2_y,r2_z,mae_x,mae_y,mae_z,zero_normalized_error,"
@@ -134,6 +134,7 @@ struct Trainer::State {
   // Method agsp: the predictor, its causal token window and the current prediction.
   std::unique_ptr<PredictorFeed> feed;
   std::unique_ptr<GlobalPredictor> predictor;
+  std::unique_ptr<ProvisionalAction> provisional;  // agsp_provisional_action
   float dv[3] = {0, 0, 0};
   double dvd[3] = {0, 0, 0};
   // Progress
@@ -168,7 +169,18 @@ struct Trainer::State {
     if (c.method == "agsp") {
       feed = std::make_unique<PredictorFeed>(agent.view(), c);
       predictor = std::make_unique<GlobalPredictor>(c, feed->tokenDim());
+      if (feed->provisional()) provisional = std::make_unique<ProvisionalAction>(agent);
     }
+  }
+
+  // agsp_provisional_action: the newest token gets the actor's deterministic action for state
+  // `now` with the previous prediction `prev_dv` (zeros at an episode's start), before the
+  // step's prediction and before the token enters the running statistics.
+  void setProvisional(const sim::AntState& now, const double* prev_dv) {
+    if (!provisional) return;
+    const Td3& actor = td3;
+    feed->setProvisional(provisional->compute(
+        now, prev_dv, [&actor](const float* o, int n, float* out) { actor.act(o, n, out); }));
   }
 
   // The prediction for the current step (zeros until the predictor has been trained).
@@ -247,10 +259,6 @@ TrainConfig loadRunConfig(const std::string& run_dir) {
 Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool resume, std::ostream* log)
     : config_(config), dir_(run_dir), log_(log) {
   validate(config_);
-  if (config_.agsp_provisional_action)
-    throw std::invalid_argument(
-        "config field 'agsp_provisional_action' must be false for a training: a trained run's "
-        "predictor gets the provisional action from agsp_refine_predictor --provisional-action");
   const std::string ckpt = dir_ + "/checkpoint.bin";
   if (!resume && (fs::exists(ckpt) || fs::exists(dir_ + "/metrics.csv"))) {
     throw std::runtime_error("run directory '" + dir_ + "' already holds a run; pass --resume or choose another --out");
@@ -308,6 +316,8 @@ void Trainer::run() {
       s.env.reset(sim::episodeSeed(c.seed, s.episode));
       if (s.feed) {
         s.feed->start(s.env.state());
+        static constexpr double kNoPrediction[3] = {0, 0, 0};
+        s.setProvisional(s.env.state(), kNoPrediction);
         s.predictor->observeToken(s.feed->currentToken());
       }
       s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
@@ -340,6 +350,7 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
   if (feed && !diverged) {
     feed->advance(s.act.data(), next);
     s.predictor->addPair(feed->lastWindow().data(), feed->lastTarget());
+    if (feed == s.feed.get()) s.setProvisional(next, s.dvd);  // dvd: the prediction of this step
     s.predictor->observeToken(feed->currentToken());
   }
   if (diverged) {
@@ -411,6 +422,11 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
                       const sim::AntState& next, const double* next_dv, const sim::StepResult& r) {
   State& s = *s_;
   if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
+  // The modules would have to send their provisional actions before each prediction.
+  if (config_.agsp_provisional_action)
+    throw std::invalid_argument(
+        "Trainer::addStep: agsp_provisional_action needs the in-process env (agsp_train); external "
+        "steps carry no provisional actions");
   if (!s.metrics_out) s.metrics_out = std::make_unique<std::ofstream>(dir_ + "/metrics.csv", std::ios::app);
   ExternalEnv& x = s.external[env_id];
   if (s.feed && !x.feed) x.feed = std::make_unique<PredictorFeed>(s.agent.view(), config_);
@@ -589,6 +605,9 @@ void Trainer::checkpoint() {
   o.write(reinterpret_cast<const char*>(s.obs.data()),
           static_cast<std::streamsize>(s.obs.size() * sizeof(float)));
   putPod(o, s.input_cursor);
+  // Version 5: the current prediction, which the next step's provisional action sees
+  // (agsp_provisional_action).
+  for (double v : s.dvd) putPod(o, v);
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) throw std::runtime_error("cannot write " + tmp);
@@ -667,6 +686,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     in.read(reinterpret_cast<char*>(obs.data()), static_cast<std::streamsize>(n * sizeof(float)));
     getPod(in, s.input_cursor);
   }
+  if (version >= 5)
+    for (double& v : s.dvd) getPod(in, v);
   getPod(in, magic);
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is truncated (no trailer)");
   if (s.running) {

@@ -91,12 +91,15 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
   // observation the next action sees was predicted before that step's training or hand-over.
   for (const char* method : {"baseline", "centralized", "agsp", "kalman", "joint", "async",
-                             "agsp@600", "async@600", "kalman@600"}) {
+                             "provisional", "agsp@600", "async@600", "kalman@600"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
-    c.method = (m == "kalman" || m == "async") ? "agsp" : (m == "joint") ? "baseline" : m;
+    c.method = (m == "kalman" || m == "async" || m == "provisional") ? "agsp"
+               : (m == "joint")                                      ? "baseline"
+                                                                     : m;
+    c.agsp_provisional_action = m == "provisional";
     if (m == "kalman") c.predictor = "kalman";
     // The checkpoint at 500 falls inside a training started at 400 (the first schedule point).
     if (m == "async") c.predictor_async = true;
@@ -606,6 +609,57 @@ TEST(GlobalPredictor, NonFinitePredictionIsAnError) {
 
 // A foot-force run exports a predictor that agsp_eval's path (loadRunConfig + fromRun +
 // evaluate) reloads with the same tokens, and a plain feed's token size is refused.
+// agsp_provisional_action in a training: every token ends with the actor's noise-free action
+// for its step (in [-1, 1], zeros only in the padding), the exported predictor has the wider
+// tokens and evaluates; external steps (the ROS learner) cannot have them.
+TEST(Trainer, ProvisionalActionRunExportsAndEvaluates) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 600;
+  c.agsp_provisional_action = true;
+  const std::string d = freshDir("provisional_train");
+  {
+    Trainer t(c, d, false, nullptr);
+    t.run();
+    ASSERT_TRUE(t.predictor()->ready());
+    const agsp::sim::AntState s = agsp::sim::AntEnv(agsp::learner::envConfig(c)).state();
+    const std::vector<double> action(2 * c.legs, 0.0);
+    Trainer more(c, freshDir("provisional_external"), false, nullptr);
+    EXPECT_THROW(more.addStep(0, s, nullptr, action.data(), s, nullptr, {}), std::invalid_argument);
+  }
+  const TrainConfig back = agsp::learner::loadRunConfig(d);
+  EXPECT_TRUE(back.agsp_provisional_action);
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = 50;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const agsp::learner::PredictorFeed wide(view, back), plain(view, back.agsp_seq_len);
+  const int na = 2 * c.legs, td = wide.tokenDim();
+  EXPECT_EQ(td, plain.tokenDim() + na);
+  std::vector<float> windows, targets;
+  long at = 0;
+  const auto rows = Trainer::checkpointPairs(d, 400, &windows, &targets, &at);
+  ASSERT_EQ(rows, 400);
+  int nonzero = 0;
+  for (std::int64_t r = 0; r < rows; ++r) {
+    const float* newest = &windows[(static_cast<std::size_t>(r) * 5 + 4) * td];
+    for (int i = 0; i < na; ++i) {
+      EXPECT_LE(std::abs(newest[td - na + i]), 1.0f);
+      nonzero += newest[td - na + i] != 0.0f;
+    }
+  }
+  EXPECT_GT(nonzero, rows * na / 2) << "the newest tokens lack their provisional actions";
+  EXPECT_THROW(agsp::learner::GlobalPredictor::fromRun(d, back, plain.tokenDim()),
+               std::runtime_error);
+  const auto p = agsp::learner::GlobalPredictor::fromRun(d, back, td);
+  agsp::leg_controller::PolicyRuntime policy(d);
+  const auto r = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules,
+      [&](const float* o, int n, float* out) { policy.act(o, n, out); }, 1, 5, 1500.0, p.get());
+  ASSERT_TRUE(r.has_prediction);
+  EXPECT_GT(r.prediction.steps(), 0);
+  EXPECT_TRUE(std::isfinite(r.prediction.normalizedError()));
+}
+
 TEST(Trainer, FootForceRunExportsAndReloads) {
   TrainConfig c = small();
   c.method = "agsp";
@@ -1349,8 +1403,8 @@ TEST(PredictorRefine, RefinesWithTheProvisionalAction) {
   float dv[3];
   EXPECT_THROW(refined->predictWorld(narrow, dv), std::invalid_argument);
 
-  // Refused: widening twice, the training's pairs (no provisional slots), a training with it,
-  // and the Kalman baseline.
+  // Refused: widening twice, the training's pairs (no provisional slots), and the Kalman
+  // baseline with it.
   EXPECT_THROW(agsp::learner::refinePredictor(out, freshDir("prov_twice"), o),
                std::invalid_argument);
   agsp::learner::RefineOptions from_buffer = o;
@@ -1359,7 +1413,6 @@ TEST(PredictorRefine, RefinesWithTheProvisionalAction) {
                std::invalid_argument);
   TrainConfig t = c;
   t.agsp_provisional_action = true;
-  EXPECT_THROW(Trainer(t, freshDir("prov_train"), false, nullptr), std::invalid_argument);
   t.predictor = "kalman";
   EXPECT_THROW(agsp::learner::validate(t), std::invalid_argument);
   // Refining the widened run again (without the flag) keeps its tokens.

@@ -70,6 +70,11 @@ class LearnerNode {
                                        "seconds >= 0 (bag mode: wait this long for a learner/status subscriber)",
                                        [](const double& v) { return v >= 0; });
     validate(cfg);
+    // The ROS step carries no provisional actions: refused here, not at the first transition.
+    if (cfg.method == "agsp" && cfg.agsp_provisional_action) {
+      throw P::ParamError("agsp_provisional_action (from ~config or " + run_dir_ +
+                          "/config.yaml) needs the in-process env: train it with agsp_train");
+    }
     useSingleThread();
     trainer_ = std::make_unique<Trainer>(cfg, run_dir_, resume, &log_);
     legs_ = cfg.legs;
