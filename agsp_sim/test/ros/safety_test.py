@@ -174,6 +174,25 @@ class Safety(unittest.TestCase):
         finally:
             shutil.rmtree(d)
 
+    def test_4c_predictor_refuses_a_provisional_action_run(self):
+        # Its tokens need the modules' provisional actions, which the ROS step does not carry.
+        rospy.wait_for_service('/robot_pred/predictor/load_policy', 10.0)
+        load = rospy.ServiceProxy('/robot_pred/predictor/load_policy', LoadPolicy)
+        d = tempfile.mkdtemp()
+        try:
+            for f in os.listdir(u.AGSP_POLICY4):
+                if os.path.isfile(os.path.join(u.AGSP_POLICY4, f)):
+                    shutil.copy(os.path.join(u.AGSP_POLICY4, f), d)
+            with open(os.path.join(d, 'config.yaml'), 'a') as c:
+                c.write('\nagsp_provisional_action: true\n')
+            r = load(d)
+            self.assertFalse(r.success)
+            self.assertIn('agsp_provisional_action', r.message)
+            r = load(u.AGSP_POLICY4)
+            self.assertTrue(r.success, r.message)
+        finally:
+            shutil.rmtree(d)
+
     def test_5_silent_predictor_still_gets_commands(self):
         # States every 10 ms, faster than the 50 ms prediction timeout, and no predictor: each
         # wait runs from the first unanswered state, so the legs keep answering (on zeros).
