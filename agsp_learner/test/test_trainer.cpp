@@ -607,8 +607,23 @@ TEST(GlobalPredictor, NonFinitePredictionIsAnError) {
   }
 }
 
-// A foot-force run exports a predictor that agsp_eval's path (loadRunConfig + fromRun +
-// evaluate) reloads with the same tokens, and a plain feed's token size is refused.
+// agsp_eval's path (loadRunConfig + fromRun + evaluate) on an exported agsp run: one short
+// episode, scored.
+static void expectItEvaluatesWithItsPredictor(const std::string& d, const TrainConfig& back,
+                                              int token_dim) {
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = 50;
+  const auto p = agsp::learner::GlobalPredictor::fromRun(d, back, token_dim);
+  ASSERT_TRUE(p->ready());
+  agsp::leg_controller::PolicyRuntime policy(d);
+  const auto r = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules,
+      [&](const float* o, int n, float* out) { policy.act(o, n, out); }, 1, 5, 1500.0, p.get());
+  ASSERT_TRUE(r.has_prediction);
+  EXPECT_GT(r.prediction.steps(), 0);
+  EXPECT_TRUE(std::isfinite(r.prediction.normalizedError()));
+}
+
 // agsp_provisional_action in a training: every token ends with the actor's noise-free action
 // for its step (in [-1, 1], zeros only in the padding), the exported predictor has the wider
 // tokens and evaluates; external steps (the ROS learner) cannot have them.
@@ -650,16 +665,11 @@ TEST(Trainer, ProvisionalActionRunExportsAndEvaluates) {
   EXPECT_GT(nonzero, rows * na / 2) << "the newest tokens lack their provisional actions";
   EXPECT_THROW(agsp::learner::GlobalPredictor::fromRun(d, back, plain.tokenDim()),
                std::runtime_error);
-  const auto p = agsp::learner::GlobalPredictor::fromRun(d, back, td);
-  agsp::leg_controller::PolicyRuntime policy(d);
-  const auto r = agsp::learner::evaluate(
-      env, agsp::learner::AgentKind::kModules,
-      [&](const float* o, int n, float* out) { policy.act(o, n, out); }, 1, 5, 1500.0, p.get());
-  ASSERT_TRUE(r.has_prediction);
-  EXPECT_GT(r.prediction.steps(), 0);
-  EXPECT_TRUE(std::isfinite(r.prediction.normalizedError()));
+  expectItEvaluatesWithItsPredictor(d, back, td);
 }
 
+// A foot-force run exports a predictor that agsp_eval's path reloads with the same tokens, and
+// a plain feed's token size is refused.
 TEST(Trainer, FootForceRunExportsAndReloads) {
   TrainConfig c = small();
   c.method = "agsp";
@@ -687,16 +697,7 @@ TEST(Trainer, FootForceRunExportsAndReloads) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("predictor.heads"), std::string::npos) << e.what();
   }
-  const auto p = agsp::learner::GlobalPredictor::fromRun(d, back, feet.tokenDim());
-  ASSERT_TRUE(p->ready());
-  agsp::leg_controller::PolicyRuntime policy(d);
-  const auto r = agsp::learner::evaluate(
-      env, agsp::learner::AgentKind::kModules,
-      [&](const float* o, int rows, float* out) { policy.act(o, rows, out); }, 1, 5, 1500.0,
-      p.get());
-  ASSERT_TRUE(r.has_prediction);
-  EXPECT_GT(r.prediction.steps(), 0);
-  EXPECT_TRUE(std::isfinite(r.prediction.normalizedError()));
+  expectItEvaluatesWithItsPredictor(d, back, feet.tokenDim());
 }
 
 TEST(TrainConfig, YamlOverridesAndErrorsNameTheKey) {
