@@ -1,8 +1,10 @@
 // agsp_bench: the suite's benchmarks, one JSON object per run on stdout.
 //   agsp_bench env [--steps K] [--rounds R] [--json]
 //   agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates U] [--json]
-//   agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--predictor_updates P] [--critic local|joint] [--autograd_training 0|1] [--agsp_ema D] [--predictor_async 0|1] [--json]
-//   agsp_bench ros [--legs N] [--steps K] [--warmup W] [--critic local|joint] [--port P] [--json]
+//   agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--predictor_updates P]
+//   [--critic local|joint] [--autograd_training 0|1] [--agsp_ema D] [--predictor_async 0|1]
+//   [--provisional_action 0|1] [--json] agsp_bench ros [--legs N] [--steps K] [--warmup W]
+//   [--critic local|joint] [--port P] [--json]
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -69,9 +71,13 @@ bool Options::getFlag(const std::string& key) const {
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_bench env [--steps K] [--rounds R] [--json]\n"
-      "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates U] [--json]\n"
-      "       agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--predictor_updates P] [--critic local|joint] [--autograd_training 0|1] [--agsp_ema D] [--predictor_async 0|1] [--json]\n"
-      "       agsp_bench ros [--legs N] [--steps K] [--warmup W] [--critic local|joint] [--port P] [--json]";
+      "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates "
+      "U] [--json]\n"
+      "       agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] "
+      "[--predictor_updates P] [--critic local|joint] [--autograd_training 0|1] [--agsp_ema D] "
+      "[--predictor_async 0|1] [--provisional_action 0|1] [--json]\n"
+      "       agsp_bench ros [--legs N] [--steps K] [--warmup W] [--critic local|joint] [--port P] "
+      "[--json]";
   if (argc < 2) {
     std::cerr << usage << "\n";
     return 2;

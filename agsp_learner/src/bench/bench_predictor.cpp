@@ -69,6 +69,9 @@ int runPredictorBench(const Options& opt) {
   const bool with_autograd = opt.getFlag("autograd_training");
   // --predictor_async 1: the same agsp training with the predictor trained in a second thread.
   const bool with_async = opt.getFlag("predictor_async");
+  // --provisional_action 1: the same agsp training with the provisional action in the tokens
+  // (one more actor forward per step, 2N more token inputs).
+  const bool with_provisional = opt.getFlag("provisional_action");
 
   predictor::AgspConfig a;
   a.token_dim = 11 + 6 * legs;
@@ -130,6 +133,12 @@ int runPredictorBench(const Options& opt) {
     as.predictor_async = true;
     std::tie(wall_async, cpu_async) = trainTime(as, tmp + "_agsp_async");
   }
+  double wall_prov = 0.0, cpu_prov = 0.0;
+  if (with_provisional) {
+    TrainConfig pr = agsp;
+    pr.agsp_provisional_action = true;
+    std::tie(wall_prov, cpu_prov) = trainTime(pr, tmp + "_agsp_provisional");
+  }
   const long learning = base.steps - base.warmup_steps;
   std::printf(
       "{\"bench\": \"predictor\", \"legs\": %d, \"token_dim\": %d, \"d_model\": %d, \"layers\": "
@@ -163,6 +172,12 @@ int runPredictorBench(const Options& opt) {
     std::printf(
         ", \"wall_s_agsp_async\": %.2f, \"cpu_s_agsp_async\": %.2f, \"agsp_async_overhead\": %.4f",
         wall_async, cpu_async, wall_async / wall_base - 1.0);
+  }
+  if (with_provisional) {
+    std::printf(
+        ", \"wall_s_agsp_provisional\": %.2f, \"cpu_s_agsp_provisional\": %.2f, "
+        "\"agsp_provisional_cpu_overhead\": %.4f",
+        wall_prov, cpu_prov, cpu_prov / cpu_base - 1.0);
   }
   std::printf("}\n");
   return 0;
