@@ -37,7 +37,8 @@ class AgentInterface;
 /// action of step t before the prediction of step t exists (it is chosen from it), but it can
 /// send what it would do with the previous prediction: the deterministic policy's action with
 /// the previous step's dV in its observation. The prediction stays causal (nothing from step
-/// t+1) and sees most of the action whose effect it predicts.
+/// t+1) and sees the action whose effect it predicts, up to the exploration noise and the
+/// change of the prediction between two steps.
 class PredictorFeed {
  public:
   PredictorFeed(const leg_controller::ModuleView& view, int seq_len, bool foot_force = false,
