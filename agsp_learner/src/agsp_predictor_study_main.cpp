@@ -148,12 +148,14 @@ int main(int argc, char** argv) {
           agsp::learner::GlobalPredictor::fromRun(args.str("run"), run_config, feed.tokenDim());
     }
     const bool fine_tune = args.has("fine-tune");
-    if (fine_tune && (!run_predictor || run_predictor->kind() != "agsp" || oracle || provisional ||
+    if (fine_tune && (!run_predictor || run_predictor->kind() != "agsp" || oracle ||
                       foot_force != run_predictor->config().agsp_foot_force ||
+                      provisional != run_predictor->config().agsp_provisional_action ||
                       run_predictor->config().agsp_seq_len != 5))
       throw std::invalid_argument(
           "--fine-tune needs --run-predictor on a run whose predictor is agsp, and the run's "
-          "tokens (its agsp_foot_force, 5 steps, no --oracle-action)");
+          "tokens (its agsp_foot_force and agsp_provisional_action, 5 steps, no "
+          "--oracle-action)");
     if (fine_tune) d_model = run_predictor->config().agsp_d_model;
     agsp::learner::PairRollout rollout;
     rollout.oracle_action = oracle;
