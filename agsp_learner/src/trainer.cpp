@@ -35,7 +35,8 @@ namespace {
 
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
-// 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked).
+// 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
+// current prediction (agsp_provisional_action's next step sees it).
 constexpr std::uint32_t kCheckpointVersion = 5;
 const char* kMetricsHeader = "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_s\n";
 const char* kPredictionHeader =
