@@ -172,8 +172,7 @@ int runTokenDim(int legs, const TrainConfig& config) {
 }
 
 // Writes a complete run to out_dir: run_dir's policy weights and config.yaml (or config_text),
-// and its
-// policy.json with the predictor line replaced by `predictor`'s export and the record
+// and its policy.json with the predictor line replaced by `predictor`'s export and the record
 // "refined": {"from": from, <record_fields>} (on the same line, so refining a refined run
 // replaces the older record). Everything goes to a staging directory renamed at the end, so a
 // failure leaves no half run.
