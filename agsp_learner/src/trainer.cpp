@@ -48,6 +48,8 @@ const char* kEvalHeader =
 
 std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000ULL; }
 
+// Fields are fixed-width and in the machine's byte order (every ROS 1 target, x86-64 and arm64,
+// is little-endian); a file from the other byte order is recognised by its magic and refused.
 template <typename T>
 void putPod(std::ostream& o, const T& v) {
   o.write(reinterpret_cast<const char*>(&v), sizeof(T));
@@ -110,7 +112,7 @@ struct EpisodeStats {
   // The env step this trainer first saw of the episode: an external episode joined after a gap or
   // a resume starts late, and its row counts only the steps whose rewards it summed.
   int first_step = 0;
-  long updates = 0;
+  std::int64_t updates = 0;  // fixed width: checkpoints store it as 8 bytes
   double wall_start = 0;
 };
 
@@ -139,7 +141,8 @@ struct Trainer::State {
   float dv[3] = {0, 0, 0};
   double dvd[3] = {0, 0, 0};
   // Progress
-  long env_steps = 0, episode = 0;
+  // Fixed width: the checkpoint stores both as 8 bytes whatever `long` is on the machine.
+  std::int64_t env_steps = 0, episode = 0;
   bool running = false;
   EpisodeStats ep;
   // Steps fed from outside (ROS learner): one context per sim, see addStep().
@@ -626,6 +629,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   std::uint32_t magic = 0, version = 0;
   getPod(in, magic);
   getPod(in, version);
+  if (in && magic == __builtin_bswap32(kCheckpointMagic))
+    throw std::runtime_error(path + " was written on a machine of the other byte order");
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is not an agsp_train checkpoint");
   if (version < 1 || version > kCheckpointVersion)
     throw std::runtime_error(path + ": unsupported checkpoint version");

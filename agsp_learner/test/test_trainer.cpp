@@ -275,6 +275,23 @@ TEST(Trainer, ACheckpointWithAChangedByteIsRefusedByItsChecksum) {
   EXPECT_EQ(resumeRefusal(c, d), "") << "the intact file must resume";
 }
 
+// Fields are stored in the machine's byte order: a checkpoint from a machine of the other order
+// (its magic reads byte-swapped) is refused by that name, not as an unknown file.
+TEST(Trainer, ACheckpointOfTheOtherByteOrderIsRefusedByName) {
+  TrainConfig c = small();
+  c.steps = 300;
+  const std::string d = freshDir("byte_order"), path = d + "/checkpoint.bin";
+  Trainer(c, d, false, nullptr).run();
+  const std::string intact = fileBytes(path);
+  std::string swapped = intact;
+  std::reverse(swapped.begin(), swapped.begin() + 4);  // the magic as the other order writes it
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << swapped;
+  const std::string why = resumeRefusal(c, d);
+  EXPECT_NE(why.find("other byte order"), std::string::npos) << why;
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << std::string(4, 'x') + intact.substr(4);
+  EXPECT_NE(resumeRefusal(c, d).find("is not an agsp_train checkpoint"), std::string::npos);
+}
+
 // An export writes policy.pt, then the predictor, then policy.json: a process killed in between
 // leaves weights that are not the ones policy.json (and the other file) were written with. Each
 // file's checksum in policy.json refuses such a pair by name; exports without it still load.
