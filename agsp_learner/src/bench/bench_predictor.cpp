@@ -80,14 +80,28 @@ int runPredictorBench(const Options& opt) {
   predictor::AgspModel model(a);
   std::vector<float> w(static_cast<std::size_t>(a.batch) * a.seq_len * a.token_dim, 0.1f),
       t(3 * a.batch, 0.01f), out(3);
-  for (int i = 0; i < 50; ++i) model.predict(w.data(), 1, out.data());
-  std::vector<double> lat;
-  for (int i = 0; i < 2000; ++i) {
-    const auto t0 = Clock::now();
-    model.predict(w.data(), 1, out.data());
-    lat.push_back(seconds(t0) * 1e3);
+  // Batch-1 forward latencies in ms, sorted (50 untimed calls first).
+  auto latencies = [&out](predictor::AgspModel& m, const std::vector<float>& window) {
+    for (int i = 0; i < 50; ++i) m.predict(window.data(), 1, out.data());
+    std::vector<double> l;
+    for (int i = 0; i < 2000; ++i) {
+      const auto t0 = Clock::now();
+      m.predict(window.data(), 1, out.data());
+      l.push_back(seconds(t0) * 1e3);
+    }
+    std::sort(l.begin(), l.end());
+    return l;
+  };
+  const std::vector<double> lat = latencies(model, w);
+  // The widened token of agsp_provisional_action (2N more inputs), as a module would call it.
+  std::vector<double> lat_prov;
+  if (with_provisional) {
+    predictor::AgspConfig ap = a;
+    ap.token_dim += 2 * legs;
+    predictor::AgspModel widened(ap);
+    lat_prov = latencies(
+        widened, std::vector<float>(static_cast<std::size_t>(ap.seq_len) * ap.token_dim, 0.1f));
   }
-  std::sort(lat.begin(), lat.end());
   const int n_up = static_cast<int>(opt.getLong("updates", 100));
   // Updates/s of a model on the same batch (5 untimed updates first).
   auto updatesPerSecond = [&](predictor::AgspModel& m) {
@@ -176,8 +190,10 @@ int runPredictorBench(const Options& opt) {
   if (with_provisional) {
     std::printf(
         ", \"wall_s_agsp_provisional\": %.2f, \"cpu_s_agsp_provisional\": %.2f, "
-        "\"agsp_provisional_cpu_overhead\": %.4f",
-        wall_prov, cpu_prov, cpu_prov / cpu_base - 1.0);
+        "\"agsp_provisional_cpu_overhead\": %.4f, \"token_dim_provisional\": %d, "
+        "\"latency_ms_p50_provisional\": %.4f, \"latency_ms_p99_provisional\": %.4f",
+        wall_prov, cpu_prov, cpu_prov / cpu_base - 1.0, a.token_dim + 2 * legs,
+        lat_prov[lat_prov.size() / 2], lat_prov[lat_prov.size() * 99 / 100]);
   }
   std::printf("}\n");
   return 0;
