@@ -145,6 +145,8 @@ def env_steps_in_all(repo, run):
     if rf.exists():
         r = json.loads(rf.read_text())
         return r["env_steps"] + env_steps_in_all(repo, r["run"])
+    if pathlib.Path(run).name == "best":  # a best-evaluated policy: its training went on to the run's end
+        run = pathlib.Path(run).parent
     return json.loads((repo / run / "eval_100.json").read_text())["policy_env_steps"]
 
 
