@@ -2,7 +2,7 @@
 // writes the result as a new run directory (policy unchanged), for agsp_eval.
 //   agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] [--noise 0.1]
 //                         [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N]
-//                         [--swa-from N] [--swa-every K] [--provisional-action]
+//                         [--swa-from N] [--swa-every K] [--provisional-action] [--mirror]
 // --max-steps N stops the rollouts after N env steps (the episode in progress is cut there), so
 // a refinement can be held to what is left of a step budget. --buffer-pairs N adds the newest N
 // pairs of the training's own pair buffer (the run's checkpoint.bin); with --episodes 0 they are
@@ -14,6 +14,8 @@
 // (agsp_provisional_action: the deterministic policy's action with the previous step's
 // prediction, zero embedding weights for the new inputs) and trains it on rollouts with them;
 // agsp_eval runs it, the ROS predictor nodelet refuses it (its step has no provisional actions).
+// --mirror also trains on the left-right mirror image of every pair (TokenMirror: the pair the
+// simulator makes from the mirrored state and actions): twice the pairs, no env step more.
 //   agsp_refine_predictor --average DIR,DIR[,...] --out DIR
 // averages the predictor weights of refined runs of one source made on the same rollouts (they
 // may differ in updates, --lr, --batch): a new run with no env step beyond those rollouts.
@@ -31,14 +33,14 @@ int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] "
       "[--noise 0.1] [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N] "
-      "[--swa-from N] [--swa-every K] [--provisional-action]\n"
+      "[--swa-from N] [--swa-every K] [--provisional-action] [--mirror]\n"
       "       agsp_refine_predictor --average DIR,DIR[,...] --out DIR";
   try {
     agsp::learner::cli::Args args(
         argc, argv,
         {"run", "out", "episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs", "lr",
          "batch", "swa-from", "swa-every", "average"},
-        {"help", "provisional-action"});
+        {"help", "provisional-action", "mirror"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
@@ -46,8 +48,9 @@ int main(int argc, char** argv) {
     if (args.has("average")) {
       if (!args.has("out") || args.has("run"))
         throw std::invalid_argument("--average DIR,DIR[,...] needs --out DIR and no --run");
-      for (const char* other : {"episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs",
-                                "lr", "batch", "swa-from", "swa-every", "provisional-action"})
+      for (const char* other :
+           {"episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs", "lr", "batch",
+            "swa-from", "swa-every", "provisional-action", "mirror"})
         if (args.has(other))
           throw std::invalid_argument(std::string("--") + other +
                                       " is a refinement option; --average only averages");
@@ -87,6 +90,7 @@ int main(int argc, char** argv) {
     if (args.has("swa-from")) o.swa_from = count("swa-from", 1);
     if (args.has("swa-every")) o.swa_every = count("swa-every", 1);
     o.provisional_action = args.has("provisional-action");
+    o.mirror = args.has("mirror");
     if (args.has("swa-every") && !args.has("swa-from"))
       throw std::invalid_argument("--swa-every K needs --swa-from N");
     agsp::learner::useSingleThread();

@@ -89,6 +89,78 @@ void PredictorFeed::advance(const float* leg_actions, const sim::AntState& next)
   history_.push(token_.data());
 }
 
+TokenMirror::TokenMirror(const leg_controller::ModuleView& view, bool foot_force,
+                         bool provisional) {
+  const auto& legs = view.geometry();
+  const int n = view.legs();
+  constexpr double kTwoPi = 6.283185307179586;
+  for (int i = 0; i < n; ++i) {
+    int match = -1;
+    for (int j = 0; j < n && match < 0; ++j) {
+      // angle_j == -angle_i modulo a full turn
+      const double d = std::remainder(legs[j].angle_rad + legs[i].angle_rad, kTwoPi);
+      if (std::abs(d) < 1e-6 && legs[j].knee_sign == legs[i].knee_sign) match = j;
+    }
+    if (match < 0)
+      throw std::invalid_argument(
+          "token mirror: leg " + std::to_string(i) + " (mounted at " +
+          std::to_string(legs[i].angle_rad * 360.0 / kTwoPi) +
+          " deg) has no leg at minus its angle with the same knee sign: the layout is not "
+          "left-right symmetric");
+    mirror_leg_.push_back(match);
+  }
+  const auto add = [this](int from, float sign) {
+    source_.push_back(from);
+    sign_.push_back(sign);
+  };
+  // Body: z, heading-frame quaternion, linear velocity, torso-frame angular velocity.
+  const float body_sign[leg_controller::ModuleView::kBodyDim] = {1,  1, -1, 1, -1, 1,
+                                                                 -1, 1, -1, 1, -1};
+  for (int k = 0; k < leg_controller::ModuleView::kBodyDim; ++k) add(k, body_sign[k]);
+  int at = leg_controller::ModuleView::kBodyDim;
+  const float joint_sign[leg_controller::ModuleView::kJointDimPerLeg] = {-1, 1, -1, 1};
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < leg_controller::ModuleView::kJointDimPerLeg; ++k)
+      add(at + leg_controller::ModuleView::kJointDimPerLeg * mirror_leg_[i] + k, joint_sign[k]);
+  at += leg_controller::ModuleView::kJointDimPerLeg * n;
+  if (foot_force) {
+    for (int i = 0; i < n; ++i) add(at + mirror_leg_[i], 1);
+    at += n;
+  }
+  for (int block = 0; block < (provisional ? 2 : 1); ++block) {  // previous, provisional
+    for (int i = 0; i < n; ++i) {
+      add(at + 2 * mirror_leg_[i], -1);     // hip
+      add(at + 2 * mirror_leg_[i] + 1, 1);  // knee (normalized sign)
+    }
+    at += 2 * n;
+  }
+}
+
+void TokenMirror::token(const float* in, float* out) const {
+  for (std::size_t i = 0; i < source_.size(); ++i) out[i] = sign_[i] * in[source_[i]];
+}
+
+void TokenMirror::target(const float* in, float* out) {
+  out[0] = in[0];
+  out[1] = -in[1];
+  out[2] = in[2];
+}
+
+void TokenMirror::appendMirrored(std::vector<float>* windows, std::vector<float>* targets) const {
+  const std::size_t d = source_.size(), rows = targets->size() / 3;
+  if (rows == 0 || windows->size() % (rows * d) != 0)
+    throw std::invalid_argument("token mirror: " + std::to_string(windows->size()) +
+                                " window values are not whole windows of " + std::to_string(rows) +
+                                " rows of " + std::to_string(d) + "-value tokens");
+  const std::size_t tokens = windows->size() / d;
+  windows->resize(2 * windows->size());
+  targets->resize(2 * targets->size());
+  for (std::size_t t = 0; t < tokens; ++t)
+    token(windows->data() + t * d, windows->data() + (tokens + t) * d);
+  for (std::size_t r = 0; r < rows; ++r)
+    target(targets->data() + 3 * r, targets->data() + 3 * (rows + r));
+}
+
 ProvisionalAction::ProvisionalAction(AgentInterface& agent)
     : agent_(agent),
       obs_(static_cast<std::size_t>(agent.rows()) * agent.obsDim()),

@@ -18,6 +18,7 @@
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_sim/ant_env.h"
+#include "agsp_sim/ant_model.h"
 
 namespace agsp::learner {
 namespace fs = std::filesystem;
@@ -215,7 +216,9 @@ std::string refineRecordFields(const RefineReport& r, const RefineOptions& optio
     << ", \"swa_from\": " << options.swa_from << ", \"swa_every\": " << options.swa_every
     << ", \"swa_snapshots\": " << r.swa_snapshots
     << ", \"provisional_action\": " << (options.provisional_action ? "true" : "false")
-    << ", \"mse_before\": " << r.loss_before << ", \"mse_after\": " << r.loss_after;
+    << ", \"mirror\": " << (options.mirror ? "true" : "false")
+    << ", \"mirrored_pairs\": " << r.mirrored_pairs << ", \"mse_before\": " << r.loss_before
+    << ", \"mse_after\": " << r.loss_after;
   return o.str();
 }
 
@@ -285,9 +288,11 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
                                " (its pairs would not be the exported predictor's)");
   }
   const long buffer_rows = pairs.rows();
+  sim::AntEnvConfig rollout_env = envConfig(config);  // the run's own episode length
+  rollout_env.model.legs = policy.info().legs;
   if (options.episodes > 0) {
     PairRollout rollout;
-    rollout.env = envConfig(config);  // the run's own episode length
+    rollout.env = rollout_env;
     rollout.episodes = options.episodes;
     rollout.max_env_steps = options.max_env_steps;
     rollout.seed = 1000000 + 10000 * options.seed;
@@ -316,8 +321,18 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
   const YAML::Node recorded = policy_node["predictor"]["updates"];
   r.run_updates = recorded ? recorded.as<std::int64_t>() : -1;
   r.loss_before = meanSquaredError(*refined, pairs);
-  refined->refine(pairs.windows.data(), pairs.targets.data(), pairs.rows(), options.updates,
-                  options.seed + 1, tail);
+  if (options.mirror) {
+    std::vector<float> windows = pairs.windows, targets = pairs.targets;
+    const leg_controller::ModuleView view = makeModuleView(sim::legLayout(rollout_env.model));
+    TokenMirror(view, config.agsp_foot_force, refined->config().agsp_provisional_action)
+        .appendMirrored(&windows, &targets);
+    r.mirrored_pairs = pairs.rows();
+    refined->refine(windows.data(), targets.data(), static_cast<int>(targets.size() / 3),
+                    options.updates, options.seed + 1, tail);
+  } else {
+    refined->refine(pairs.windows.data(), pairs.targets.data(), pairs.rows(), options.updates,
+                    options.seed + 1, tail);
+  }
   r.swa_snapshots = tail.snapshots(options.updates);
   r.loss_after = meanSquaredError(*refined, pairs);
 
@@ -333,8 +348,9 @@ std::string averageRecordFields(const AverageReport& a) {
   o << "\"episodes\": " << a.episodes << ", \"env_steps\": " << a.env_steps
     << ", \"max_env_steps\": " << a.max_env_steps << ", \"pairs\": " << a.pairs
     << ", \"buffer_pairs\": " << a.buffer_pairs << ", \"noise\": " << a.noise
-    << ", \"seed\": " << a.seed << ", \"run_updates\": " << a.run_updates
-    << ", \"updates\": " << a.updates << ", \"average_of\": [";
+    << ", \"seed\": " << a.seed << ", \"mirror\": " << (a.mirror ? "true" : "false")
+    << ", \"run_updates\": " << a.run_updates << ", \"updates\": " << a.updates
+    << ", \"average_of\": [";
   for (std::size_t i = 0; i < a.members.size(); ++i)
     o << (i ? ", " : "") << "\"" << jsonEscaped(a.members[i]) << "\"";
   o << "]";
@@ -373,13 +389,14 @@ AverageReport averageRefinements(const std::vector<std::string>& members,
   const int token_dim = runTokenDim(legs, config);
 
   // What makes the members refinements on the same pairs; updates, lr and batch may differ.
-  static const char* const kShared[] = {"from",          "episodes", "env_steps",
-                                        "max_env_steps", "pairs",    "buffer_pairs",
-                                        "noise",         "seed",     "run_updates"};
-  // Records written before buffer_pairs existed refined on rollouts only.
+  static const char* const kShared[] = {"from",        "episodes",     "env_steps", "max_env_steps",
+                                        "pairs",       "buffer_pairs", "noise",     "seed",
+                                        "run_updates", "mirror"};
+  // Records written before buffer_pairs (mirror) existed refined on rollouts only (unmirrored).
   const auto field = [](const YAML::Node& record, const char* key) -> std::string {
     if (record[key]) return record[key].as<std::string>();
-    return std::string(key) == "buffer_pairs" ? "0" : "";
+    if (std::string(key) == "buffer_pairs") return "0";
+    return std::string(key) == "mirror" ? "false" : "";
   };
   const YAML::Node shared = YAML::Load(policy_json)["refined"];  // member 0's (checked below)
   AverageReport a;
@@ -413,6 +430,7 @@ AverageReport averageRefinements(const std::vector<std::string>& members,
     a.buffer_pairs = std::stol(field(shared, "buffer_pairs"));
     a.noise = shared["noise"].as<double>();
     a.seed = shared["seed"].as<std::uint64_t>();
+    a.mirror = field(shared, "mirror") == "true";
     a.run_updates = shared["run_updates"].as<std::int64_t>();
   } catch (const std::exception& e) {  // YAML conversion or std::stol
     throw std::runtime_error(first + "/policy.json: its \"refined\" record is malformed (" +

@@ -1441,6 +1441,44 @@ TEST(PredictorRefine, RefinesWithTheProvisionalAction) {
   EXPECT_TRUE(agsp::learner::loadRunConfig(again).agsp_provisional_action);
 }
 
+// --mirror: the same rollouts plus their mirror images (no env step more); the report's errors
+// stay those of the rollouts' own pairs, and a mirrored refinement averages only with its kind.
+TEST(PredictorRefine, TrainsOnTheMirrorImagesToo) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 600;
+  const std::string d = freshDir("mirror_run");
+  Trainer(c, d, false, nullptr).run();
+  agsp::learner::RefineOptions o;
+  o.episodes = 1;
+  o.max_env_steps = 40;
+  o.updates = 30;
+  const std::string plain = freshDir("mirror_plain"), mirrored = freshDir("mirror_out");
+  const auto p = agsp::learner::refinePredictor(d, plain, o);
+  o.mirror = true;
+  const auto m = agsp::learner::refinePredictor(d, mirrored, o);
+  EXPECT_EQ(p.mirrored_pairs, 0);
+  EXPECT_EQ(m.pairs, p.pairs);
+  EXPECT_EQ(m.mirrored_pairs, m.pairs);
+  EXPECT_EQ(m.env_steps, 40);
+  EXPECT_DOUBLE_EQ(m.loss_before, p.loss_before);  // the same rollouts, scored unmirrored
+  EXPECT_TRUE(fileBytes(plain + "/predictor.pt") != fileBytes(mirrored + "/predictor.pt"));
+  const YAML::Node j = YAML::LoadFile(mirrored + "/policy.json");
+  EXPECT_TRUE(j["refined"]["mirror"].as<bool>());
+  EXPECT_EQ(j["refined"]["mirrored_pairs"].as<long>(), m.pairs);
+  EXPECT_FALSE(YAML::LoadFile(plain + "/policy.json")["refined"]["mirror"].as<bool>());
+  try {
+    agsp::learner::averageRefinements({plain, mirrored}, freshDir("mirror_average"));
+    ADD_FAILURE() << "a mirrored and an unmirrored refinement were averaged";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'mirror'"), std::string::npos) << e.what();
+  }
+  // With the provisional action the tokens are wider: their mirror is too.
+  o.provisional_action = true;
+  const auto w = agsp::learner::refinePredictor(d, freshDir("mirror_provisional"), o);
+  EXPECT_EQ(w.mirrored_pairs, w.pairs);
+}
+
 // The tools' number options: the whole value must parse, finite, at least the minimum.
 TEST(CliArgs, NumbersAreCheckedWhole) {
   const char* argv[] = {"tool", "--lr", "3e-4", "--noise", "0.1x",  "--ema", "-0.5",

@@ -122,6 +122,30 @@ const AntState& AntEnv::reset(std::uint64_t seed) {
     // MuJoCo uses the normalized quaternion anyway; normalize so the state says what it simulates.
     mju_normalize4(data_->qpos + 3);
   }
+  return startEpisode();
+}
+
+const AntState& AntEnv::resetTo(const std::vector<double>& qpos, const std::vector<double>& qvel) {
+  const auto check = [](const std::vector<double>& v, int want, const char* name) {
+    if (v.size() != static_cast<std::size_t>(want))
+      throw std::invalid_argument(std::string("AntEnv::resetTo: ") + name + " has " +
+                                  std::to_string(v.size()) + " values, the model needs " +
+                                  std::to_string(want));
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v[i]))
+        throw std::invalid_argument(std::string("AntEnv::resetTo: ") + name + "[" +
+                                    std::to_string(i) + "] is not finite");
+  };
+  check(qpos, model_->nq, "qpos");
+  check(qvel, model_->nv, "qvel");
+  mj_resetData(model_, data_);
+  std::copy(qpos.begin(), qpos.end(), data_->qpos);
+  std::copy(qvel.begin(), qvel.end(), data_->qvel);
+  mju_normalize4(data_->qpos + 3);
+  return startEpisode();
+}
+
+const AntState& AntEnv::startEpisode() {
   mj_forward(model_, data_);
   mj_rnePostConstraint(model_, data_);
   bad_warnings_ = data_->warning[mjWARN_BADQACC].number + data_->warning[mjWARN_BADQPOS].number +

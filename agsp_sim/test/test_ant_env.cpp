@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "agsp_sim/ant_env.h"
@@ -231,4 +232,49 @@ TEST(AntEnv, SnapshotRestoresTheExactTrajectory) {
   auto cut = snap;
   cut.pop_back();
   EXPECT_THROW(b.restore(cut), std::invalid_argument);
+}
+
+// resetTo starts from the state given: a reset's own qpos/qvel give the reset's trajectory.
+TEST(AntEnv, ResetToTheStateOfAResetGivesItsTrajectory) {
+  AntEnv a(config(8)), b(config(8));
+  a.reset(11);
+  const auto* m = a.model();
+  const std::vector<double> qpos(a.data()->qpos, a.data()->qpos + m->nq),
+      qvel(a.data()->qvel, a.data()->qvel + m->nv);
+  b.reset(12);
+  for (int k = 0; k < 5; ++k) b.step(std::vector<double>(16, 0.5));
+  const auto& s = b.resetTo(qpos, qvel);
+  EXPECT_EQ(s.step, 0);
+  EXPECT_FALSE(b.done());
+  EXPECT_EQ(s.knee_angle[3], a.state().knee_angle[3]);
+  std::mt19937_64 ra(6), rb(6);
+  for (int k = 0; k < 40 && !a.done(); ++k) {
+    const auto x = a.step(randomActions(ra, 16));
+    const auto y = b.step(randomActions(rb, 16));
+    ASSERT_NEAR(x.reward, y.reward, 1e-9) << k;
+    for (int i = 0; i < m->nq; ++i) ASSERT_NEAR(a.data()->qpos[i], b.data()->qpos[i], 1e-9) << k;
+  }
+}
+
+TEST(AntEnv, ResetToRejectsAWrongSizeOrANonFiniteValueByName) {
+  AntEnv env(config(4));
+  env.reset(0);
+  const auto* m = env.model();
+  std::vector<double> qpos(env.data()->qpos, env.data()->qpos + m->nq),
+      qvel(env.data()->qvel, env.data()->qvel + m->nv);
+  try {
+    env.resetTo(std::vector<double>(qpos.begin(), qpos.end() - 1), qvel);
+    FAIL() << "a short qpos was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("qpos has 14 values, the model needs 15"),
+              std::string::npos)
+        << e.what();
+  }
+  qvel[4] = std::numeric_limits<double>::quiet_NaN();
+  try {
+    env.resetTo(qpos, qvel);
+    FAIL() << "a NaN qvel was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("qvel[4] is not finite"), std::string::npos) << e.what();
+  }
 }

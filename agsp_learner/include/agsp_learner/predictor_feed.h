@@ -89,6 +89,37 @@ class PredictorFeed {
   double yaw_ = 0.0;
 };
 
+/// \brief The left-right mirror image of PredictorFeed tokens and targets: the same motion
+/// reflected through the torso's heading-frame x-z plane (y -> -y), which the ant's body
+/// permits exactly when its legs' mount angles are symmetric about the heading (every layout
+/// legLayout() makes). Leg i trades places with the leg mounted at minus its angle; hip angles,
+/// velocities and actions change sign, knee values (normalized sign) keep theirs; the heading-
+/// frame quaternion (w, x, y, z) becomes (w, -x, y, -z), the linear velocity and dV
+/// (x, -y, z), the torso-frame angular velocity (-x, y, -z). A mirrored (window, dV) pair is
+/// a pair the simulator makes from the mirrored state and actions (tested), so a predictor can
+/// be trained on both without an env step more (agsp_refine_predictor --mirror). The gait it
+/// shows is the mirrored policy's, not the policy's own.
+class TokenMirror {
+ public:
+  /// \brief For the tokens of a PredictorFeed(view, seq_len, foot_force, provisional). Throws
+  /// std::invalid_argument for a leg layout that is not symmetric about the heading.
+  TokenMirror(const leg_controller::ModuleView& view, bool foot_force, bool provisional);
+  /// \brief The leg mounted at minus leg i's angle (an involution).
+  int mirrorLeg(int leg) const { return mirror_leg_[leg]; }
+  int tokenDim() const { return static_cast<int>(source_.size()); }
+  /// \brief One token (tokenDim() values); in and out must not overlap.
+  void token(const float* in, float* out) const;
+  /// \brief Heading-frame (or world-frame) dV, 3 values: (x, -y, z).
+  static void target(const float* in, float* out);
+  /// \brief Appends the mirror images of all rows (windows of seq_len tokens, 3 targets each).
+  void appendMirrored(std::vector<float>* windows, std::vector<float>* targets) const;
+
+ private:
+  std::vector<int> mirror_leg_;
+  std::vector<int> source_;  // out[i] = sign_[i] * in[source_[i]]
+  std::vector<float> sign_;
+};
+
 /// \brief The provisional collective action of a step (PredictorFeed::setProvisional): the
 /// deterministic policy's action, clamped to [-1, 1], for the step's state with the previous
 /// step's prediction in the dV slots (zeros at the start of an episode).

@@ -75,6 +75,9 @@ struct RefineOptions {
   /// (GlobalPredictor::widenToProvisionalAction); the output's config.yaml then has
   /// agsp_provisional_action: true. Needs rollouts (the training's pairs have no such slots).
   bool provisional_action = false;
+  /// Also train on the left-right mirror image of every pair (TokenMirror): twice the pairs,
+  /// no env step more. The mean squared errors of the report stay those of the unmirrored pairs.
+  bool mirror = false;
 };
 
 /// \brief What refinePredictor did (also written to the output's policy.json, "refined").
@@ -83,6 +86,7 @@ struct RefineReport {
   int updates = 0;  ///< this refinement's (the output's predictor.updates counts only these)
   long pairs = 0, env_steps = 0;  ///< pairs: the rollouts' and the buffer's together
   long buffer_pairs = 0;          ///< of them from the run's checkpoint
+  long mirrored_pairs = 0;        ///< mirror images trained on besides the pairs (mirror)
   std::int64_t run_updates = 0;  ///< the run's predictor updates (its policy.json; -1 if absent)
   double lr = 0;                 ///< the step size the refinement used (the run's unless set)
   int batch = 0;                 ///< the batch the refinement used (the run's unless set)
@@ -122,6 +126,7 @@ struct AverageReport {
   long env_steps = 0, max_env_steps = 0, pairs = 0, buffer_pairs = 0;
   double noise = 0;
   std::uint64_t seed = 0;
+  bool mirror = false;  ///< the members trained on the pairs' mirror images too
   std::int64_t run_updates = 0;
   std::int64_t updates = 0;  ///< the members' refinement updates together
 };

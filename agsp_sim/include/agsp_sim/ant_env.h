@@ -95,6 +95,11 @@ class AntEnv {
 
   /// \brief Starts an episode from qpos0 (+ noise drawn from a generator seeded with seed).
   const AntState& reset(std::uint64_t seed);
+  /// \brief Starts an episode from a given MuJoCo state (nq qpos, nv qvel values: the torso's
+  /// free joint first, then hip_0, knee_0, hip_1, ...), e.g. a recorded or a mirrored one. The
+  /// quaternion is normalized. Throws std::invalid_argument (naming the vector) on a wrong size
+  /// or a non-finite value.
+  const AntState& resetTo(const std::vector<double>& qpos, const std::vector<double>& qvel);
   /// \brief Applies the 2N actions for frame_skip MuJoCo steps. Throws std::invalid_argument on a
   /// wrong size or non-finite value, std::logic_error when the episode has ended.
   StepResult step(const double* action, std::size_t size);
@@ -124,6 +129,7 @@ class AntEnv {
 
  private:
   void readState();
+  const AntState& startEpisode();  // after qpos/qvel are set: forward, counters, state
   double ctrlCost(const double* a) const;
 
   AntEnvConfig config_;
