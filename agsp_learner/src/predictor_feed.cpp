@@ -146,6 +146,42 @@ void TokenMirror::target(const float* in, float* out) {
   out[2] = in[2];
 }
 
+void TokenMirror::state(const sim::AntState& in, sim::AntState* out) const {
+  const std::size_t n = mirror_leg_.size();
+  if (in.hip_angle.size() != n || in.knee_angle.size() != n || in.hip_velocity.size() != n ||
+      in.knee_velocity.size() != n || (!in.foot_force.empty() && in.foot_force.size() != n))
+    throw std::invalid_argument("token mirror: a state without " + std::to_string(n) +
+                                " values per joint vector");
+  out->step = in.step;
+  out->time = in.time;
+  const auto& q = in.quaternion;
+  out->position = {in.position[0], -in.position[1], in.position[2]};
+  out->quaternion = {q[0], -q[1], q[2], -q[3]};
+  out->linear_velocity = {in.linear_velocity[0], -in.linear_velocity[1], in.linear_velocity[2]};
+  out->angular_velocity = {-in.angular_velocity[0], in.angular_velocity[1],
+                           -in.angular_velocity[2]};
+  for (auto* v : {&out->hip_angle, &out->knee_angle, &out->hip_velocity, &out->knee_velocity})
+    v->resize(n);
+  out->foot_force.resize(in.foot_force.size());
+  out->contact_forces.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = static_cast<std::size_t>(mirror_leg_[i]);
+    out->hip_angle[j] = -in.hip_angle[i];
+    out->knee_angle[j] = in.knee_angle[i];
+    out->hip_velocity[j] = -in.hip_velocity[i];
+    out->knee_velocity[j] = in.knee_velocity[i];
+    if (!in.foot_force.empty()) out->foot_force[j] = in.foot_force[i];
+  }
+}
+
+void TokenMirror::legActions(const float* in, float* out) const {
+  for (std::size_t i = 0; i < mirror_leg_.size(); ++i) {
+    const std::size_t j = static_cast<std::size_t>(mirror_leg_[i]);
+    out[2 * j] = -in[2 * i];
+    out[2 * j + 1] = in[2 * i + 1];
+  }
+}
+
 void TokenMirror::appendMirrored(std::vector<float>* windows, std::vector<float>* targets) const {
   const std::size_t d = source_.size(), rows = targets->size() / 3;
   if (rows == 0 || windows->size() % (rows * d) != 0)

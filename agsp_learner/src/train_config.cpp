@@ -71,6 +71,7 @@ FieldTable table(TrainConfig* c) {
   t.add("updates_per_step", &c->updates_per_step, "a non-negative integer");
   t.add("replay_capacity", &c->replay_capacity, "a positive integer");
   t.add("critic", &c->critic, "local|joint");
+  t.add("mirror", &c->mirror, "true|false");
   t.add("eval_interval", &c->eval_interval, "a positive integer");
   t.add("eval_episodes", &c->eval_episodes, "a non-negative integer");
   t.add("checkpoint_interval", &c->checkpoint_interval, "a positive integer");

@@ -140,6 +140,10 @@ struct Trainer::State {
   std::unique_ptr<ProvisionalAction> provisional;  // agsp_provisional_action
   float dv[3] = {0, 0, 0};
   double dvd[3] = {0, 0, 0};
+  // mirror: the mirror image of the current step (observation), kept beside the env's own.
+  std::unique_ptr<TokenMirror> mirror;
+  std::vector<float> mobs, mnext_obs, mact, mtoken, mwindow;
+  sim::AntState mstate;
   // Progress
   // Fixed width: the checkpoint stores both as 8 bytes whatever `long` is on the machine.
   std::int64_t env_steps = 0, episode = 0;
@@ -164,7 +168,9 @@ struct Trainer::State {
         env(ec),
         agent(env.legs(), kind),
         td3(td3Config(c, agent)),
-        replay(c.replay_capacity / agent.rows() * agent.rows(), agent.obsDim(), agent.actDim()),  // whole steps
+        // Whole steps; with mirror as much room again for the mirror images.
+        replay((c.mirror ? 2 : 1) * (c.replay_capacity / agent.rows() * agent.rows()),
+               agent.obsDim(), agent.actDim()),
         rng(c.seed),
         obs(agent.rows() * agent.obsDim()),
         next_obs(obs.size()),
@@ -172,9 +178,45 @@ struct Trainer::State {
         env_action(env.actionDim()) {
     if (c.method == "agsp") {
       feed = std::make_unique<PredictorFeed>(agent.view(), c);
-      predictor = std::make_unique<GlobalPredictor>(c, feed->tokenDim());
+      TrainConfig pc = c;
+      if (c.mirror) pc.predictor_buffer *= 2;
+      predictor = std::make_unique<GlobalPredictor>(pc, feed->tokenDim());
       if (feed->provisional()) provisional = std::make_unique<ProvisionalAction>(agent);
     }
+    if (c.mirror) {
+      mirror =
+          std::make_unique<TokenMirror>(agent.view(), c.agsp_foot_force, c.agsp_provisional_action);
+      mobs.resize(obs.size());
+      mnext_obs.resize(obs.size());
+      mact.resize(act.size());
+      if (feed) {
+        mtoken.resize(static_cast<std::size_t>(feed->tokenDim()));
+        mwindow.resize(static_cast<std::size_t>(feed->windowSize()));
+      }
+    }
+  }
+
+  // mirror: the mirror image's observation of state `now` with prediction dv (world frame,
+  // may be null) into `out`.
+  void observeMirrored(const sim::AntState& now, const double* dv, float* out) {
+    mirror->state(now, &mstate);
+    double mdv[3] = {0, 0, 0};
+    if (dv) mdv[0] = dv[0], mdv[1] = -dv[1], mdv[2] = dv[2];
+    agent.observe(mstate, dv ? mdv : nullptr, out);
+  }
+
+  // mirror: the feed's newest pair and token, mirrored, into the predictor.
+  void addMirroredPair(const PredictorFeed& f) {
+    const int d = f.tokenDim();
+    for (int t = 0; t < f.seqLen(); ++t)
+      mirror->token(f.lastWindow().data() + t * d, mwindow.data() + t * d);
+    float target[3];
+    TokenMirror::target(f.lastTarget(), target);
+    predictor->addPair(mwindow.data(), target);
+  }
+  void observeMirroredToken(const PredictorFeed& f) {
+    mirror->token(f.currentToken(), mtoken.data());
+    predictor->observeToken(mtoken.data());
   }
 
   // agsp_provisional_action: the newest token gets the actor's deterministic action for state
@@ -301,6 +343,7 @@ Trainer::RunLock::~RunLock() {
 
 long Trainer::envSteps() const { return s_->env_steps; }
 const Td3& Trainer::td3() const { return s_->td3; }
+const ReplayBuffer& Trainer::replay() const { return s_->replay; }
 const GlobalPredictor* Trainer::predictor() const { return s_->predictor.get(); }
 
 void Trainer::run() {
@@ -323,8 +366,10 @@ void Trainer::run() {
         static constexpr double kNoPrediction[3] = {0, 0, 0};
         s.setProvisional(s.env.state(), kNoPrediction);
         s.predictor->observeToken(s.feed->currentToken());
+        if (s.mirror) s.observeMirroredToken(*s.feed);
       }
       s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
+      if (s.mirror) s.observeMirrored(s.env.state(), s.feed ? s.dvd : nullptr, s.mobs.data());
       s.running = true;
       s.ep = EpisodeStats{};
       s.ep.wall_start = s.wall();
@@ -354,21 +399,32 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
   if (feed && !diverged) {
     feed->advance(s.act.data(), next);
     s.predictor->addPair(feed->lastWindow().data(), feed->lastTarget());
+    if (s.mirror) s.addMirroredPair(*feed);
     if (feed == s.feed.get()) s.setProvisional(next, s.dvd);  // dvd: the prediction of this step
     s.predictor->observeToken(feed->currentToken());
+    if (s.mirror) s.observeMirroredToken(*feed);
   }
   if (diverged) {
     std::copy(s.obs.begin(), s.obs.end(), s.next_obs.begin());
+    if (s.mirror) std::copy(s.mobs.begin(), s.mobs.end(), s.mnext_obs.begin());
   } else {
     // In-process the run's own predictor sees the new state; from outside, what the modules saw.
     static constexpr double kZeros[3] = {0, 0, 0};
     const double* dv = next_dv ? next_dv : (feed == s.feed.get() ? s.refreshPrediction() : nullptr);
     if (feed && !dv) dv = kZeros;
     s.agent.observe(next, dv, s.next_obs.data());
+    if (s.mirror) s.observeMirrored(next, dv, s.mnext_obs.data());
   }
   // Truncation bootstraps, termination does not.
   s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward), s.next_obs.data(), r.terminated);
   s.obs.swap(s.next_obs);
+  if (s.mirror) {
+    // Modules (row i: leg i) and the centralized agent (one row, leg i at 2i) alike: N x 2.
+    s.mirror->legActions(s.act.data(), s.mact.data());
+    s.replay.addRows(rows, s.mobs.data(), s.mact.data(), static_cast<float>(r.reward),
+                     s.mnext_obs.data(), r.terminated);
+    s.mobs.swap(s.mnext_obs);
+  }
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
     for (int u = 0; u < c.updates_per_step; ++u) {
@@ -427,6 +483,10 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
   State& s = *s_;
   if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
   // The modules would have to send their provisional actions before each prediction.
+  if (config_.mirror)
+    throw std::invalid_argument(
+        "Trainer::addStep: mirror needs the in-process env (agsp_train); an external step's "
+        "predictions are the modules', whose mirror images nobody predicted");
   if (config_.agsp_provisional_action)
     throw std::invalid_argument(
         "Trainer::addStep: agsp_provisional_action needs the in-process env (agsp_train); external "
@@ -703,6 +763,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     } else {  // older checkpoints: exact unless they fall on a schedule point
       s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
     }
+    // Exact: the saved prediction (version 5) is the one in the observation's dV slots.
+    if (s.mirror) s.observeMirrored(s.env.state(), s.feed ? s.dvd : nullptr, s.mobs.data());
   }
   return sizes;
 } catch (const std::runtime_error&) {

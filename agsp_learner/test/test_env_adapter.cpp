@@ -116,6 +116,21 @@ TEST(TokenMirror, TheMirroredStateAndActionsMakeTheMirroredPairs) {
       b.step(env_b);
       fa.advance(act.data(), a.state());
       fb.advance(act_b.data(), b.state());
+      // TokenMirror::state is the simulated mirror image too.
+      agsp::sim::AntState image;
+      mirror.state(a.state(), &image);
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_NEAR(image.position[c], b.state().position[c], 1e-4) << k;
+        ASSERT_NEAR(image.linear_velocity[c], b.state().linear_velocity[c], 1e-3) << k;
+        ASSERT_NEAR(image.angular_velocity[c], b.state().angular_velocity[c], 1e-3) << k;
+      }
+      for (int i = 0; i < legs; ++i) {
+        ASSERT_NEAR(image.hip_angle[i], b.state().hip_angle[i], 1e-4) << k;
+        ASSERT_NEAR(image.knee_velocity[i], b.state().knee_velocity[i], 1e-3) << k;
+      }
+      std::vector<float> back(act.size());
+      mirror.legActions(act.data(), back.data());
+      ASSERT_EQ(back, act_b);
       const int d = fa.tokenDim();
       const auto& wa = fa.lastWindow();
       const auto& wb = fb.lastWindow();

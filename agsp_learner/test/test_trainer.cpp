@@ -17,6 +17,7 @@
 #include "agsp_learner/global_predictor.h"
 #include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/predictor_refine.h"
+#include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/file_checksum.h"
@@ -87,15 +88,78 @@ std::string withoutTimes(std::string line, int drop_from_end) {
 
 }  // namespace
 
+// mirror: after each step's own rows come its mirror image's, and module p(i) of the mirror
+// image sees what module i saw, reflected: body signs, the other legs in the opposite order
+// (hips negated), the prediction (x, -y, z), the same reward and the mirrored action.
+TEST(Trainer, MirrorStoresEveryStepsMirrorImage) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.critic = "joint";
+  c.mirror = true;
+  c.steps = 600;
+  c.replay_capacity = 4000;  // 1000 steps of 4 legs: the mirror images get as much again
+  const std::string d = freshDir("mirror_rows");
+  Trainer t(c, d, false, nullptr);
+  t.run();
+  const auto& rb = t.replay();
+  const int n = c.legs;
+  ASSERT_EQ(rb.size(), 2 * n * c.steps);
+  EXPECT_EQ(rb.capacity(), 2 * 4000);
+  agsp::sim::AntEnvConfig env;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const agsp::learner::TokenMirror mirror(view, false, false);
+  const float body_sign[11] = {1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1};
+  const float joint_sign[4] = {-1, 1, -1, 1};
+  bool saw_prediction = false;
+  for (long step = 0; step < c.steps; step += 37) {
+    for (int i = 0; i < n; ++i) {
+      const std::int64_t own = 2 * n * step + i, image = 2 * n * step + n + mirror.mirrorLeg(i);
+      const float* o = rb.obsRow(own);
+      const float* m = rb.obsRow(image);
+      EXPECT_EQ(rb.reward(own), rb.reward(image));
+      EXPECT_EQ(rb.notDone(own), rb.notDone(image));
+      EXPECT_EQ(rb.actRow(image)[0], -rb.actRow(own)[0]);
+      EXPECT_EQ(rb.actRow(image)[1], rb.actRow(own)[1]);
+      for (int k = 0; k < 11; ++k) EXPECT_NEAR(m[k], body_sign[k] * o[k], 1e-5) << step << " " << k;
+      for (int k = 0; k < n; ++k) {
+        // slot k of module p(i) is leg p(i) + k of the image, leg p(p(i) + k) of the original
+        const int leg = mirror.mirrorLeg((mirror.mirrorLeg(i) + k) % n);
+        const int slot = ((leg - i) % n + n) % n;
+        for (int v = 0; v < 4; ++v)
+          EXPECT_NEAR(m[11 + 4 * k + v], joint_sign[v] * o[11 + 4 * slot + v], 1e-5)
+              << step << " leg " << i << " slot " << k;
+      }
+      const float* dv = o + 11 + 4 * n;
+      EXPECT_EQ(m[11 + 4 * n], dv[0]);
+      EXPECT_EQ(m[12 + 4 * n], -dv[1]);
+      EXPECT_EQ(m[13 + 4 * n], dv[2]);
+      saw_prediction = saw_prediction || dv[0] != 0.0f;
+    }
+  }
+  EXPECT_TRUE(saw_prediction);  // the dV slots were compared after the predictor trained
+  c.mirror = true;
+  Trainer outside(c, freshDir("mirror_outside"), false, nullptr);
+  agsp::sim::AntEnv e(env);
+  const auto& s0 = e.reset(1);
+  const double zero[3] = {0, 0, 0}, action[8] = {};
+  const auto r = e.step(action, 8);
+  EXPECT_THROW(outside.addStep(0, s0, zero, action, e.state(), zero, r), std::invalid_argument);
+}
+
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
   // observation the next action sees was predicted before that step's training or hand-over.
-  for (const char* method : {"baseline", "centralized", "agsp", "kalman", "joint", "async",
-                             "provisional", "agsp@600", "async@600", "kalman@600"}) {
+  for (const char* method :
+       {"baseline", "centralized", "agsp", "kalman", "joint", "async", "provisional", "mirror",
+        "mirror_centralized", "agsp@600", "async@600", "kalman@600", "mirror@600"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
+    c.mirror = m.rfind("mirror", 0) == 0;
+    if (m == "mirror") m = "provisional";  // every token block mirrored, with the joint critic
+    if (m == "mirror_centralized") m = "centralized";
+    if (c.mirror) c.critic = "joint";
     c.method = (m == "kalman" || m == "async" || m == "provisional") ? "agsp"
                : (m == "joint")                                      ? "baseline"
                                                                      : m;

@@ -111,6 +111,14 @@ class TokenMirror {
   void token(const float* in, float* out) const;
   /// \brief Heading-frame (or world-frame) dV, 3 values: (x, -y, z).
   static void target(const float* in, float* out);
+  /// \brief The whole ant reflected through the world's x-z plane (y -> -y): position and
+  /// linear velocity (x, -y, z), quaternion (w, -x, y, -z), torso-frame angular velocity
+  /// (-x, y, -z), legs exchanged with their mirror legs (hips negated, knees and foot forces
+  /// kept). Its heading-frame tokens are token() of the original's; contact_forces is left
+  /// empty (no observation reads it). Forward progress along x is the same.
+  void state(const sim::AntState& in, sim::AntState* out) const;
+  /// \brief N x 2 leg actions (hip, knee; either sign convention) of the mirror image.
+  void legActions(const float* in, float* out) const;
   /// \brief Appends the mirror images of all rows (windows of seq_len tokens, 3 targets each).
   void appendMirrored(std::vector<float>* windows, std::vector<float>* targets) const;
 

@@ -37,6 +37,13 @@ struct TrainConfig {
   /// critic also sees the other legs' actions of the step (centralized critic, decentralized
   /// actor). Ignored by the centralized method.
   std::string critic = "local";
+  /// Every env step is also stored as its left-right mirror image (TokenMirror::state): the
+  /// mirrored transition of every module in the replay buffer (the same reward: forward
+  /// progress, costs and health are mirror-symmetric) and, with method agsp, the mirrored
+  /// (window, dV) pair in the predictor's buffer. replay_capacity and predictor_buffer count the
+  /// env's own steps: each buffer gets as much room again for the mirror images. In-process
+  /// env only (agsp_train; the ROS learner's addStep refuses it).
+  bool mirror = false;
   // Schedule
   long eval_interval = 10000;       ///< env steps between deterministic evaluations
   int eval_episodes = 5;

@@ -13,6 +13,7 @@
 namespace agsp::learner {
 
 class Td3;
+class ReplayBuffer;
 class GlobalPredictor;
 class PredictorFeed;
 struct EpisodeStats;
@@ -79,6 +80,9 @@ class Trainer {
 
   long envSteps() const;
   const Td3& td3() const;
+  /// \brief The pooled transitions (rows() per env step; with mirror the mirror image's rows
+  /// follow each step's own).
+  const ReplayBuffer& replay() const;
   /// \brief The dV predictor of an agsp run, null otherwise.
   const GlobalPredictor* predictor() const;
   const TrainConfig& config() const { return config_; }
