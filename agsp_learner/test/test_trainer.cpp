@@ -60,6 +60,16 @@ TrainConfig small() {
   return c;
 }
 
+// The refinement tests' source: small() as a 600-step agsp run, trained into freshDir(name).
+std::string trainedAgspRun(const std::string& name, TrainConfig* config) {
+  *config = small();
+  config->method = "agsp";
+  config->steps = 600;
+  const std::string d = freshDir(name);
+  Trainer(*config, d, false, nullptr).run();
+  return d;
+}
+
 std::vector<std::string> lines(const std::string& path) {
   std::ifstream in(path);
   std::vector<std::string> out;
@@ -1091,11 +1101,8 @@ TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
 // agsp_refine_predictor: a copy of the run's predictor trains on the final policy's own pairs
 // and is written, with the unchanged policy, to a new run that evaluates; the run stays as it was.
 TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
-  TrainConfig c = small();
-  c.method = "agsp";
-  c.steps = 600;
-  const std::string d = freshDir("refine_run"), out = freshDir("refine_out");
-  Trainer(c, d, false, nullptr).run();
+  TrainConfig c;
+  const std::string d = trainedAgspRun("refine_run", &c), out = freshDir("refine_out");
   const std::string run_policy = fileBytes(d + "/policy.json"),
                     run_predictor = fileBytes(d + "/predictor.pt");
   agsp::learner::RefineOptions o;
@@ -1247,11 +1254,8 @@ TEST(PredictorRefine, TrainsACopyOnTheFinalGaitAndLeavesTheRunAlone) {
 // or step sizes) average into one predictor of a new run, which takes no env step of its own;
 // members that refined other pairs, another run or nothing are refused.
 TEST(PredictorRefine, AveragesRefinementsMadeOnTheSameRollouts) {
-  TrainConfig c = small();
-  c.method = "agsp";
-  c.steps = 600;
-  const std::string d = freshDir("average_run");
-  Trainer(c, d, false, nullptr).run();
+  TrainConfig c;
+  const std::string d = trainedAgspRun("average_run", &c);
   const auto refineWith = [&](int updates, double lr, std::uint64_t seed, const std::string& name) {
     agsp::learner::RefineOptions o;
     o.episodes = 1;
@@ -1438,11 +1442,8 @@ TEST(PredictorRefine, ProvisionalActionIsTheNoiseFreeAction) {
 // until it is trained; then its run (config agsp_provisional_action) evaluates with provisional
 // tokens, and what cannot have them refuses them.
 TEST(PredictorRefine, RefinesWithTheProvisionalAction) {
-  TrainConfig c = small();
-  c.method = "agsp";
-  c.steps = 600;
-  const std::string d = freshDir("prov_refine_run");
-  Trainer(c, d, false, nullptr).run();
+  TrainConfig c;
+  const std::string d = trainedAgspRun("prov_refine_run", &c);
   agsp::learner::RefineOptions o;
   o.episodes = 2;
   o.updates = 0;
@@ -1508,11 +1509,8 @@ TEST(PredictorRefine, RefinesWithTheProvisionalAction) {
 // --mirror: the same rollouts plus their mirror images (no env step more); the report's errors
 // stay those of the rollouts' own pairs, and a mirrored refinement averages only with its kind.
 TEST(PredictorRefine, TrainsOnTheMirrorImagesToo) {
-  TrainConfig c = small();
-  c.method = "agsp";
-  c.steps = 600;
-  const std::string d = freshDir("mirror_run");
-  Trainer(c, d, false, nullptr).run();
+  TrainConfig c;
+  const std::string d = trainedAgspRun("mirror_run", &c);
   agsp::learner::RefineOptions o;
   o.episodes = 1;
   o.max_env_steps = 40;

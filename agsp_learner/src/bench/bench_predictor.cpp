@@ -95,9 +95,10 @@ int runPredictorBench(const Options& opt) {
   const std::vector<double> lat = latencies(model, w);
   // The widened token of agsp_provisional_action (2N more inputs), as a module would call it.
   std::vector<double> lat_prov;
+  const int token_dim_prov = a.token_dim + 2 * legs;
   if (with_provisional) {
     predictor::AgspConfig ap = a;
-    ap.token_dim += 2 * legs;
+    ap.token_dim = token_dim_prov;
     predictor::AgspModel widened(ap);
     lat_prov = latencies(
         widened, std::vector<float>(static_cast<std::size_t>(ap.seq_len) * ap.token_dim, 0.1f));
@@ -192,7 +193,7 @@ int runPredictorBench(const Options& opt) {
         ", \"wall_s_agsp_provisional\": %.2f, \"cpu_s_agsp_provisional\": %.2f, "
         "\"agsp_provisional_cpu_overhead\": %.4f, \"token_dim_provisional\": %d, "
         "\"latency_ms_p50_provisional\": %.4f, \"latency_ms_p99_provisional\": %.4f",
-        wall_prov, cpu_prov, cpu_prov / cpu_base - 1.0, a.token_dim + 2 * legs,
+        wall_prov, cpu_prov, cpu_prov / cpu_base - 1.0, token_dim_prov,
         lat_prov[lat_prov.size() / 2], lat_prov[lat_prov.size() * 99 / 100]);
   }
   std::printf("}\n");
