@@ -173,6 +173,8 @@ def refined_rows(root):
             # records before the lr / batch options trained with the run's (1e-3 / 64 in every
             # committed config)
             "lr / batch": (f"average of {len(r['average_of'])} refinements" if "average_of" in r
+                           else f"ensemble of {len(r['ensemble_of'])} refinements"
+                           if "ensemble_of" in r
                            else f"{r['lr']:g} / {r['batch']}" if "lr" in r else "run's"),
             "env steps in all": env_steps_in_all(root.parent, d.relative_to(root.parent)),
             "within_30 run -> refined": f"{po['within_30']:.4f} -> {pe['within_30']:.4f}",

@@ -156,6 +156,10 @@ int main(int argc, char** argv) {
           "--fine-tune needs --run-predictor on a run whose predictor is agsp, and the run's "
           "tokens (its agsp_foot_force and agsp_provisional_action, 5 steps, no "
           "--oracle-action)");
+    if (fine_tune && run_predictor->ensembleSize() > 1)
+      throw std::invalid_argument("--fine-tune: the run's predictor is an ensemble of " +
+                                  std::to_string(run_predictor->ensembleSize()) +
+                                  " transformers; fine-tune one member");
     if (fine_tune) d_model = run_predictor->config().agsp_d_model;
     agsp::learner::PairRollout rollout;
     rollout.oracle_action = oracle;

@@ -3,6 +3,7 @@
 //   agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] [--noise 0.1]
 //                         [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N]
 //                         [--swa-from N] [--swa-every K] [--provisional-action] [--mirror]
+//                         [--draw-seed S]
 // --max-steps N stops the rollouts after N env steps (the episode in progress is cut there), so
 // a refinement can be held to what is left of a step budget. --buffer-pairs N adds the newest N
 // pairs of the training's own pair buffer (the run's checkpoint.bin); with --episodes 0 they are
@@ -16,9 +17,14 @@
 // agsp_eval runs it, the ROS predictor nodelet refuses it (its step has no provisional actions).
 // --mirror also trains on the left-right mirror image of every pair (TokenMirror: the pair the
 // simulator makes from the mirrored state and actions): twice the pairs, no env step more.
+// --draw-seed S seeds the updates' batch draws (default: --seed + 1); the rollouts stay those of
+// --seed, so refinements that differ only in it are members for --ensemble.
 //   agsp_refine_predictor --average DIR,DIR[,...] --out DIR
 // averages the predictor weights of refined runs of one source made on the same rollouts (they
 // may differ in updates, --lr, --batch): a new run with no env step beyond those rollouts.
+//   agsp_refine_predictor --ensemble DIR,DIR[,...] --out DIR
+// takes the same members and predicts with the mean of their predictions (an output ensemble,
+// one predictor file per member) instead of the mean of their weights.
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -33,37 +39,44 @@ int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] "
       "[--noise 0.1] [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N] "
-      "[--swa-from N] [--swa-every K] [--provisional-action] [--mirror]\n"
-      "       agsp_refine_predictor --average DIR,DIR[,...] --out DIR";
+      "[--swa-from N] [--swa-every K] [--provisional-action] [--mirror] [--draw-seed S]\n"
+      "       agsp_refine_predictor --average DIR,DIR[,...] --out DIR\n"
+      "       agsp_refine_predictor --ensemble DIR,DIR[,...] --out DIR";
   try {
     agsp::learner::cli::Args args(
         argc, argv,
         {"run", "out", "episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs", "lr",
-         "batch", "swa-from", "swa-every", "average"},
+         "batch", "swa-from", "swa-every", "average", "draw-seed", "ensemble"},
         {"help", "provisional-action", "mirror"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
     }
-    if (args.has("average")) {
+    if (args.has("average") && args.has("ensemble"))
+      throw std::invalid_argument("--average and --ensemble exclude each other");
+    if (args.has("average") || args.has("ensemble")) {
+      const std::string mode = args.has("ensemble") ? "ensemble" : "average";
       if (!args.has("out") || args.has("run"))
-        throw std::invalid_argument("--average DIR,DIR[,...] needs --out DIR and no --run");
+        throw std::invalid_argument("--" + mode + " DIR,DIR[,...] needs --out DIR and no --run");
       for (const char* other :
            {"episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs", "lr", "batch",
-            "swa-from", "swa-every", "provisional-action", "mirror"})
+            "swa-from", "swa-every", "provisional-action", "mirror", "draw-seed"})
         if (args.has(other))
-          throw std::invalid_argument(std::string("--") + other +
-                                      " is a refinement option; --average only averages");
+          throw std::invalid_argument(std::string("--") + other + " is a refinement option; --" +
+                                      mode + " only combines refined runs");
       std::vector<std::string> members;
-      const std::string listed = args.str("average");
+      const std::string listed = args.str(mode);
       if (listed.empty() || listed.back() == ',')
-        throw std::invalid_argument("--average: an empty directory in the list");
+        throw std::invalid_argument("--" + mode + ": an empty directory in the list");
       std::istringstream list(listed);
       for (std::string dir; std::getline(list, dir, ',');) {
-        if (dir.empty()) throw std::invalid_argument("--average: an empty directory in the list");
+        if (dir.empty())
+          throw std::invalid_argument("--" + mode + ": an empty directory in the list");
         members.push_back(dir);
       }
-      const auto a = agsp::learner::averageRefinements(members, args.str("out"));
+      const auto a = mode == "ensemble"
+                         ? agsp::learner::ensembleRefinements(members, args.str("out"))
+                         : agsp::learner::averageRefinements(members, args.str("out"));
       std::cout << agsp::learner::averageSummaryJson(args.str("out"), a) << "\n";
       return 0;
     }
@@ -75,6 +88,7 @@ int main(int argc, char** argv) {
     if (args.has("updates")) o.updates = static_cast<int>(args.integer("updates", 0));
     if (args.has("max-steps")) o.max_env_steps = args.integer("max-steps", 1);
     if (args.has("seed")) o.seed = static_cast<std::uint64_t>(args.integer("seed", 0));
+    if (args.has("draw-seed")) o.draw_seed = args.integer("draw-seed", 0);
     if (args.has("noise")) o.noise = args.real("noise", 0);
     if (args.has("lr")) o.lr = args.real("lr", 0);
     if (args.has("batch")) o.batch = static_cast<int>(args.integer("batch", 0));

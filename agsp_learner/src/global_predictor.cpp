@@ -25,9 +25,43 @@
 
 namespace agsp::learner {
 
+namespace {
+
+// The transformer a run's config describes, on tokens of `token_dim` values.
+predictor::AgspConfig agspConfig(const TrainConfig& c, int token_dim) {
+  predictor::AgspConfig a;
+  a.token_dim = token_dim;
+  a.seq_len = c.agsp_seq_len;
+  a.d_model = c.agsp_d_model;
+  a.layers = c.agsp_layers;
+  a.heads = c.agsp_heads;
+  a.expansion = c.agsp_expansion;
+  a.lr = c.agsp_lr;
+  a.batch = c.agsp_batch;
+  a.ema = c.agsp_ema;
+  a.objective = c.agsp_objective;
+  a.loss = c.agsp_loss;
+  a.autograd_update = c.agsp_autograd;
+  a.seed = c.seed;
+  return a;
+}
+
+// A copy of a model's whole state (weights, normalization, training state).
+std::unique_ptr<predictor::AgspModel> copyOf(const predictor::AgspModel& from) {
+  auto to = std::make_unique<predictor::AgspModel>(from.config());
+  std::stringstream state;
+  from.save(state);
+  to->load(state);
+  return to;
+}
+
+}  // namespace
+
 struct GlobalPredictor::Impl {
   int token_dim, window;
   std::unique_ptr<predictor::AgspModel> model;
+  // An output ensemble's members after `model` (ensembleOf, or an exported ensemble).
+  std::vector<std::unique_ptr<predictor::AgspModel>> others;
   std::unique_ptr<predictor::KalmanPredictor> kalman;
   predictor::SequenceBuffer pairs;
   predictor::RunningStats tokens, targets;
@@ -52,20 +86,7 @@ struct GlobalPredictor::Impl {
         batch_windows(static_cast<std::size_t>(c.agsp_batch) * window),
         batch_targets(static_cast<std::size_t>(c.agsp_batch) * 3) {
     if (c.predictor == "agsp") {
-      predictor::AgspConfig a;
-      a.token_dim = td;
-      a.seq_len = c.agsp_seq_len;
-      a.d_model = c.agsp_d_model;
-      a.layers = c.agsp_layers;
-      a.heads = c.agsp_heads;
-      a.expansion = c.agsp_expansion;
-      a.lr = c.agsp_lr;
-      a.batch = c.agsp_batch;
-      a.ema = c.agsp_ema;
-      a.objective = c.agsp_objective;
-      a.loss = c.agsp_loss;
-      a.autograd_update = c.agsp_autograd;
-      a.seed = c.seed;
+      const predictor::AgspConfig a = agspConfig(c, td);
       model = std::make_unique<predictor::AgspModel>(a);
       if (c.predictor_async) {
         trainer = std::make_unique<predictor::AgspModel>(a);  // same seed: same initial weights
@@ -79,6 +100,15 @@ struct GlobalPredictor::Impl {
 
   ~Impl() {
     if (job.joinable()) job.join();
+  }
+
+  /// An ensemble only predicts: `what` (training, refinement, ...) is refused by name.
+  void refuseEnsemble(const char* what) const {
+    if (!others.empty())
+      throw std::invalid_argument(std::string(what) + ": the predictor is an ensemble of " +
+                                  std::to_string(others.size() + 1) +
+                                  " transformers, which only predicts (train its members, then "
+                                  "combine them)");
   }
 
   /// Waits for the training in flight (if any); rethrows what it threw.
@@ -137,6 +167,15 @@ void GlobalPredictor::predict(const float* window, float* dv) const {
     dv[0] = dv[1] = dv[2] = 0.0f;
   } else if (impl_->model) {
     impl_->model->predict(window, 1, dv);
+    if (!impl_->others.empty()) {
+      float member[3];
+      for (const auto& m : impl_->others) {
+        m->predict(window, 1, member);
+        for (int k = 0; k < 3; ++k) dv[k] += member[k];
+      }
+      const float n = static_cast<float>(impl_->others.size() + 1);
+      for (int k = 0; k < 3; ++k) dv[k] /= n;
+    }
   } else {
     impl_->kalman->predict(window, dv);
   }
@@ -179,6 +218,7 @@ bool GlobalPredictor::learningStep() {
   ++learning_steps_;
   if (learning_steps_ % config_.predictor_interval != 0) return false;
   auto& m = *impl_;
+  m.refuseEnsemble("training");
   if (m.trainer) {
     // Asynchronous: hand over what the previous point's training produced, start the next one.
     m.finishJob();
@@ -210,6 +250,7 @@ double GlobalPredictor::refine(const float* windows, const float* targets, int r
   auto& m = *impl_;
   if (!m.model || !ready_)
     throw std::invalid_argument("refine needs a trained transformer predictor (predictor: agsp)");
+  m.refuseEnsemble("refine");
   if (rows < 1 || updates < 0)
     throw std::invalid_argument("refine needs at least one pair and updates >= 0");
   m.finishJob();
@@ -222,6 +263,7 @@ void GlobalPredictor::widenToProvisionalAction(int action_dim) {
     throw std::invalid_argument(
         "the provisional action widens a trained, synchronous transformer predictor (predictor: "
         "agsp)");
+  m.refuseEnsemble("widening to the provisional action");
   if (config_.agsp_provisional_action)
     throw std::invalid_argument("the predictor's tokens already carry the provisional action");
   if (action_dim < 1 || action_dim >= m.token_dim)
@@ -247,17 +289,55 @@ void GlobalPredictor::averageOf(const std::vector<const GlobalPredictor*>& membe
   if (m.trainer)
     throw std::invalid_argument(
         "a predictor average needs a synchronous predictor (predictor_async off)");
+  m.refuseEnsemble("a weight average");
   std::vector<const predictor::AgspModel*> models;
   bool ready = true;
   for (const GlobalPredictor* g : members) {
     if (!g->impl_->model)
       throw std::invalid_argument("a predictor average takes transformers only (predictor: agsp)");
+    g->impl_->refuseEnsemble("a weight average of ensembles");
     models.push_back(g->impl_->model.get());
     ready = ready && g->ready_;
   }
   m.finishJob();
   m.model->averageOf(models);
   ready_ = ready;
+}
+
+void GlobalPredictor::ensembleOf(const std::vector<const GlobalPredictor*>& members) {
+  auto& m = *impl_;
+  if (!m.model)
+    throw std::invalid_argument("only transformer predictors (predictor: agsp) form an ensemble");
+  if (m.trainer)
+    throw std::invalid_argument("an ensemble needs a synchronous predictor (predictor_async off)");
+  if (members.size() < 2)
+    throw std::invalid_argument("an ensemble needs at least two members, got " +
+                                std::to_string(members.size()));
+  for (const GlobalPredictor* g : members) {
+    if (!g->impl_->model)
+      throw std::invalid_argument("an ensemble takes transformers only (predictor: agsp)");
+    g->impl_->refuseEnsemble("an ensemble of ensembles");
+    if (g->impl_->window != m.window || g->impl_->token_dim != m.token_dim)
+      throw std::invalid_argument("an ensemble's members must read this predictor's windows (" +
+                                  std::to_string(m.window) + " values), one reads " +
+                                  std::to_string(g->impl_->window));
+  }
+  m.finishJob();
+  // Copies first: a member may be this predictor itself.
+  std::vector<std::unique_ptr<predictor::AgspModel>> copies;
+  bool ready = true;
+  for (const GlobalPredictor* g : members) {
+    copies.push_back(copyOf(*g->impl_->model));
+    ready = ready && g->ready_;
+  }
+  m.model = std::move(copies.front());
+  copies.erase(copies.begin());
+  m.others = std::move(copies);
+  ready_ = ready;
+}
+
+int GlobalPredictor::ensembleSize() const {
+  return impl_->model ? static_cast<int>(impl_->others.size()) + 1 : 1;
 }
 
 std::int64_t GlobalPredictor::newestPairs(std::int64_t max_pairs, std::vector<float>* windows,
@@ -283,6 +363,7 @@ bool GlobalPredictor::asynchronous() const { return impl_->trainer != nullptr; }
 std::int64_t GlobalPredictor::updates() const { return impl_->model ? impl_->model->updates() : 0; }
 
 void GlobalPredictor::save(std::ostream& out) const {
+  impl_->refuseEnsemble("a checkpoint");
   impl_->finishJob();  // the trainer's state is only read between trainings
   const std::uint8_t ready = ready_ ? 1 : 0;
   out.write(reinterpret_cast<const char*>(&ready), 1);
@@ -333,6 +414,13 @@ void GlobalPredictor::load(std::istream& in) {
   }
 }
 
+namespace {
+
+// The file an exported ensemble's member `k` (>= 1) lives in, beside predictor.pt.
+std::string memberFile(std::size_t k) { return "predictor_" + std::to_string(k) + ".pt"; }
+
+}  // namespace
+
 std::string GlobalPredictor::exportFile() const {
   return impl_->model ? "predictor.pt" : "kalman.bin";
 }
@@ -340,8 +428,17 @@ std::string GlobalPredictor::exportFile() const {
 std::string GlobalPredictor::exportTo(const std::string& dir) const {
   std::ostringstream j;
   const std::string file = exportFile();
+  std::ostringstream ensemble;  // the members after the first, each with its checksum
   if (impl_->model) {
     impl_->model->exportTo(dir + "/" + file);
+    for (std::size_t k = 1; k <= impl_->others.size(); ++k) {
+      impl_->others[k - 1]->exportTo(dir + "/" + memberFile(k));
+      ensemble << (k > 1 ? ", " : "") << "{\"file\": \"" << memberFile(k)
+               << "\", \"file_fnv1a\": \""
+               << leg_controller::checksumHex(
+                      leg_controller::fileChecksum(dir + "/" + memberFile(k)))
+               << "\"}";
+    }
   } else {
     const std::string tmp = dir + "/" + file + ".tmp";
     {
@@ -361,8 +458,11 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
     << config_.agsp_objective << "\", \"loss\": \"" << config_.agsp_loss
     << "\", \"updates\": " << updates()
     << ", \"foot_force\": " << (config_.agsp_foot_force ? "true" : "false")
-    << ", \"provisional_action\": " << (config_.agsp_provisional_action ? "true" : "false")
-    << ", \"token\": \"whole-body observation (11 + 4N) in the torso heading frame"
+    << ", \"provisional_action\": " << (config_.agsp_provisional_action ? "true" : "false");
+  if (!impl_->others.empty())
+    j << ", \"ensemble\": [" << ensemble.str()
+      << "], \"ensemble_output\": \"the mean of the predictions of predictor.pt and these\"";
+  j << ", \"token\": \"whole-body observation (11 + 4N) in the torso heading frame"
     << (config_.agsp_foot_force ? " + log(1 + foot force) per leg (N)" : "")
     << " + previous module actions (2N)"
     << (config_.agsp_provisional_action ? " + provisional module actions of the step (2N)" : "")
@@ -440,6 +540,22 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
                                   "predictor weights");
   if (g->impl_->model) {
     g->impl_->model->importFromBytes(bytes, file);
+    if (const YAML::Node members = p["ensemble"]) {
+      if (!members.IsSequence() || members.size() < 1)
+        throw std::runtime_error(json + ": predictor.ensemble must list the other members' files");
+      for (const YAML::Node& e : members) {
+        const std::string path = runPredictorPath(run_dir, e);
+        if (!e["file_fnv1a"])
+          throw std::runtime_error(json + ": predictor.ensemble member " + path +
+                                   " has no file_fnv1a");
+        const std::string member = leg_controller::readWholeFile(path, "predictor weights");
+        leg_controller::checkChecksum(member, path, e["file_fnv1a"].as<std::string>(),
+                                      "predictor weights");
+        g->impl_->others.push_back(
+            std::make_unique<predictor::AgspModel>(g->impl_->model->config()));
+        g->impl_->others.back()->importFromBytes(member, path);
+      }
+    }
   } else {
     std::istringstream in(bytes);
     g->impl_->kalman->load(in);

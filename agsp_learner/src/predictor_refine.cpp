@@ -204,6 +204,11 @@ void writeRunWithPredictor(const std::string& run_dir, const std::string& out_di
   fs::rename(staging, out_dir);
 }
 
+// The batch draws' seed: seed + 1 unless the options set one.
+std::uint64_t drawSeed(const RefineOptions& options) {
+  return options.draw_seed >= 0 ? static_cast<std::uint64_t>(options.draw_seed) : options.seed + 1;
+}
+
 }  // namespace
 
 std::string refineRecordFields(const RefineReport& r, const RefineOptions& options) {
@@ -211,10 +216,10 @@ std::string refineRecordFields(const RefineReport& r, const RefineOptions& optio
   o << "\"episodes\": " << r.episodes << ", \"env_steps\": " << r.env_steps
     << ", \"max_env_steps\": " << options.max_env_steps << ", \"pairs\": " << r.pairs
     << ", \"buffer_pairs\": " << r.buffer_pairs << ", \"noise\": " << options.noise
-    << ", \"seed\": " << options.seed << ", \"run_updates\": " << r.run_updates
-    << ", \"updates\": " << r.updates << ", \"lr\": " << r.lr << ", \"batch\": " << r.batch
-    << ", \"swa_from\": " << options.swa_from << ", \"swa_every\": " << options.swa_every
-    << ", \"swa_snapshots\": " << r.swa_snapshots
+    << ", \"seed\": " << options.seed << ", \"draw_seed\": " << drawSeed(options)
+    << ", \"run_updates\": " << r.run_updates << ", \"updates\": " << r.updates
+    << ", \"lr\": " << r.lr << ", \"batch\": " << r.batch << ", \"swa_from\": " << options.swa_from
+    << ", \"swa_every\": " << options.swa_every << ", \"swa_snapshots\": " << r.swa_snapshots
     << ", \"provisional_action\": " << (options.provisional_action ? "true" : "false")
     << ", \"mirror\": " << (options.mirror ? "true" : "false")
     << ", \"mirrored_pairs\": " << r.mirrored_pairs << ", \"mse_before\": " << r.loss_before
@@ -232,10 +237,11 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
                              const RefineOptions& options) {
   if (options.episodes < 0 || options.buffer_pairs < 0 || options.updates < 0 ||
       !(options.noise >= 0) || options.max_env_steps < 0 || !(options.lr >= 0) ||
-      !std::isfinite(options.lr) || options.batch < 0)
+      !std::isfinite(options.lr) || options.batch < 0 || options.draw_seed < -1)
     throw std::invalid_argument(
         "refine: episodes >= 0, buffer_pairs >= 0, updates >= 0, noise >= 0, max_env_steps >= 0, "
-        "lr >= 0 (0: the run's) and batch >= 0 (0: the run's) are needed");
+        "lr >= 0 (0: the run's), batch >= 0 (0: the run's) and draw_seed >= -1 (-1: seed + 1) are "
+        "needed");
   predictor::TailAverage tail;
   tail.from = options.swa_from;
   tail.every = options.swa_every;
@@ -328,10 +334,10 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
         .appendMirrored(&windows, &targets);
     r.mirrored_pairs = pairs.rows();
     refined->refine(windows.data(), targets.data(), static_cast<int>(targets.size() / 3),
-                    options.updates, options.seed + 1, tail);
+                    options.updates, drawSeed(options), tail);
   } else {
     refined->refine(pairs.windows.data(), pairs.targets.data(), pairs.rows(), options.updates,
-                    options.seed + 1, tail);
+                    drawSeed(options), tail);
   }
   r.swa_snapshots = tail.snapshots(options.updates);
   r.loss_after = meanSquaredError(*refined, pairs);
@@ -349,8 +355,8 @@ std::string averageRecordFields(const AverageReport& a) {
     << ", \"max_env_steps\": " << a.max_env_steps << ", \"pairs\": " << a.pairs
     << ", \"buffer_pairs\": " << a.buffer_pairs << ", \"noise\": " << a.noise
     << ", \"seed\": " << a.seed << ", \"mirror\": " << (a.mirror ? "true" : "false")
-    << ", \"run_updates\": " << a.run_updates << ", \"updates\": " << a.updates
-    << ", \"average_of\": [";
+    << ", \"run_updates\": " << a.run_updates << ", \"updates\": " << a.updates << ", \""
+    << (a.ensemble ? "ensemble_of" : "average_of") << "\": [";
   for (std::size_t i = 0; i < a.members.size(); ++i)
     o << (i ? ", " : "") << "\"" << jsonEscaped(a.members[i]) << "\"";
   o << "]";
@@ -362,11 +368,16 @@ std::string averageSummaryJson(const std::string& out_dir, const AverageReport& 
          averageRecordFields(a) + "}";
 }
 
-AverageReport averageRefinements(const std::vector<std::string>& members,
-                                 const std::string& out_dir) {
+namespace {
+
+// averageRefinements (a weight average) or ensembleRefinements (an output ensemble): the same
+// checks that the members refined one run on the same pairs.
+AverageReport combineRefinements(const std::vector<std::string>& members,
+                                 const std::string& out_dir, bool ensemble) {
+  const std::string tool = ensemble ? "ensemble" : "average";
   if (members.size() < 2)
-    throw std::invalid_argument("average: at least two refined runs are needed");
-  checkOutputDir(out_dir, "average");
+    throw std::invalid_argument(tool + ": at least two refined runs are needed");
+  checkOutputDir(out_dir, tool.c_str());
   // A member listed twice would weigh double without saying so.
   const auto canonical = [](const std::string& dir) {
     fs::path p = fs::weakly_canonical(dir);
@@ -375,13 +386,12 @@ AverageReport averageRefinements(const std::vector<std::string>& members,
   for (std::size_t i = 0; i < members.size(); ++i)
     for (std::size_t k = 0; k < i; ++k)
       if (canonical(members[i]) == canonical(members[k]))
-        throw std::invalid_argument("average: " + members[i] + " is listed twice");
+        throw std::invalid_argument(tool + ": " + members[i] + " is listed twice");
   const std::string& first = members.front();
   const TrainConfig config = loadRunConfig(first);
   if (config.predictor != "agsp")
-    throw std::invalid_argument("average: " + first + " predicts with '" + config.predictor +
-                                "'; only transformer predictors are averaged");
-  const std::string config_yaml = readFile(first + "/config.yaml");
+    throw std::invalid_argument(tool + ": " + first + " predicts with '" + config.predictor +
+                                "'; only transformer predictors are combined");
   const std::string policy_json = readFile(first + "/policy.json");
   const std::string weights = policyWeightsName(first, policy_json);
   const std::string policy_weights = readFile(first + "/" + weights);
@@ -400,22 +410,24 @@ AverageReport averageRefinements(const std::vector<std::string>& members,
   };
   const YAML::Node shared = YAML::Load(policy_json)["refined"];  // member 0's (checked below)
   AverageReport a;
+  a.ensemble = ensemble;
   std::vector<std::unique_ptr<GlobalPredictor>> loaded;
   for (const std::string& dir : members) {
     const std::string json = readFile(dir + "/policy.json");
     const YAML::Node record = YAML::Load(json)["refined"];
     if (!record || !record.IsMap())
       throw std::invalid_argument(
-          "average: " + dir + " is not a refined run (its policy.json has no \"refined\" record)");
+          tool + ": " + dir + " is not a refined run (its policy.json has no \"refined\" record)");
     for (const char* key : kShared) {
       if (field(record, key).empty() || field(record, key) != field(shared, key))
-        throw std::invalid_argument("average: " + dir + "'s refinement differs from " + first +
+        throw std::invalid_argument(tool + ": " + dir + "'s refinement differs from " + first +
                                     "'s in '" + key +
                                     "' (members must refine one run on the same pairs)");
     }
-    if (readFile(dir + "/config.yaml") != config_yaml || policyWeightsName(dir, json) != weights ||
+    // The configs' values, not their text: a run written before a key existed lacks its line.
+    if (toYaml(loadRunConfig(dir)) != toYaml(config) || policyWeightsName(dir, json) != weights ||
         readFile(dir + "/" + weights) != policy_weights)
-      throw std::invalid_argument("average: " + dir + " has another policy or config.yaml than " +
+      throw std::invalid_argument(tool + ": " + dir + " has another policy or config.yaml than " +
                                   first);
     a.updates += record["updates"].as<std::int64_t>(0);
     loaded.push_back(GlobalPredictor::fromRun(dir, config, token_dim));
@@ -438,10 +450,25 @@ AverageReport averageRefinements(const std::vector<std::string>& members,
   }
   std::vector<const GlobalPredictor*> parts;
   for (const auto& g : loaded) parts.push_back(g.get());
-  auto averaged = GlobalPredictor::fromRun(first, config, token_dim);
-  averaged->averageOf(parts);
-  writeRunWithPredictor(first, out_dir, *averaged, a.from, averageRecordFields(a));
+  auto combined = GlobalPredictor::fromRun(first, config, token_dim);
+  if (ensemble)
+    combined->ensembleOf(parts);
+  else
+    combined->averageOf(parts);
+  writeRunWithPredictor(first, out_dir, *combined, a.from, averageRecordFields(a));
   return a;
+}
+
+}  // namespace
+
+AverageReport averageRefinements(const std::vector<std::string>& members,
+                                 const std::string& out_dir) {
+  return combineRefinements(members, out_dir, false);
+}
+
+AverageReport ensembleRefinements(const std::vector<std::string>& members,
+                                  const std::string& out_dir) {
+  return combineRefinements(members, out_dir, true);
 }
 
 }  // namespace agsp::learner

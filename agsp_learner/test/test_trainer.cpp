@@ -1340,6 +1340,108 @@ TEST(PredictorRefine, AveragesRefinementsMadeOnTheSameRollouts) {
   }
 }
 
+// Members that differ only in their batch draws (draw_seed) share the rollouts, so their output
+// ensemble costs no env step more; it predicts the mean of the members' predictions, exported
+// as one checksummed file per member, and only predicts.
+TEST(PredictorRefine, EnsemblesRefinementsWithOtherDraws) {
+  TrainConfig c;
+  const std::string d = trainedAgspRun("ensemble_run", &c);
+  const auto refineWith = [&](long draw_seed, const std::string& name) {
+    agsp::learner::RefineOptions o;
+    o.episodes = 1;
+    o.max_env_steps = 40;
+    o.updates = 30;
+    o.draw_seed = draw_seed;
+    const std::string dir = freshDir(name);
+    const auto r = agsp::learner::refinePredictor(d, dir, o);
+    return std::make_pair(dir, r);
+  };
+  const auto [m1, r1] = refineWith(-1, "ensemble_m1");
+  const auto [m1_again, r1_again] = refineWith(1, "ensemble_m1_again");  // -1 is seed + 1
+  const auto [m2, r2] = refineWith(7, "ensemble_m2");
+  EXPECT_TRUE(fileBytes(m1 + "/predictor.pt") == fileBytes(m1_again + "/predictor.pt"));
+  EXPECT_TRUE(fileBytes(m1 + "/predictor.pt") != fileBytes(m2 + "/predictor.pt"));
+  EXPECT_EQ(r1.pairs, r2.pairs);
+  EXPECT_DOUBLE_EQ(r1.loss_before, r2.loss_before);  // the same rollouts
+  EXPECT_EQ(YAML::LoadFile(m2 + "/policy.json")["refined"]["draw_seed"].as<long>(), 7);
+  EXPECT_EQ(YAML::LoadFile(m1 + "/policy.json")["refined"]["draw_seed"].as<long>(), 1);
+
+  const std::string out = freshDir("ensemble_out");
+  const auto a = agsp::learner::ensembleRefinements({m1, m2}, out);
+  EXPECT_TRUE(a.ensemble);
+  EXPECT_EQ(a.env_steps, 40);
+  EXPECT_EQ(a.updates, 60);
+  const YAML::Node j = YAML::LoadFile(out + "/policy.json");
+  ASSERT_EQ(j["refined"]["ensemble_of"].size(), 2u);
+  EXPECT_FALSE(j["refined"]["average_of"]);
+  ASSERT_TRUE(j["predictor"]["ensemble"].IsSequence());
+  ASSERT_EQ(j["predictor"]["ensemble"].size(), 1u);
+  const std::string second = j["predictor"]["ensemble"][0]["file"].as<std::string>();
+  EXPECT_TRUE(fs::exists(out + "/" + second)) << second;
+
+  const TrainConfig back = agsp::learner::loadRunConfig(out);
+  agsp::sim::AntEnvConfig env;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const agsp::learner::PredictorFeed feed(view, back);
+  const auto p1 = agsp::learner::GlobalPredictor::fromRun(m1, back, feed.tokenDim());
+  const auto p2 = agsp::learner::GlobalPredictor::fromRun(m2, back, feed.tokenDim());
+  const auto pe = agsp::learner::GlobalPredictor::fromRun(out, back, feed.tokenDim());
+  EXPECT_EQ(pe->ensembleSize(), 2);
+  EXPECT_EQ(p1->ensembleSize(), 1);
+  EXPECT_TRUE(pe->ready());
+  std::vector<float> window(feed.windowSize());
+  for (int trial = 0; trial < 3; ++trial) {
+    for (std::size_t i = 0; i < window.size(); ++i)
+      window[i] = 0.1f * std::sin(0.3f * i + trial) + 0.05f * trial;
+    float a1[3], a2[3], ae[3];
+    p1->predict(window.data(), a1);
+    p2->predict(window.data(), a2);
+    pe->predict(window.data(), ae);
+    EXPECT_TRUE(a1[0] != a2[0] || a1[1] != a2[1] || a1[2] != a2[2]);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(ae[k], 0.5f * (a1[k] + a2[k]), 1e-6f) << k;
+  }
+
+  // An ensemble only predicts: no refinement, weight average, widening or checkpoint of it.
+  agsp::learner::RefineOptions again;
+  again.episodes = 1;
+  again.max_env_steps = 20;
+  again.updates = 5;
+  EXPECT_THROW(agsp::learner::refinePredictor(out, freshDir("ensemble_refined"), again),
+               std::invalid_argument);
+  std::ostringstream state;
+  EXPECT_THROW(pe->save(state), std::invalid_argument);
+  auto target = agsp::learner::GlobalPredictor::fromRun(m1, back, feed.tokenDim());
+  EXPECT_THROW(target->averageOf({pe.get(), p1.get()}), std::invalid_argument);
+  EXPECT_THROW(target->ensembleOf({p1.get()}), std::invalid_argument);
+  EXPECT_THROW(target->ensembleOf({pe.get(), p1.get()}), std::invalid_argument);
+  // Different rollouts are not members of one ensemble (their env steps would add up).
+  agsp::learner::RefineOptions other;
+  other.episodes = 1;
+  other.max_env_steps = 40;
+  other.updates = 30;
+  other.seed = 1;
+  const std::string elsewhere = freshDir("ensemble_elsewhere");
+  agsp::learner::refinePredictor(d, elsewhere, other);
+  try {
+    agsp::learner::ensembleRefinements({m1, elsewhere}, freshDir("ensemble_refused"));
+    ADD_FAILURE() << "combined refinements of other rollouts";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("ensemble: " + elsewhere + "'s refinement differs"),
+              std::string::npos)
+        << e.what();
+  }
+  // Members are compared by their configs' values, not their text (an older run lacks newer keys).
+  const std::string m2_text = freshDir("ensemble_m2_text");
+  fs::create_directories(m2_text);
+  copyRunFiles(m2, m2_text);
+  std::ofstream(m2_text + "/config.yaml", std::ios::app) << "\n# a comment, the same values\n";
+  EXPECT_NO_THROW(agsp::learner::ensembleRefinements({m1, m2_text}, freshDir("ensemble_text")));
+  // A member file that is not the exported one is refused by its checksum.
+  std::ofstream(out + "/" + second, std::ios::app) << "x";
+  EXPECT_THROW(agsp::learner::GlobalPredictor::fromRun(out, back, feed.tokenDim()),
+               std::runtime_error);
+}
+
 TEST(PredictorRefine, RefusesWhatItCannotRefine) {
   TrainConfig c = small();
   c.steps = 300;

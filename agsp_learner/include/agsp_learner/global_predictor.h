@@ -76,6 +76,16 @@ class GlobalPredictor {
   /// predictor::AgspModel::averageOf); ready if all of them are. Throws std::invalid_argument
   /// for the Kalman baseline, an empty list, or members of another kind or architecture.
   void averageOf(const std::vector<const GlobalPredictor*>& members);
+  /// \brief Predicts with the mean of the predictions of `members` from now on (an output
+  /// ensemble, e.g. refinements of one run on the same pairs with other batch draws: unlike a
+  /// weight average it needs no shared basin). Copies their predicting weights and
+  /// normalizations; ready if all of them are. An ensemble only predicts: refine(), training,
+  /// widening, averaging and save() refuse it; exportTo() writes one file per member.
+  /// Throws std::invalid_argument for the Kalman baseline, fewer than two members, members of
+  /// another kind or token size, ensembles among them, or an asynchronous predictor.
+  void ensembleOf(const std::vector<const GlobalPredictor*>& members);
+  /// \brief Transformers whose predictions are averaged: 1 unless ensembleOf made an ensemble.
+  int ensembleSize() const;
   /// \brief Copies the newest `max_pairs` (or all, if fewer) training pairs of the transformer's
   /// pair buffer, oldest first: windows (rows x window size) and heading-frame targets (rows x 3),
   /// as the training draws them. Returns the rows copied. Throws std::invalid_argument for the

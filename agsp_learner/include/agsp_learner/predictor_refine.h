@@ -62,6 +62,9 @@ struct RefineOptions {
   int updates = 8000;      ///< predictor updates on their pairs (the run's averaging)
   double noise = 0.1;      ///< exploration noise of those rollouts (the training's default)
   std::uint64_t seed = 0;  ///< rollouts start from env seeds 1000000 + 10000 * seed + e
+  /// Seeds the updates' batch draws; -1: seed + 1. Refinements on the same rollouts (same seed)
+  /// with other draw seeds are the members of an ensemble (ensembleRefinements).
+  long draw_seed = -1;
   /// Also train on the newest this many pairs of the training itself (the pair buffer in the
   /// run's checkpoint.bin, which must be at the exported policy's env steps): no env steps.
   long buffer_pairs = 0;
@@ -129,10 +132,11 @@ struct AverageReport {
   bool mirror = false;  ///< the members trained on the pairs' mirror images too
   std::int64_t run_updates = 0;
   std::int64_t updates = 0;  ///< the members' refinement updates together
+  bool ensemble = false;     ///< an output ensemble (ensembleRefinements), not a weight average
 };
 
 /// \brief The average's record as JSON members (no braces): the shared refinement fields,
-/// "updates" (all members') and "average_of" (the member directories).
+/// "updates" (all members') and "average_of" (an ensemble: "ensemble_of"; the member directories).
 std::string averageRecordFields(const AverageReport& report);
 
 /// \brief What agsp_average_predictors prints (scripts/average_refinements keeps it as
@@ -149,5 +153,14 @@ std::string averageSummaryJson(const std::string& out_dir, const AverageReport& 
 /// an out_dir that exists and is not empty; std::runtime_error for unreadable files.
 AverageReport averageRefinements(const std::vector<std::string>& member_dirs,
                                  const std::string& out_dir);
+
+/// \brief The members' output ensemble (agsp_refine_predictor --ensemble): the same members as
+/// averageRefinements takes (refinements of one run on the same pairs, e.g. with other
+/// RefineOptions::draw_seed), but the output's predictor averages the members' predictions
+/// (GlobalPredictor::ensembleOf; one predictor file per member) instead of their weights, so they
+/// need not share a basin. No env step beyond the members' shared rollouts. Throws as
+/// averageRefinements does.
+AverageReport ensembleRefinements(const std::vector<std::string>& member_dirs,
+                                  const std::string& out_dir);
 
 }  // namespace agsp::learner
