@@ -140,11 +140,25 @@ void TokenMirror::token(const float* in, float* out) const {
   for (std::size_t i = 0; i < source_.size(); ++i) out[i] = sign_[i] * in[source_[i]];
 }
 
-void TokenMirror::target(const float* in, float* out) {
+void TokenMirror::window(const float* in, int tokens, float* out) const {
+  const std::size_t d = source_.size();
+  for (int t = 0; t < tokens; ++t) token(in + t * d, out + t * d);
+}
+
+namespace {
+
+template <typename T>
+void mirrorVector(const T* in, T* out) {
   out[0] = in[0];
   out[1] = -in[1];
   out[2] = in[2];
 }
+
+}  // namespace
+
+void TokenMirror::target(const float* in, float* out) { mirrorVector(in, out); }
+
+void TokenMirror::target(const double* in, double* out) { mirrorVector(in, out); }
 
 void TokenMirror::state(const sim::AntState& in, sim::AntState* out) const {
   const std::size_t n = mirror_leg_.size();
@@ -191,8 +205,7 @@ void TokenMirror::appendMirrored(std::vector<float>* windows, std::vector<float>
   const std::size_t tokens = windows->size() / d;
   windows->resize(2 * windows->size());
   targets->resize(2 * targets->size());
-  for (std::size_t t = 0; t < tokens; ++t)
-    token(windows->data() + t * d, windows->data() + (tokens + t) * d);
+  window(windows->data(), static_cast<int>(tokens), windows->data() + tokens * d);
   for (std::size_t r = 0; r < rows; ++r)
     target(targets->data() + 3 * r, targets->data() + 3 * (rows + r));
 }

@@ -201,15 +201,13 @@ struct Trainer::State {
   void observeMirrored(const sim::AntState& now, const double* dv, float* out) {
     mirror->state(now, &mstate);
     double mdv[3] = {0, 0, 0};
-    if (dv) mdv[0] = dv[0], mdv[1] = -dv[1], mdv[2] = dv[2];
+    if (dv) TokenMirror::target(dv, mdv);
     agent.observe(mstate, dv ? mdv : nullptr, out);
   }
 
   // mirror: the feed's newest pair and token, mirrored, into the predictor.
   void addMirroredPair(const PredictorFeed& f) {
-    const int d = f.tokenDim();
-    for (int t = 0; t < f.seqLen(); ++t)
-      mirror->token(f.lastWindow().data() + t * d, mwindow.data() + t * d);
+    mirror->window(f.lastWindow().data(), f.seqLen(), mwindow.data());
     float target[3];
     TokenMirror::target(f.lastTarget(), target);
     predictor->addPair(mwindow.data(), target);
@@ -482,11 +480,13 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
                       const sim::AntState& next, const double* next_dv, const sim::StepResult& r) {
   State& s = *s_;
   if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
-  // The modules would have to send their provisional actions before each prediction.
+  // The mirror image's predictions would be the predictor's on mirrored windows, but an
+  // external step's are the modules' own.
   if (config_.mirror)
     throw std::invalid_argument(
         "Trainer::addStep: mirror needs the in-process env (agsp_train); an external step's "
         "predictions are the modules', whose mirror images nobody predicted");
+  // The modules would have to send their provisional actions before each prediction.
   if (config_.agsp_provisional_action)
     throw std::invalid_argument(
         "Trainer::addStep: agsp_provisional_action needs the in-process env (agsp_train); external "

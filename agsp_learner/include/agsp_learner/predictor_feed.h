@@ -109,8 +109,12 @@ class TokenMirror {
   int tokenDim() const { return static_cast<int>(source_.size()); }
   /// \brief One token (tokenDim() values); in and out must not overlap.
   void token(const float* in, float* out) const;
+  /// \brief `tokens` consecutive tokens (a window), each mirrored; in and out must not overlap.
+  void window(const float* in, int tokens, float* out) const;
   /// \brief Heading-frame (or world-frame) dV, 3 values: (x, -y, z).
   static void target(const float* in, float* out);
+  /// \brief The same for a dV in double precision (the trainer's world-frame predictions).
+  static void target(const double* in, double* out);
   /// \brief The whole ant reflected through the world's x-z plane (y -> -y): position and
   /// linear velocity (x, -y, z), quaternion (w, -x, y, -z), torso-frame angular velocity
   /// (-x, y, -z), legs exchanged with their mirror legs (hips negated, knees and foot forces
