@@ -169,6 +169,12 @@ def refined_rows(root):
                 f"{r['episodes']} / {r['env_steps']} / {r.get('buffer_pairs', 0)} / {r['updates']}"
                 + (f" (weights averaged from {r['swa_from']} every {r['swa_every']})"
                    if r.get("swa_snapshots") else ""),
+            # what the tokens and pairs carry beyond the run's own (averages and ensembles: the
+            # members'; the provisional action is in the refined run's config either way)
+            "tokens / pairs": ", ".join(
+                x for x, on in (("provisional action", "agsp_provisional_action: true"
+                                 in (d / "config.yaml").read_text()),
+                                ("mirror images", r.get("mirror", False))) if on) or "-",
             "noise": r["noise"] if r["episodes"] > 0 else "-",
             # records before the lr / batch options trained with the run's (1e-3 / 64 in every
             # committed config)

@@ -82,6 +82,11 @@ int main(int argc, char** argv) {
           r.zero_prediction.meanR2(), r.last_prediction.normalizedError(),
           r.last_prediction.within30(), r.last_prediction.within30L2(), r.last_prediction.meanR2());
       pred = buf;
+      if (r.provisional_gap >= 0) {  // agsp_provisional_action: how close the token's action was
+        std::snprintf(buf, sizeof(buf), ", \"provisional_passes\": %d, \"provisional_gap\": %.4f",
+                      predictor->config().agsp_provisional_passes, r.provisional_gap);
+        pred += buf;
+      }
     }
     std::printf(
         "{\"run\": \"%s\", \"method\": \"%s\", \"legs\": %d, \"policy_env_steps\": %ld, "

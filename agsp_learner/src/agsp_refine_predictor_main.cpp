@@ -3,7 +3,7 @@
 //   agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] [--noise 0.1]
 //                         [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N]
 //                         [--swa-from N] [--swa-every K] [--provisional-action] [--mirror]
-//                         [--draw-seed S]
+//                         [--draw-seed S] [--provisional-passes K]
 // --max-steps N stops the rollouts after N env steps (the episode in progress is cut there), so
 // a refinement can be held to what is left of a step budget. --buffer-pairs N adds the newest N
 // pairs of the training's own pair buffer (the run's checkpoint.bin); with --episodes 0 they are
@@ -15,6 +15,9 @@
 // (agsp_provisional_action: the deterministic policy's action with the previous step's
 // prediction, zero embedding weights for the new inputs) and trains it on rollouts with them;
 // agsp_eval runs it, the ROS predictor nodelet refuses it (its step has no provisional actions).
+// --provisional-passes K (agsp_provisional_passes): the tokens' provisional action is computed
+// K times, each pass with the prediction made from the window that holds the last pass's action
+// (in the rollouts the run's own predictor predicts between the passes); agsp_eval runs K.
 // --mirror also trains on the left-right mirror image of every pair (TokenMirror: the pair the
 // simulator makes from the mirrored state and actions): twice the pairs, no env step more.
 // --draw-seed S seeds the updates' batch draws (default: --seed + 1); the rollouts stay those of
@@ -39,14 +42,16 @@ int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_refine_predictor --run DIR --out DIR [--episodes 50] [--updates 8000] "
       "[--noise 0.1] [--seed S] [--max-steps N] [--buffer-pairs N] [--lr X] [--batch N] "
-      "[--swa-from N] [--swa-every K] [--provisional-action] [--mirror] [--draw-seed S]\n"
+      "[--swa-from N] [--swa-every K] [--provisional-action] [--provisional-passes K] [--mirror] "
+      "[--draw-seed S]\n"
       "       agsp_refine_predictor --average DIR,DIR[,...] --out DIR\n"
       "       agsp_refine_predictor --ensemble DIR,DIR[,...] --out DIR";
   try {
     agsp::learner::cli::Args args(
         argc, argv,
         {"run", "out", "episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs", "lr",
-         "batch", "swa-from", "swa-every", "average", "draw-seed", "ensemble"},
+         "batch", "swa-from", "swa-every", "average", "draw-seed", "ensemble",
+         "provisional-passes"},
         {"help", "provisional-action", "mirror"});
     if (args.has("help")) {
       std::cout << usage << "\n";
@@ -58,9 +63,9 @@ int main(int argc, char** argv) {
       const std::string mode = args.has("ensemble") ? "ensemble" : "average";
       if (!args.has("out") || args.has("run"))
         throw std::invalid_argument("--" + mode + " DIR,DIR[,...] needs --out DIR and no --run");
-      for (const char* other :
-           {"episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs", "lr", "batch",
-            "swa-from", "swa-every", "provisional-action", "mirror", "draw-seed"})
+      for (const char* other : {"episodes", "updates", "noise", "seed", "max-steps", "buffer-pairs",
+                                "lr", "batch", "swa-from", "swa-every", "provisional-action",
+                                "mirror", "draw-seed", "provisional-passes"})
         if (args.has(other))
           throw std::invalid_argument(std::string("--") + other + " is a refinement option; --" +
                                       mode + " only combines refined runs");
@@ -103,6 +108,7 @@ int main(int argc, char** argv) {
     };
     if (args.has("swa-from")) o.swa_from = count("swa-from", 1);
     if (args.has("swa-every")) o.swa_every = count("swa-every", 1);
+    if (args.has("provisional-passes")) o.provisional_passes = count("provisional-passes", 1);
     o.provisional_action = args.has("provisional-action");
     o.mirror = args.has("mirror");
     if (args.has("swa-every") && !args.has("swa-from"))

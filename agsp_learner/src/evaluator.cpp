@@ -24,8 +24,21 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
   if (predictor) feed = std::make_unique<PredictorFeed>(agent.view(), predictor->config());
   // agsp_provisional_action: each step's tokens get the action the policy would take with the
   // previous step's prediction, before this step's prediction exists.
+  // With agsp_provisional_passes > 1 it is recomputed with the predictions of windows that hold
+  // the last pass's action.
   std::unique_ptr<ProvisionalAction> provisional;
   if (feed && feed->provisional()) provisional = std::make_unique<ProvisionalAction>(agent);
+  const int passes = predictor ? predictor->config().agsp_provisional_passes : 1;
+  const ProvisionalAction::Predict predict_with = [&](const float* legs, double* out) {
+    float f[3];
+    feed->setProvisional(legs);
+    predictor->predictWorld(*feed, f);
+    for (int k = 0; k < 3; ++k) out[k] = f[k];
+  };
+  const float* prov_legs = nullptr;
+  std::vector<float> applied(agent.view().envActionDim());
+  double gap_sum = 0;
+  long gap_rows = 0;
   if (trace && predictor) *trace << "step,true_dvx,true_dvy,true_dvz,pred_dvx,pred_dvy,pred_dvz\n";
   r.has_prediction = predictor != nullptr;
   float dv[3] = {0, 0, 0}, last_dv[3] = {0, 0, 0};
@@ -44,7 +57,10 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
       std::fill_n(dvd, 3, 0.0);
     }
     while (!env.done()) {
-      if (provisional) feed->setProvisional(provisional->compute(s, dvd, act));
+      if (provisional) {
+        prov_legs = provisional->compute(s, dvd, act, passes, predict_with);
+        feed->setProvisional(prov_legs);
+      }
       if (feed) {
         predictor->predictWorld(*feed, dv);
         for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
@@ -52,6 +68,12 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
       agent.observe(s, feed ? dvd : nullptr, obs.data());
       act(obs.data(), agent.rows(), a.data());
       agent.toEnv(a.data(), env_action.data());
+      if (provisional) {  // how far the token's action is from the one taken
+        agent.view().envToLegActions(env_action.data(), applied.data());
+        for (std::size_t i = 0; i < applied.size(); ++i)
+          gap_sum += std::abs(std::clamp(applied[i], -1.0f, 1.0f) - prov_legs[i]);
+        ++gap_rows;
+      }
       const auto step = env.step(env_action);
       // A diverged step's "true" dV is the reset's, not physics: the trainer drops it, so do we.
       if (feed && !step.non_finite) {
@@ -80,6 +102,7 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
     failures += (terminated || ret < success_threshold) ? 1 : 0;
   }
   r.episodes = episodes;
+  if (gap_rows > 0) r.provisional_gap = gap_sum / (static_cast<double>(gap_rows) * applied.size());
   if (episodes == 0) return r;
   double sum = 0, sq = 0;
   for (double x : returns) sum += x;

@@ -227,6 +227,20 @@ const float* ProvisionalAction::compute(const sim::AntState& s, const double* pr
   return legs_.data();
 }
 
+const float* ProvisionalAction::compute(const sim::AntState& s, const double* prev_dv,
+                                        const Act& act, int passes, const Predict& predict) {
+  if (passes < 1 || (passes > 1 && !predict))
+    throw std::invalid_argument("provisional action: " + std::to_string(passes) +
+                                " passes (expected >= 1, and a predictor for more than one)");
+  const float* legs = compute(s, prev_dv, act);
+  double dv[3];
+  for (int pass = 1; pass < passes; ++pass) {
+    predict(legs, dv);
+    legs = compute(s, dv, act);
+  }
+  return legs;
+}
+
 void PredictorFeed::toWorld(const float* dv_heading, float* dv_world) const {
   const double c = std::cos(yaw_), sn = std::sin(yaw_);
   const float x = dv_heading[0], y = dv_heading[1];

@@ -28,6 +28,11 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
   if (rollout.oracle_action && rollout.provisional_action)
     throw std::invalid_argument(
         "collectPairs: oracle_action and provisional_action exclude each other");
+  if (rollout.provisional_passes < 1 ||
+      (rollout.provisional_passes > 1 && !(rollout.provisional_action && run_predictor)))
+    throw std::invalid_argument(
+        "collectPairs: provisional_passes " + std::to_string(rollout.provisional_passes) +
+        ": expected >= 1, and more than 1 only with provisional_action and a run predictor");
   const auto& info = policy.info();
   sim::AntEnvConfig cfg = rollout.env;
   cfg.model.legs = info.legs;
@@ -50,6 +55,14 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
   const ProvisionalAction::Act deterministic = [&policy](const float* o, int rows, float* out) {
     policy.act(o, rows, out);
   };
+  // Between the passes the driving predictor predicts from its own window with the pass's action
+  // (without provisional slots of its own it predicts what the policy will see).
+  const ProvisionalAction::Predict drive = [&](const float* legs_in, double* out) {
+    if (run_feed->provisional()) run_feed->setProvisional(legs_in);
+    float f[3];
+    run_predictor->predictWorld(*run_feed, f);
+    for (int k = 0; k < 3; ++k) out[k] = f[k];
+  };
   const float* prov_legs = nullptr;
   double gap_sum = 0;
   PairSet d;
@@ -64,7 +77,8 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
     for (double& v : dvd) v = 0.0;  // the previous step's prediction: none yet
     while (!env.done() && budget_left()) {
       if (provisional) {
-        prov_legs = prov.compute(env.state(), run_feed ? dvd : nullptr, deterministic);
+        prov_legs = prov.compute(env.state(), run_feed ? dvd : nullptr, deterministic,
+                                 rollout.provisional_passes, drive);
         if (feed.provisional()) feed.setProvisional(prov_legs);
         if (run_feed && run_feed->provisional()) run_feed->setProvisional(prov_legs);
       }
@@ -221,6 +235,7 @@ std::string refineRecordFields(const RefineReport& r, const RefineOptions& optio
     << ", \"lr\": " << r.lr << ", \"batch\": " << r.batch << ", \"swa_from\": " << options.swa_from
     << ", \"swa_every\": " << options.swa_every << ", \"swa_snapshots\": " << r.swa_snapshots
     << ", \"provisional_action\": " << (options.provisional_action ? "true" : "false")
+    << ", \"provisional_passes\": " << r.provisional_passes
     << ", \"mirror\": " << (options.mirror ? "true" : "false")
     << ", \"mirrored_pairs\": " << r.mirrored_pairs << ", \"mse_before\": " << r.loss_before
     << ", \"mse_after\": " << r.loss_after;
@@ -237,11 +252,12 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
                              const RefineOptions& options) {
   if (options.episodes < 0 || options.buffer_pairs < 0 || options.updates < 0 ||
       !(options.noise >= 0) || options.max_env_steps < 0 || !(options.lr >= 0) ||
-      !std::isfinite(options.lr) || options.batch < 0 || options.draw_seed < -1)
+      !std::isfinite(options.lr) || options.batch < 0 || options.draw_seed < -1 ||
+      options.provisional_passes < 0 || options.provisional_passes > 10)
     throw std::invalid_argument(
         "refine: episodes >= 0, buffer_pairs >= 0, updates >= 0, noise >= 0, max_env_steps >= 0, "
-        "lr >= 0 (0: the run's), batch >= 0 (0: the run's) and draw_seed >= -1 (-1: seed + 1) are "
-        "needed");
+        "lr >= 0 (0: the run's), batch >= 0 (0: the run's) draw_seed >= -1 (-1: seed + 1) and "
+        "provisional_passes in [0, 10] (0: the run's) are needed");
   predictor::TailAverage tail;
   tail.from = options.swa_from;
   tail.every = options.swa_every;
@@ -277,6 +293,12 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
                                   "'s predictor already has the provisional action");
     refined->widenToProvisionalAction(2 * policy.info().legs);
   }
+  const int passes =
+      options.provisional_passes > 0 ? options.provisional_passes : config.agsp_provisional_passes;
+  if (passes != config.agsp_provisional_passes && !refined->config().agsp_provisional_action)
+    throw std::invalid_argument(
+        "refine: provisional passes need the provisional action (--provisional-action, or a run "
+        "refined with it)");
   const std::string policy_json = readFile(run_dir + "/policy.json");
   const YAML::Node policy_node = YAML::Load(policy_json);
   policyWeightsName(run_dir, policy_json);  // checked before the rollouts, not after them
@@ -306,6 +328,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
     rollout.seq_len = config.agsp_seq_len;
     rollout.foot_force = config.agsp_foot_force;
     rollout.provisional_action = refined->config().agsp_provisional_action;
+    rollout.provisional_passes = passes;
     const PairSet rolled = collectPairs(policy, rollout, driver.get());
     pairs.windows.insert(pairs.windows.end(), rolled.windows.begin(), rolled.windows.end());
     pairs.targets.insert(pairs.targets.end(), rolled.targets.begin(), rolled.targets.end());
@@ -316,6 +339,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
     throw std::runtime_error("refine: no pairs (the rollouts and the buffer gave none)");
 
   RefineReport r;
+  r.provisional_passes = passes;
   r.episodes = static_cast<int>(pairs.episode_start.size());  // fewer if max_env_steps cut them
   r.updates = options.updates;
   r.lr = refine_config.agsp_lr;
@@ -344,8 +368,10 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
 
   TrainConfig out_config = config;
   out_config.agsp_provisional_action = refined->config().agsp_provisional_action;
+  out_config.agsp_provisional_passes = passes;
+  const bool new_config = options.provisional_action || passes != config.agsp_provisional_passes;
   writeRunWithPredictor(run_dir, out_dir, *refined, run_dir, refineRecordFields(r, options),
-                        options.provisional_action ? toYaml(out_config) : "");
+                        new_config ? toYaml(out_config) : "");
   return r;
 }
 

@@ -82,6 +82,7 @@ FieldTable table(TrainConfig* c) {
   t.add("agsp_seq_len", &c->agsp_seq_len, "a positive integer");
   t.add("agsp_foot_force", &c->agsp_foot_force, "true|false");
   t.add("agsp_provisional_action", &c->agsp_provisional_action, "true|false");
+  t.add("agsp_provisional_passes", &c->agsp_provisional_passes, "an integer in [1, 10]");
   t.add("agsp_d_model", &c->agsp_d_model, "a positive multiple of agsp_heads");
   t.add("agsp_layers", &c->agsp_layers, "a positive integer");
   t.add("agsp_heads", &c->agsp_heads, "a positive integer");
@@ -138,6 +139,10 @@ void validate(const TrainConfig& c) {
   need(!c.agsp_provisional_action || (c.predictor == "agsp" && c.agsp_objective == "supervised"),
        "agsp_provisional_action", "true",
        "false unless predictor is agsp with agsp_objective supervised");
+  need(c.agsp_provisional_passes >= 1 && c.agsp_provisional_passes <= 10, "agsp_provisional_passes",
+       c.agsp_provisional_passes, "an integer in [1, 10]");
+  need(c.agsp_provisional_passes == 1 || c.agsp_provisional_action, "agsp_provisional_passes",
+       c.agsp_provisional_passes, "1 unless agsp_provisional_action is true");
   need(c.agsp_heads > 0, "agsp_heads", c.agsp_heads, "a positive integer");
   need(c.agsp_d_model > 0 && c.agsp_d_model % c.agsp_heads == 0, "agsp_d_model", c.agsp_d_model,
        "a positive multiple of agsp_heads");

@@ -220,11 +220,22 @@ struct Trainer::State {
   // agsp_provisional_action: the newest token gets the actor's deterministic action for state
   // `now` with the previous prediction `prev_dv` (zeros at an episode's start), before the
   // step's prediction and before the token enters the running statistics.
+  // With agsp_provisional_passes > 1 the predictor predicts between the passes from the window
+  // that holds the last pass's action.
   void setProvisional(const sim::AntState& now, const double* prev_dv) {
     if (!provisional) return;
     const Td3& actor = td3;
+    PredictorFeed& f = *feed;
+    const GlobalPredictor& p = *predictor;
     feed->setProvisional(provisional->compute(
-        now, prev_dv, [&actor](const float* o, int n, float* out) { actor.act(o, n, out); }));
+        now, prev_dv, [&actor](const float* o, int n, float* out) { actor.act(o, n, out); },
+        p.config().agsp_provisional_passes,
+        [&f, &p](const float* legs, double* out) {
+          float dv[3];
+          f.setProvisional(legs);
+          p.predictWorld(f, dv);
+          for (int k = 0; k < 3; ++k) out[k] = dv[k];
+        }));
   }
 
   // The prediction for the current step (zeros until the predictor has been trained).

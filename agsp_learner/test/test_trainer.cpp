@@ -159,9 +159,9 @@ TEST(Trainer, MirrorStoresEveryStepsMirrorImage) {
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
   // observation the next action sees was predicted before that step's training or hand-over.
-  for (const char* method :
-       {"baseline", "centralized", "agsp", "kalman", "joint", "async", "provisional", "mirror",
-        "mirror_centralized", "agsp@600", "async@600", "kalman@600", "mirror@600"}) {
+  for (const char* method : {"baseline", "centralized", "agsp", "kalman", "joint", "async",
+                             "provisional", "mirror", "mirror_centralized", "provisional2",
+                             "agsp@600", "async@600", "kalman@600", "mirror@600"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
@@ -169,6 +169,10 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     c.mirror = m.rfind("mirror", 0) == 0;
     if (m == "mirror") m = "provisional";  // every token block mirrored, with the joint critic
     if (m == "mirror_centralized") m = "centralized";
+    if (m == "provisional2") {  // the predictor predicts between the provisional action's passes
+      m = "provisional";
+      c.agsp_provisional_passes = 2;
+    }
     if (c.mirror) c.critic = "joint";
     c.method = (m == "kalman" || m == "async" || m == "provisional") ? "agsp"
                : (m == "joint")                                      ? "baseline"
@@ -1606,6 +1610,94 @@ TEST(PredictorRefine, RefinesWithTheProvisionalAction) {
   const std::string again = freshDir("prov_again");
   agsp::learner::refinePredictor(out, again, o);
   EXPECT_TRUE(agsp::learner::loadRunConfig(again).agsp_provisional_action);
+}
+
+// agsp_provisional_passes: with the run's own predictor in the dV slots the first pass (the
+// previous step's prediction) differs from the action taken; the second pass (the prediction of
+// the window with the first pass's action, which a predictor without provisional slots makes
+// regardless) is exactly the noise-free action taken. The refined run keeps its passes, and
+// agsp_eval runs them.
+TEST(PredictorRefine, ProvisionalPassesReachTheActionTaken) {
+  TrainConfig c;
+  const std::string d = trainedAgspRun("passes_run", &c);
+  agsp::leg_controller::PolicyRuntime policy(d);
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = 30;
+  const auto view = agsp::learner::makeModuleView(agsp::sim::AntEnv(env).legs());
+  const auto run_pred = agsp::learner::GlobalPredictor::fromRun(
+      d, c, agsp::learner::PredictorFeed(view, c).tokenDim());
+  ASSERT_TRUE(run_pred->ready());
+  agsp::learner::PairRollout r;
+  r.env.max_steps = 30;
+  r.episodes = 2;
+  r.noise = 0.0;
+  r.provisional_action = true;
+  const auto one = agsp::learner::collectPairs(policy, r, run_pred.get());
+  r.provisional_passes = 2;
+  const auto two = agsp::learner::collectPairs(policy, r, run_pred.get());
+  ASSERT_GT(one.rows(), 0);
+  EXPECT_GT(one.provisional_gap, 0.0);
+  EXPECT_EQ(two.provisional_gap, 0.0);
+  EXPECT_TRUE(two.targets == one.targets) << "the passes moved the ant";
+  EXPECT_FALSE(two.windows == one.windows);
+  EXPECT_THROW(agsp::learner::collectPairs(policy, r, nullptr), std::invalid_argument);
+  r.provisional_passes = 0;
+  EXPECT_THROW(agsp::learner::collectPairs(policy, r, run_pred.get()), std::invalid_argument);
+
+  agsp::learner::RefineOptions o;
+  o.episodes = 1;
+  o.max_env_steps = 40;
+  o.updates = 30;
+  o.provisional_passes = 2;
+  EXPECT_THROW(agsp::learner::refinePredictor(d, freshDir("passes_without"), o),
+               std::invalid_argument)
+      << "passes without the provisional action";
+  o.provisional_action = true;
+  const std::string out = freshDir("passes_out");
+  const auto rep = agsp::learner::refinePredictor(d, out, o);
+  EXPECT_EQ(rep.provisional_passes, 2);
+  const TrainConfig back = agsp::learner::loadRunConfig(out);
+  EXPECT_EQ(back.agsp_provisional_passes, 2);
+  EXPECT_EQ(YAML::LoadFile(out + "/policy.json")["refined"]["provisional_passes"].as<int>(), 2);
+  // Closed loop: the run's passes, or one, give other tokens, predictions and gaps.
+  TrainConfig single = back;
+  single.agsp_provisional_passes = 1;
+  const int wide = agsp::learner::PredictorFeed(view, back).tokenDim();
+  const auto p2 = agsp::learner::GlobalPredictor::fromRun(out, back, wide);
+  const auto p1 = agsp::learner::GlobalPredictor::fromRun(out, single, wide);
+  const auto act = [&](const float* obs, int rows, float* a) { policy.act(obs, rows, a); };
+  const auto e2 =
+      agsp::learner::evaluate(env, agsp::learner::AgentKind::kModules, act, 1, 5, 1500.0, p2.get());
+  const auto e1 =
+      agsp::learner::evaluate(env, agsp::learner::AgentKind::kModules, act, 1, 5, 1500.0, p1.get());
+  EXPECT_GE(e2.provisional_gap, 0.0);
+  EXPECT_GT(e1.provisional_gap, 0.0);
+  EXPECT_NE(e2.provisional_gap, e1.provisional_gap);
+  EXPECT_NE(e2.prediction.normalizedError(), e1.prediction.normalizedError());
+  EXPECT_EQ(agsp::learner::evaluate(env, agsp::learner::AgentKind::kModules, act, 1, 5, 1500.0,
+                                    run_pred.get())
+                .provisional_gap,
+            -1.0)
+      << "no provisional action, no gap";
+
+  TrainConfig t = c;
+  t.agsp_provisional_passes = 2;
+  try {
+    agsp::learner::validate(t);
+    ADD_FAILURE() << "passes without agsp_provisional_action validated";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("agsp_provisional_passes"), std::string::npos) << e.what();
+  }
+  t.agsp_provisional_action = true;
+  EXPECT_NO_THROW(agsp::learner::validate(t));
+  t.agsp_provisional_passes = 11;
+  EXPECT_THROW(agsp::learner::validate(t), std::invalid_argument);
+  agsp::learner::AgentInterface agent(agsp::sim::AntEnv(env).legs(),
+                                      agsp::learner::AgentKind::kModules);
+  agsp::learner::ProvisionalAction pa(agent);
+  agsp::sim::AntEnv probe(env);
+  EXPECT_THROW(pa.compute(probe.reset(0), nullptr, act, 2, {}), std::invalid_argument);
+  EXPECT_THROW(pa.compute(probe.reset(0), nullptr, act, 0, {}), std::invalid_argument);
 }
 
 // --mirror: the same rollouts plus their mirror images (no env step more); the report's errors

@@ -25,6 +25,9 @@ struct EvalResult {
   /// With a predictor: its accuracy, and that of the naive "dV = 0" and "dV = last dV".
   bool has_prediction = false;
   predictor::PredictionMetrics prediction, zero_prediction, last_prediction;
+  /// With agsp_provisional_action: the mean |token's provisional action - action taken| per leg
+  /// action value (normalized units; 0 when the passes reach their fixed point); -1 without.
+  double provisional_gap = -1;
 };
 
 class GlobalPredictor;

@@ -138,10 +138,20 @@ class TokenMirror {
 class ProvisionalAction {
  public:
   using Act = std::function<void(const float* obs, int rows, float* out)>;
+  /// Puts N x 2 leg actions into the feed's newest token and predicts the step's world-frame dV
+  /// (3 values) from that window.
+  using Predict = std::function<void(const float* leg_actions, double* dv_world)>;
   explicit ProvisionalAction(AgentInterface& agent);
   /// \brief N x 2 leg actions (normalized, as PredictorFeed::advance takes them); prev_dv is
   /// world-frame (3 values) or null for an agent without dV slots. Valid until the next call.
   const float* compute(const sim::AntState& s, const double* prev_dv, const Act& act);
+  /// \brief `passes` >= 1 passes (agsp_provisional_passes): pass 1 is compute(s, prev_dv, act);
+  /// every further pass hands the last pass's action to `predict` and computes the action with
+  /// that prediction, so the action in the token approaches the one the policy will take with
+  /// the step's prediction (a fixed point, if the passes converge). The caller puts the result
+  /// into the feed. Throws std::invalid_argument for passes < 1, or passes > 1 without `predict`.
+  const float* compute(const sim::AntState& s, const double* prev_dv, const Act& act, int passes,
+                       const Predict& predict);
 
  private:
   AgentInterface& agent_;

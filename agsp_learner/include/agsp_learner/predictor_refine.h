@@ -46,6 +46,9 @@ struct PairRollout {
   /// ProvisionalAction with the driving predictor's previous prediction): the windows of a
   /// predictor with agsp_provisional_action. Exclusive with oracle_action.
   bool provisional_action = false;
+  /// Passes of that provisional action (agsp_provisional_passes, ProvisionalAction::compute):
+  /// more than 1 needs the run predictor, which predicts between the passes.
+  int provisional_passes = 1;
 };
 
 /// \brief Rolls out `policy` in the environment of its legs and collects the causal pairs.
@@ -78,6 +81,11 @@ struct RefineOptions {
   /// (GlobalPredictor::widenToProvisionalAction); the output's config.yaml then has
   /// agsp_provisional_action: true. Needs rollouts (the training's pairs have no such slots).
   bool provisional_action = false;
+  /// Passes of the provisional action (agsp_provisional_passes) in the rollouts' tokens and in
+  /// the output's config (so agsp_eval runs as many); the rollouts' driving predictor predicts
+  /// between them. 0: the run's own (1 unless it was refined with more). More than 1 needs
+  /// provisional_action or a run whose predictor has it.
+  int provisional_passes = 0;
   /// Also train on the left-right mirror image of every pair (TokenMirror): twice the pairs,
   /// no env step more. The mean squared errors of the report stay those of the unmirrored pairs.
   bool mirror = false;
@@ -94,6 +102,7 @@ struct RefineReport {
   double lr = 0;                 ///< the step size the refinement used (the run's unless set)
   int batch = 0;                 ///< the batch the refinement used (the run's unless set)
   int swa_snapshots = 0;         ///< weight snapshots averaged (0: no weight averaging)
+  int provisional_passes = 1;    ///< of the output's provisional action (its config's)
   double loss_before = 0, loss_after = 0;  ///< mean squared error on the pairs, (m/s)^2
 };
 

@@ -58,6 +58,10 @@ struct TrainConfig {
   /// tokens also carry their step's provisional action (PredictorFeed); set by
   /// agsp_refine_predictor --provisional-action, which widens a trained predictor to them
   bool agsp_provisional_action = false;
+  /// passes of the provisional action (ProvisionalAction::compute): 1 is the action with the
+  /// previous step's prediction; each further pass recomputes it with the prediction made from
+  /// the window that holds the last pass's action (agsp_refine_predictor --provisional-passes)
+  int agsp_provisional_passes = 1;
   int agsp_d_model = 32;
   int agsp_layers = 8;
   int agsp_heads = 8;
