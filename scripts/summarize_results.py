@@ -9,6 +9,7 @@ import csv
 import json
 import math
 import pathlib
+import re
 import statistics
 import sys
 
@@ -150,6 +151,21 @@ def env_steps_in_all(repo, run):
     return json.loads((repo / run / "eval_100.json").read_text())["policy_env_steps"]
 
 
+def tokens_and_pairs(d, r):
+    """What a refined run's tokens and pairs carry beyond its source's: the provisional action (in
+    its config either way, with its passes) and the mirror images (averages and ensembles: the
+    members')."""
+    config = (d / "config.yaml").read_text()
+    passes = re.search(r"^agsp_provisional_passes: (\d+)", config, re.M)
+    out = []
+    if "agsp_provisional_action: true" in config:
+        k = int(passes.group(1)) if passes else 1
+        out.append("provisional action" + (f" ({k} passes)" if k > 1 else ""))
+    if r.get("mirror", False):
+        out.append("mirror images")
+    return ", ".join(out) or "-"
+
+
 def refined_rows(root):
     """The refined runs (results/refined/, scripts/refine_runs) beside the runs they came from."""
     out = []
@@ -171,10 +187,7 @@ def refined_rows(root):
                    if r.get("swa_snapshots") else ""),
             # what the tokens and pairs carry beyond the run's own (averages and ensembles: the
             # members'; the provisional action is in the refined run's config either way)
-            "tokens / pairs": ", ".join(
-                x for x, on in (("provisional action", "agsp_provisional_action: true"
-                                 in (d / "config.yaml").read_text()),
-                                ("mirror images", r.get("mirror", False))) if on) or "-",
+            "tokens / pairs": tokens_and_pairs(d, r),
             "noise": r["noise"] if r["episodes"] > 0 else "-",
             # records before the lr / batch options trained with the run's (1e-3 / 64 in every
             # committed config)

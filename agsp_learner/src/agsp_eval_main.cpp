@@ -1,5 +1,9 @@
 // agsp_eval: evaluate an exported policy without exploration noise.
-//   agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--json]
+//   agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv]
+//             [--provisional-passes K] [--json]
+// --provisional-passes K evaluates a run with agsp_provisional_action with K passes of the
+// provisional action instead of its config's agsp_provisional_passes (a diagnostic: the JSON
+// reports the passes it ran).
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -15,9 +19,13 @@
 #include "cli_args.h"
 
 int main(int argc, char** argv) {
-  const char* usage = "usage: agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv] [--json]";
+  const char* usage =
+      "usage: agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv] "
+      "[--provisional-passes K] [--json]";
   try {
-    agsp::learner::cli::Args args(argc, argv, {"run", "episodes", "seed", "legs", "dv-trace"}, {"json", "help"});
+    agsp::learner::cli::Args args(
+        argc, argv, {"run", "episodes", "seed", "legs", "dv-trace", "provisional-passes"},
+        {"json", "help"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
@@ -47,9 +55,17 @@ int main(int argc, char** argv) {
     if (info.method == "agsp") {
       if (!setup.config)
         throw std::runtime_error(args.str("run") + ": method agsp needs the run's config.yaml");
-      const agsp::learner::PredictorFeed feed(agent.view(), *setup.config);
-      predictor =
-          agsp::learner::GlobalPredictor::fromRun(setup.dir, *setup.config, feed.tokenDim());
+      agsp::learner::TrainConfig run_config = *setup.config;
+      if (args.has("provisional-passes")) {
+        run_config.agsp_provisional_passes =
+            static_cast<int>(args.integer("provisional-passes", 1));
+        agsp::learner::validate(run_config);  // names the key if the run has no such action
+      }
+      const agsp::learner::PredictorFeed feed(agent.view(), run_config);
+      predictor = agsp::learner::GlobalPredictor::fromRun(setup.dir, run_config, feed.tokenDim());
+    } else if (args.has("provisional-passes")) {
+      throw std::invalid_argument("--provisional-passes needs an agsp run (this one is " +
+                                  info.method + ")");
     }
     // --dv-trace: true vs predicted dV of the first episode (agsp runs), for plots.
     std::unique_ptr<std::ofstream> trace;
