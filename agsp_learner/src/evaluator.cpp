@@ -29,12 +29,8 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
   std::unique_ptr<ProvisionalAction> provisional;
   if (feed && feed->provisional()) provisional = std::make_unique<ProvisionalAction>(agent);
   const int passes = predictor ? predictor->config().agsp_provisional_passes : 1;
-  const ProvisionalAction::Predict predict_with = [&](const float* legs, double* out) {
-    float f[3];
-    feed->setProvisional(legs);
-    predictor->predictWorld(*feed, f);
-    for (int k = 0; k < 3; ++k) out[k] = f[k];
-  };
+  ProvisionalAction::Predict predict_with;
+  if (provisional) predict_with = predictThrough(*feed, *predictor);
   const float* prov_legs = nullptr;
   std::vector<float> applied(agent.view().envActionDim());
   double gap_sum = 0;

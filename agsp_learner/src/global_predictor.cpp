@@ -498,6 +498,16 @@ std::string runPredictorPath(const std::string& run_dir, const YAML::Node& entry
 
 }  // namespace
 
+std::function<void(const float*, double*)> predictThrough(PredictorFeed& feed,
+                                                          const GlobalPredictor& predictor) {
+  return [&feed, &predictor](const float* legs, double* out) {
+    if (feed.provisional()) feed.setProvisional(legs);
+    float dv[3];
+    predictor.predictWorld(feed, dv);
+    for (int k = 0; k < 3; ++k) out[k] = dv[k];
+  };
+}
+
 std::string GlobalPredictor::fileInRun(const std::string& run_dir) {
   return runPredictorPath(run_dir, runPredictorEntry(run_dir));
 }

@@ -57,12 +57,8 @@ PairSet collectPairs(leg_controller::PolicyRuntime& policy, const PairRollout& r
   };
   // Between the passes the driving predictor predicts from its own window with the pass's action
   // (without provisional slots of its own it predicts what the policy will see).
-  const ProvisionalAction::Predict drive = [&](const float* legs_in, double* out) {
-    if (run_feed->provisional()) run_feed->setProvisional(legs_in);
-    float f[3];
-    run_predictor->predictWorld(*run_feed, f);
-    for (int k = 0; k < 3; ++k) out[k] = f[k];
-  };
+  ProvisionalAction::Predict drive;
+  if (run_feed) drive = predictThrough(*run_feed, *run_predictor);
   const float* prov_legs = nullptr;
   double gap_sum = 0;
   PairSet d;
@@ -256,7 +252,7 @@ RefineReport refinePredictor(const std::string& run_dir, const std::string& out_
       options.provisional_passes < 0 || options.provisional_passes > 10)
     throw std::invalid_argument(
         "refine: episodes >= 0, buffer_pairs >= 0, updates >= 0, noise >= 0, max_env_steps >= 0, "
-        "lr >= 0 (0: the run's), batch >= 0 (0: the run's) draw_seed >= -1 (-1: seed + 1) and "
+        "lr >= 0 (0: the run's), batch >= 0 (0: the run's), draw_seed >= -1 (-1: seed + 1) and "
         "provisional_passes in [0, 10] (0: the run's) are needed");
   predictor::TailAverage tail;
   tail.from = options.swa_from;

@@ -225,17 +225,9 @@ struct Trainer::State {
   void setProvisional(const sim::AntState& now, const double* prev_dv) {
     if (!provisional) return;
     const Td3& actor = td3;
-    PredictorFeed& f = *feed;
-    const GlobalPredictor& p = *predictor;
     feed->setProvisional(provisional->compute(
         now, prev_dv, [&actor](const float* o, int n, float* out) { actor.act(o, n, out); },
-        p.config().agsp_provisional_passes,
-        [&f, &p](const float* legs, double* out) {
-          float dv[3];
-          f.setProvisional(legs);
-          p.predictWorld(f, dv);
-          for (int k = 0; k < 3; ++k) out[k] = dv[k];
-        }));
+        predictor->config().agsp_provisional_passes, predictThrough(*feed, *predictor)));
   }
 
   // The prediction for the current step (zeros until the predictor has been trained).

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <string>
@@ -122,5 +123,13 @@ class GlobalPredictor {
   double last_loss_ = 0.0;
   std::unique_ptr<Impl> impl_;
 };
+
+/// \brief The prediction between two passes of the provisional action
+/// (ProvisionalAction::Predict, agsp_provisional_passes): puts the pass's N x 2 leg actions into
+/// the feed's newest token (if its tokens have provisional slots; a predictor without them
+/// predicts regardless) and writes `predictor`'s world-frame dV for that window. Both must
+/// outlive the returned function.
+std::function<void(const float* leg_actions, double* dv_world)> predictThrough(
+    PredictorFeed& feed, const GlobalPredictor& predictor);
 
 }  // namespace agsp::learner
