@@ -1,0 +1,47 @@
+legs: 8
+method: agsp
+steps: 450000
+seed: 0
+ctrl_cost_mode: thesis
+max_episode_steps: 1000
+hidden:
+  - 256
+  - 256
+actor_lr: 0.001
+critic_lr: 0.002
+batch: 200
+gamma: 0.98999999999999999
+tau: 0.0050000000000000001
+policy_noise: 0.20000000000000001
+noise_clip: 0.5
+policy_delay: 2
+actor_preact_l2: 0
+exploration_noise: 0.10000000000000001
+warmup_steps: 25000
+updates_per_step: 1
+replay_capacity: 1000000
+critic: joint
+eval_interval: 10000
+eval_episodes: 5
+checkpoint_interval: 50000
+success_threshold: 1500
+predictor: agsp
+agsp_objective: supervised
+agsp_loss: mse
+agsp_seq_len: 5
+agsp_foot_force: false
+agsp_provisional_action: true
+agsp_d_model: 64
+agsp_layers: 8
+agsp_heads: 8
+agsp_expansion: 4
+agsp_lr: 0.001
+agsp_batch: 64
+agsp_ema: 0.999
+agsp_autograd: false
+predictor_interval: 5000
+predictor_updates: 2000
+predictor_buffer: 200000
+predictor_async: true
+kalman_forgetting: 1
+kalman_ridge: 0.001
