@@ -432,11 +432,10 @@ std::string GlobalPredictor::exportTo(const std::string& dir) const {
   if (impl_->model) {
     impl_->model->exportTo(dir + "/" + file);
     for (std::size_t k = 1; k <= impl_->others.size(); ++k) {
-      impl_->others[k - 1]->exportTo(dir + "/" + memberFile(k));
-      ensemble << (k > 1 ? ", " : "") << "{\"file\": \"" << memberFile(k)
-               << "\", \"file_fnv1a\": \""
-               << leg_controller::checksumHex(
-                      leg_controller::fileChecksum(dir + "/" + memberFile(k)))
+      const std::string name = memberFile(k);
+      impl_->others[k - 1]->exportTo(dir + "/" + name);
+      ensemble << (k > 1 ? ", " : "") << "{\"file\": \"" << name << "\", \"file_fnv1a\": \""
+               << leg_controller::checksumHex(leg_controller::fileChecksum(dir + "/" + name))
                << "\"}";
     }
   } else {
@@ -496,6 +495,16 @@ std::string runPredictorPath(const std::string& run_dir, const YAML::Node& entry
   return run_dir + "/" + name;
 }
 
+// The bytes of a predictor file a policy.json entry names, checked against the entry's checksum
+// when it has one. Read once, so the bytes checked are the bytes loaded.
+std::string checkedWeights(const std::string& path, const YAML::Node& entry) {
+  const std::string bytes = leg_controller::readWholeFile(path, "predictor weights");
+  if (entry["file_fnv1a"])
+    leg_controller::checkChecksum(bytes, path, entry["file_fnv1a"].as<std::string>(),
+                                  "predictor weights");
+  return bytes;
+}
+
 }  // namespace
 
 std::function<void(const float*, double*)> predictThrough(PredictorFeed& feed,
@@ -543,11 +552,8 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
   auto g = std::make_unique<GlobalPredictor>(predict_only, token_dim);
   const std::string file = runPredictorPath(run_dir, p);
   // Written before policy.json by the same export: another file here (an interrupted export)
-  // must not predict for this policy. Read once, so the bytes checked are the bytes loaded.
-  const std::string bytes = leg_controller::readWholeFile(file, "predictor weights");
-  if (p["file_fnv1a"])
-    leg_controller::checkChecksum(bytes, file, p["file_fnv1a"].as<std::string>(),
-                                  "predictor weights");
+  // must not predict for this policy.
+  const std::string bytes = checkedWeights(file, p);
   if (g->impl_->model) {
     g->impl_->model->importFromBytes(bytes, file);
     if (const YAML::Node members = p["ensemble"]) {
@@ -558,9 +564,7 @@ std::unique_ptr<GlobalPredictor> GlobalPredictor::fromRun(const std::string& run
         if (!e["file_fnv1a"])
           throw std::runtime_error(json + ": predictor.ensemble member " + path +
                                    " has no file_fnv1a");
-        const std::string member = leg_controller::readWholeFile(path, "predictor weights");
-        leg_controller::checkChecksum(member, path, e["file_fnv1a"].as<std::string>(),
-                                      "predictor weights");
+        const std::string member = checkedWeights(path, e);
         g->impl_->others.push_back(
             std::make_unique<predictor::AgspModel>(g->impl_->model->config()));
         g->impl_->others.back()->importFromBytes(member, path);

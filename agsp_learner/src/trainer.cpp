@@ -138,6 +138,7 @@ struct Trainer::State {
   std::unique_ptr<PredictorFeed> feed;
   std::unique_ptr<GlobalPredictor> predictor;
   std::unique_ptr<ProvisionalAction> provisional;  // agsp_provisional_action
+  ProvisionalAction::Predict between_passes;       // agsp_provisional_passes > 1
   float dv[3] = {0, 0, 0};
   double dvd[3] = {0, 0, 0};
   // mirror: the mirror image of the current step (observation), kept beside the env's own.
@@ -181,7 +182,10 @@ struct Trainer::State {
       TrainConfig pc = c;
       if (c.mirror) pc.predictor_buffer *= 2;
       predictor = std::make_unique<GlobalPredictor>(pc, feed->tokenDim());
-      if (feed->provisional()) provisional = std::make_unique<ProvisionalAction>(agent);
+      if (feed->provisional()) {
+        provisional = std::make_unique<ProvisionalAction>(agent);
+        between_passes = predictThrough(*feed, *predictor);  // both live as long as the State
+      }
     }
     if (c.mirror) {
       mirror =
@@ -227,7 +231,7 @@ struct Trainer::State {
     const Td3& actor = td3;
     feed->setProvisional(provisional->compute(
         now, prev_dv, [&actor](const float* o, int n, float* out) { actor.act(o, n, out); },
-        predictor->config().agsp_provisional_passes, predictThrough(*feed, *predictor)));
+        predictor->config().agsp_provisional_passes, between_passes));
   }
 
   // The prediction for the current step (zeros until the predictor has been trained).
