@@ -18,42 +18,33 @@ catkin_package(
 
 include_directories(include ${catkin_INCLUDE_DIRS})
 
-# ROS-free core. Only td3.cpp includes LibTorch (compiling it costs tens of seconds).
+# ROS-free core: its link line names the suite's core libraries only, no ROS library. Only
+# td3.cpp includes LibTorch (compiling it costs tens of seconds).
 add_library(agsp_learner_core
-  src/env_adapter.cpp src/evaluator.cpp src/global_predictor.cpp src/predictor_feed.cpp
-  src/predictor_refine.cpp src/replay_buffer.cpp
-  src/td3.cpp src/train_config.cpp
-  src/trainer.cpp)
-target_link_libraries(agsp_learner_core PUBLIC ${catkin_LIBRARIES} PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
+  src/env_adapter.cpp src/evaluator.cpp src/replay_buffer.cpp src/rollout.cpp src/rollouts.cpp
+  src/td3.cpp src/train_config.cpp src/trainer.cpp)
+target_link_libraries(agsp_learner_core
+  PUBLIC agsp_sim_core agsp_leg_controller_core agsp_policy_runtime agsp_predictor_model
+  PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
 
 add_executable(agsp_train src/agsp_train_main.cpp)
 target_link_libraries(agsp_train agsp_learner_core)
 add_executable(agsp_eval src/agsp_eval_main.cpp)
 target_link_libraries(agsp_eval agsp_learner_core)
-add_executable(agsp_predictor_study src/agsp_predictor_study_main.cpp)
-target_link_libraries(agsp_predictor_study agsp_learner_core)
-add_executable(agsp_refine_predictor src/agsp_refine_predictor_main.cpp)
-target_link_libraries(agsp_refine_predictor agsp_learner_core)
+add_executable(agsp_rollouts src/agsp_rollouts_main.cpp)
+target_link_libraries(agsp_rollouts agsp_learner_core)
 add_executable(agsp_bench src/bench/bench_main.cpp src/bench/bench_env.cpp src/bench/bench_td3.cpp
   src/bench/bench_predictor.cpp src/bench/bench_ros.cpp)
 target_include_directories(agsp_bench PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
 target_link_libraries(agsp_bench agsp_learner_core mujoco::mujoco ${TORCH_LIBRARIES} ${AGSP_ROS_LIBRARIES})
 
-# ROS shells: the learner node (live or from a bag) and the predictor nodelet.
+# ROS shell: the learner node (live or from a bag).
 add_executable(learner_node src/ros/learner_node.cpp)
 target_include_directories(learner_node PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
 target_link_libraries(learner_node agsp_learner_core ${AGSP_ROS_LIBRARIES})
-add_library(agsp_predictor_nodelet src/ros/predictor_nodelet.cpp)
-target_include_directories(agsp_predictor_nodelet PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
-target_link_libraries(agsp_predictor_nodelet agsp_learner_core ${AGSP_ROS_LIBRARIES})
-install(TARGETS learner_node agsp_predictor_nodelet
-  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+add_dependencies(learner_node ${catkin_EXPORTED_TARGETS})
 
-install(TARGETS agsp_learner_core agsp_train agsp_eval agsp_bench agsp_predictor_study
-  agsp_refine_predictor
+install(TARGETS agsp_learner_core agsp_train agsp_eval agsp_bench agsp_rollouts learner_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -66,8 +57,12 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_replay_buffer GTest::gtest_main agsp_learner_core)
   catkin_add_gtest(test_td3 test/test_td3.cpp)
   target_link_libraries(test_td3 GTest::gtest_main agsp_learner_core)
-  catkin_add_gtest(test_trainer test/test_trainer.cpp)
-  target_link_libraries(test_trainer GTest::gtest_main agsp_learner_core ${TORCH_LIBRARIES} yaml-cpp)
+  # The trainer's tests by subject (test_util.h: a small, fast config and file helpers).
+  foreach(t test_train_config test_checkpoint test_export test_predictor_in_training
+      test_trainer_external test_rollout test_learning)
+    catkin_add_gtest(${t} test/${t}.cpp)
+    target_link_libraries(${t} GTest::gtest_main agsp_learner_core yaml-cpp)
+  endforeach()
   catkin_add_gtest(test_ros_step test/test_ros_step.cpp)
   target_include_directories(test_ros_step PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
   target_link_libraries(test_ros_step GTest::gtest_main agsp_learner_core ${AGSP_ROS_LIBRARIES})

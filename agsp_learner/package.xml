@@ -19,7 +19,4 @@
   <exec_depend>libopenblas0-pthread</exec_depend>
   <depend>yaml-cpp</depend>
   <test_depend>rosunit</test_depend>
-  <export>
-    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
-  </export>
 </package>

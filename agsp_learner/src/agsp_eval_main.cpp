@@ -1,9 +1,7 @@
 // agsp_eval: evaluate an exported policy without exploration noise.
-//   agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv]
-//             [--provisional-passes K] [--json]
-// --provisional-passes K evaluates a run with agsp_provisional_action with K passes of the
-// provisional action instead of its config's agsp_provisional_passes (a diagnostic: the JSON
-// reports the passes it ran).
+//   agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv] [--json]
+// Prints one JSON object: returns, failure rate and its causes (torso below / above the
+// healthy range, non-finite state, low return), and for agsp runs the predictor's accuracy.
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -11,20 +9,18 @@
 #include <string>
 
 #include "agsp_learner/evaluator.h"
-#include "agsp_learner/global_predictor.h"
-#include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/trainer.h"
 #include "agsp_learner/td3.h"
 #include "agsp_leg_controller/policy_runtime.h"
-#include "cli_args.h"
+#include "agsp_msgs/cli_args.h"
 
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv] "
-      "[--provisional-passes K] [--json]";
+      "[--json]";
   try {
-    agsp::learner::cli::Args args(
-        argc, argv, {"run", "episodes", "seed", "legs", "dv-trace", "provisional-passes"},
+    agsp::cli::Args args(
+        argc, argv, {"run", "episodes", "seed", "legs", "dv-trace"},
         {"json", "help"});
     if (args.has("help")) {
       std::cout << usage << "\n";
@@ -51,21 +47,11 @@ int main(int argc, char** argv) {
       return 1;
     }
     // Method agsp: the run's predictor fills the modules' dV slots, as in training.
-    std::unique_ptr<agsp::learner::GlobalPredictor> predictor;
+    std::unique_ptr<agsp::predictor::DvPredictor> predictor;
     if (info.method == "agsp") {
       if (!setup.config)
         throw std::runtime_error(args.str("run") + ": method agsp needs the run's config.yaml");
-      agsp::learner::TrainConfig run_config = *setup.config;
-      if (args.has("provisional-passes")) {
-        run_config.agsp_provisional_passes =
-            static_cast<int>(args.integer("provisional-passes", 1));
-        agsp::learner::validate(run_config);  // names the key if the run has no such action
-      }
-      const agsp::learner::PredictorFeed feed(agent.view(), run_config);
-      predictor = agsp::learner::GlobalPredictor::fromRun(setup.dir, run_config, feed.tokenDim());
-    } else if (args.has("provisional-passes")) {
-      throw std::invalid_argument("--provisional-passes needs an agsp run (this one is " +
-                                  info.method + ")");
+      predictor = agsp::learner::loadRunPredictor(setup.dir, *setup.config);
     }
     // --dv-trace: true vs predicted dV of the first episode (agsp runs), for plots.
     std::unique_ptr<std::ofstream> trace;
@@ -98,11 +84,6 @@ int main(int argc, char** argv) {
           r.zero_prediction.meanR2(), r.last_prediction.normalizedError(),
           r.last_prediction.within30(), r.last_prediction.within30L2(), r.last_prediction.meanR2());
       pred = buf;
-      if (r.provisional_gap >= 0) {  // agsp_provisional_action: how close the token's action was
-        std::snprintf(buf, sizeof(buf), ", \"provisional_passes\": %d, \"provisional_gap\": %.4f",
-                      predictor->config().agsp_provisional_passes, r.provisional_gap);
-        pred += buf;
-      }
     }
     std::printf(
         "{\"run\": \"%s\", \"method\": \"%s\", \"legs\": %d, \"policy_env_steps\": %ld, "
@@ -113,11 +94,13 @@ int main(int argc, char** argv) {
         "%.4f, "
         "\"mean_forward\": %.3f, \"mean_healthy\": %.3f, \"mean_ctrl\": %.3f, \"mean_contact\": "
         "%.3f, "
-        "\"mean_length\": %.2f, \"success_threshold\": %g%s}\n",
+        "\"mean_length\": %.2f, \"success_threshold\": %g, \"failures\": {\"torso_below_range\": "
+        "%d, \"torso_above_range\": %d, \"non_finite\": %d, \"low_return\": %d}%s}\n",
         args.str("run").c_str(), info.method.c_str(), legs, info.env_steps, r.episodes, seed,
         r.mean_return, r.std_return, r.min_return, r.max_return, r.failure_rate,
         r.early_termination_rate, r.mean_forward_velocity, r.mean_forward, r.mean_healthy,
-        r.mean_ctrl, r.mean_contact, r.mean_length, success_threshold, pred.c_str());
+        r.mean_ctrl, r.mean_contact, r.mean_length, success_threshold, r.below_range,
+        r.above_range, r.non_finite, r.low_return, pred.c_str());
     return 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "agsp_eval: error: " << e.what() << "\n" << usage << "\n";

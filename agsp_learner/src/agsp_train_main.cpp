@@ -1,21 +1,27 @@
 // agsp_train: TD3 training of the N-leg ant without ROS.
 //   agsp_train --legs N --method baseline|agsp|centralized --steps K --seed S --out DIR
 //              [--config FILE.yaml] [--resume]
+//   agsp_train --config-keys   (every config key with its default, values and meaning)
 #include <fstream>
 #include <iostream>
 
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
-#include "cli_args.h"
+#include "agsp_msgs/cli_args.h"
 
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_train --legs N --method baseline|agsp|centralized --steps K --seed S --out DIR "
-      "[--config FILE.yaml] [--resume]";
+      "[--config FILE.yaml] [--resume] | --config-keys";
   try {
-    agsp::learner::cli::Args args(argc, argv, {"legs", "method", "steps", "seed", "out", "config"}, {"resume", "help"});
+    agsp::cli::Args args(argc, argv, {"legs", "method", "steps", "seed", "out", "config"},
+                         {"resume", "help", "config-keys"});
     if (args.has("help")) {
       std::cout << usage << "\n";
+      return 0;
+    }
+    if (args.has("config-keys")) {
+      std::cout << agsp::learner::configKeysMarkdown();
       return 0;
     }
     if (!args.has("out")) throw std::invalid_argument("--out DIR is required");
@@ -27,8 +33,8 @@ int main(int argc, char** argv) {
     if (args.has("config")) agsp::learner::applyYamlFile(args.str("config"), &cfg);
     if (args.has("legs")) cfg.legs = static_cast<int>(args.integer("legs", 4));
     if (args.has("method")) cfg.method = args.str("method");
-    if (args.has("steps")) cfg.steps = args.integer("steps", 1);
-    if (args.has("seed")) cfg.seed = static_cast<std::uint64_t>(args.integer("seed", 0));
+    if (args.has("steps")) cfg.steps = args.integer("steps", 1, 10000000000L);
+    if (args.has("seed")) cfg.seed = static_cast<std::uint64_t>(args.integer("seed", 0, 1000000000000000L));
     agsp::learner::validate(cfg);
     agsp::learner::useSingleThread();
     agsp::learner::Trainer trainer(cfg, out, resume, &std::cout);

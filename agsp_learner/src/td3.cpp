@@ -1,6 +1,5 @@
 #include "agsp_learner/td3.h"
 
-#include <dlfcn.h>
 #include <torch/torch.h>
 
 #include <cmath>
@@ -8,6 +7,7 @@
 #include <fstream>
 #include <istream>
 #include <ostream>
+#include <sstream>
 #include <stdexcept>
 
 #include "agsp_learner/replay_buffer.h"
@@ -102,11 +102,9 @@ const Tensor& mlpForward(const std::vector<Tensor>& w, const std::vector<Tensor>
 }
 
 // Back-propagates dout through the pass; weight gradients (if gw) overwrite gw/gb, the input
-// gradient (if wanted) lands in pass.din. dz_extra (if given) is added to the gradient of the
-// last layer's pre-activation (a loss term on it that dout does not carry).
+// gradient (if wanted) lands in pass.din.
 void mlpBackward(const std::vector<Tensor>& w, const Tensor& dout, OutAct out, MlpPass& pass,
-                 std::vector<Tensor>* gw, std::vector<Tensor>* gb, bool input_grad,
-                 const Tensor* dz_extra = nullptr) {
+                 std::vector<Tensor>* gw, std::vector<Tensor>* gb, bool input_grad) {
   const std::size_t layers = w.size();
   Tensor& dz = pass.dz[layers - 1];
   if (out == OutAct::kTanh) {  // d tanh = 1 - tanh^2
@@ -115,7 +113,6 @@ void mlpBackward(const std::vector<Tensor>& w, const Tensor& dout, OutAct out, M
   } else {
     dz.copy_(dout);
   }
-  if (dz_extra) dz.add_(*dz_extra);
   for (std::size_t k = layers; k-- > 0;) {
     const Tensor& in = k ? pass.act[k - 1] : pass.input;
     if (gw) {
@@ -156,7 +153,6 @@ struct Td3::Impl {
   std::int64_t critic_updates = 0, actor_updates = 0;
   // Preallocated batch tensors (sampling writes straight into them) and passes.
   Tensor obs, act, reward, next_obs, not_done, noise, sa, next_sa, sa_pi, y, dq, dq1;
-  Tensor preact;  // the actor's pre-tanh outputs, for actor_preact_l2
   MlpPass target_actor_pass, target_critic_pass, critic_pass, actor_pass, q1_pass;
 
   int joint;  // legs whose actions the critic sees (1: its own only)
@@ -200,16 +196,12 @@ struct Td3::Impl {
     y = torch::zeros({b, 1});
     dq = torch::zeros({2, b, 1});
     dq1 = torch::full({1, b, 1}, -1.0 / b);  // d(-mean Q1)/dQ1
-    preact = torch::zeros({1, b, c.act_dim});
   }
 
   static const Td3Config& validated(const Td3Config& c) {
     if (c.obs_dim <= 0 || c.act_dim <= 0 || c.batch <= 0 || c.hidden.empty() || c.policy_delay < 1 ||
         c.joint_legs < 1) {
       throw std::invalid_argument("Td3Config: obs_dim, act_dim, batch, hidden and policy_delay must be positive");
-    }
-    if (c.actor_preact_l2 < 0.0 || !std::isfinite(c.actor_preact_l2)) {
-      throw std::invalid_argument("Td3Config.actor_preact_l2 must be a finite non-negative number");
     }
     for (int h : c.hidden) {
       if (h <= 0) throw std::invalid_argument("Td3Config.hidden: layer sizes must be positive");
@@ -280,19 +272,8 @@ struct Td3::Impl {
       const Tensor& q1 = mlpForward(q1_w, q1_b, sa_pi, OutAct::kLinear, q1_pass);
       out.actor = -q1.mean().item<double>();
       mlpBackward(q1_w, dq1, OutAct::kLinear, q1_pass, nullptr, nullptr, true);
-      const Tensor* dz_extra = nullptr;
-      if (cfg.actor_preact_l2 > 0.0) {
-        // + l2 * mean_batch sum_j z_j^2 on the pre-tanh z = atanh(a): its gradient does not
-        // vanish where tanh saturates, so a saturated actor is pulled back (the clamp keeps
-        // atanh finite where tanh rounded to +-1; |z| <= 7.25 there).
-        torch::clamp_out(preact, a, -1.0 + 1e-6, 1.0 - 1e-6);
-        preact.atanh_();
-        out.actor += cfg.actor_preact_l2 * preact.pow(2).sum().item<double>() / cfg.batch;
-        preact.mul_(2.0 * cfg.actor_preact_l2 / cfg.batch);
-        dz_extra = &preact;
-      }
       mlpBackward(actor.w, q1_pass.din.narrow(2, cfg.obs_dim, cfg.act_dim), OutAct::kTanh,
-                  actor_pass, &actor.gw, &actor.gb, false, dz_extra);
+                  actor_pass, &actor.gw, &actor.gb, false);
       actor.adam(cfg.actor_lr);
       actor.target.lerp_(actor.flat, cfg.tau);
       critic.target.lerp_(critic.flat, cfg.tau);
@@ -452,10 +433,32 @@ void Td3::exportActor(const std::string& path) const {
     archive.write("layers." + std::to_string(k) + ".weight", a.w[k][0].t().contiguous().clone());
     archive.write("layers." + std::to_string(k) + ".bias", a.b[k].reshape({-1}).clone());
   }
-  // Write then rename: a controller hot-swapping weights never reads a half-written file.
-  const std::string tmp = path + ".tmp";
-  archive.save_to(tmp);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot write " + path);
+  // Serialized in memory, then written and renamed: the torch file writer reports a full disk
+  // by throwing from its destructor (an abort), and a controller hot-swapping weights never
+  // reads a half-written file.
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  const std::string data = bytes.str(), tmp = path + ".tmp";
+  {
+    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
+    o.write(data.data(), static_cast<std::streamsize>(data.size()));
+    o.close();
+    if (!o) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error("cannot write " + path + " (disk full or not writable)");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write " + path);
+  }
+}
+
+bool Td3::finite() const {
+  return torch::isfinite(impl_->actor.flat).all().item<bool>() &&
+         torch::isfinite(impl_->critic.flat).all().item<bool>() &&
+         torch::isfinite(impl_->actor.target).all().item<bool>() &&
+         torch::isfinite(impl_->critic.target).all().item<bool>();
 }
 
 std::vector<Td3::MatmulShape> Td3::matmulShapes(const Td3Config& c) {
@@ -490,19 +493,5 @@ std::vector<Td3::MatmulShape> Td3::matmulShapes(const Td3Config& c) {
   return out;
 }
 
-void useSingleThread() {
-  at::set_num_threads(1);
-  // OpenBLAS keeps a pool of its own (OPENBLAS_NUM_THREADS, all cores when unset): its threaded
-  // kernels round differently, so without this a run's numbers depended on the environment
-  // (scripts/env.sh sets 1, a bare shell did not), and its threads oversubscribe the cores.
-  // Looked up at run time: the BLAS behind LibTorch may be another one. The setting is process
-  // wide: it is changed only when it differs, so the predictor's training thread (which calls
-  // this for its own LibTorch setting) never rewrites it while the main thread is in a BLAS call.
-  using GetThreads = int (*)();
-  using SetThreads = void (*)(int);
-  const auto get = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
-  const auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-  if (get && set && get() != 1) set(1);
-}
 
 }  // namespace agsp::learner

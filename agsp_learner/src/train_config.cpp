@@ -4,164 +4,283 @@
 
 #include <cmath>
 #include <functional>
+#include <iomanip>
+#include <limits>
 #include <map>
 #include <regex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <type_traits>
+#include <variant>
 
 namespace agsp::learner {
 namespace {
 
-template <typename T>
-void need(bool ok, const char* field, const T& value, const char* expected) {
-  if (!ok) {
-    std::ostringstream s;
-    s << "config field '" << field << "' must be " << expected << ", got " << value;
-    throw std::invalid_argument(s.str());
-  }
-}
-
-// One table of fields serves reading and writing, so both always agree.
-struct FieldTable {
-  std::map<std::string, std::function<void(const YAML::Node&)>> read;
-  std::vector<std::pair<std::string, std::function<void(YAML::Emitter&)>>> write;
-
-  template <typename T>
-  void add(const std::string& key, T* field, const char* expected) {
-    read[key] = [key, field, expected](const YAML::Node& n) {
-      try {
-        // yaml-cpp reads 0300000 as octal and 0x10 as hex: a config integer is plain decimal.
-        if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
-          if (!n.IsScalar() || !std::regex_match(n.Scalar(), std::regex("[+-]?(0|[1-9][0-9]*)")))
-            throw std::invalid_argument("config field '" + key + "' is malformed: expected " +
-                                        expected + " (decimal digits), got '" +
-                                        (n.IsScalar() ? n.Scalar() : "?") + "'");
-        }
-        *field = n.as<T>();
-      } catch (const YAML::Exception&) {
-        throw std::invalid_argument("config field '" + key + "' is malformed: expected " + expected);
-      }
-    };
-    write.emplace_back(key, [key, field](YAML::Emitter& e) { e << YAML::Key << key << YAML::Value << *field; });
-  }
+// One row per key: the member, what values it takes and what it means. Reading, validation,
+// writing (config.yaml) and the documentation (agsp_train --config-keys) all come from it.
+struct Key {
+  std::string name;
+  std::variant<int TrainConfig::*, long TrainConfig::*, std::uint64_t TrainConfig::*,
+               double TrainConfig::*, bool TrainConfig::*, std::string TrainConfig::*,
+               std::vector<int> TrainConfig::*>
+      member;
+  double min = 0, max = 0;             // numbers (and list elements): the inclusive range
+  std::vector<std::string> choices;    // strings: the allowed values
+  bool min_open = false;               // (min, max] instead of [min, max]
+  std::string doc;
 };
 
-FieldTable table(TrainConfig* c) {
-  FieldTable t;
-  t.add("legs", &c->legs, "an even integer >= 4");
-  t.add("method", &c->method, "baseline|agsp|centralized");
-  t.add("steps", &c->steps, "a positive integer");
-  t.add("seed", &c->seed, "a non-negative integer");
-  t.add("ctrl_cost_mode", &c->ctrl_cost_mode, "thesis|sum|per_leg");
-  t.add("max_episode_steps", &c->max_episode_steps, "a positive integer");
-  t.add("hidden", &c->hidden, "a list of positive layer sizes, e.g. [256, 256]");
-  t.add("actor_lr", &c->actor_lr, "a positive number");
-  t.add("critic_lr", &c->critic_lr, "a positive number");
-  t.add("batch", &c->batch, "a positive integer");
-  t.add("gamma", &c->gamma, "a number in (0, 1]");
-  t.add("tau", &c->tau, "a number in (0, 1]");
-  t.add("policy_noise", &c->policy_noise, "a non-negative number");
-  t.add("noise_clip", &c->noise_clip, "a non-negative number");
-  t.add("policy_delay", &c->policy_delay, "a positive integer");
-  t.add("actor_preact_l2", &c->actor_preact_l2, "a non-negative number");
-  t.add("exploration_noise", &c->exploration_noise, "a non-negative number");
-  t.add("warmup_steps", &c->warmup_steps, "a non-negative integer");
-  t.add("updates_per_step", &c->updates_per_step, "a non-negative integer");
-  t.add("replay_capacity", &c->replay_capacity, "a positive integer");
-  t.add("critic", &c->critic, "local|joint");
-  t.add("mirror", &c->mirror, "true|false");
-  t.add("eval_interval", &c->eval_interval, "a positive integer");
-  t.add("eval_episodes", &c->eval_episodes, "a non-negative integer");
-  t.add("checkpoint_interval", &c->checkpoint_interval, "a positive integer");
-  t.add("success_threshold", &c->success_threshold, "a number");
-  t.add("predictor", &c->predictor, "agsp|kalman");
-  t.add("agsp_objective", &c->agsp_objective, "supervised|rl");
-  t.add("agsp_loss", &c->agsp_loss, "mse|normalized");
-  t.add("agsp_seq_len", &c->agsp_seq_len, "a positive integer");
-  t.add("agsp_foot_force", &c->agsp_foot_force, "true|false");
-  t.add("agsp_provisional_action", &c->agsp_provisional_action, "true|false");
-  t.add("agsp_provisional_passes", &c->agsp_provisional_passes, "an integer in [1, 10]");
-  t.add("agsp_d_model", &c->agsp_d_model, "a positive multiple of agsp_heads");
-  t.add("agsp_layers", &c->agsp_layers, "a positive integer");
-  t.add("agsp_heads", &c->agsp_heads, "a positive integer");
-  t.add("agsp_expansion", &c->agsp_expansion, "a positive integer");
-  t.add("agsp_lr", &c->agsp_lr, "a positive number");
-  t.add("agsp_batch", &c->agsp_batch, "a positive integer");
-  t.add("agsp_ema", &c->agsp_ema, "a number in [0, 1) (0 = off)");
-  t.add("agsp_autograd", &c->agsp_autograd, "true|false");
-  t.add("predictor_interval", &c->predictor_interval, "a positive integer");
-  t.add("predictor_updates", &c->predictor_updates, "a non-negative integer");
-  t.add("predictor_buffer", &c->predictor_buffer, "a positive integer");
-  t.add("predictor_async", &c->predictor_async, "true|false");
-  t.add("kalman_forgetting", &c->kalman_forgetting, "a number in (0, 1]");
-  t.add("kalman_ridge", &c->kalman_ridge, "a positive number");
-  return t;
+constexpr double kBig = 1e12;
+
+const std::vector<Key>& keys() {
+  using C = TrainConfig;
+  static const std::vector<Key> k = {
+      {"legs", &C::legs, 4, 64, {}, false, "leg count (even): 4 as in gym Ant-v2, 8, ..."},
+      {"method", &C::method, 0, 0, {"baseline", "agsp", "centralized"}, false,
+       "baseline (A-CTDE modules), agsp (modules + the global state predictor) or centralized"},
+      {"steps", &C::steps, 1, 1e10, {}, false, "env steps in total"},
+      {"seed", &C::seed, 0, 1e15, {}, false, "seeds networks, exploration and episodes"},
+      {"ctrl_cost_mode", &C::ctrl_cost_mode, 0, 0, {"thesis", "sum", "per_leg"}, false,
+       "thesis: 0.5 sum(a^2) for 4 legs (gym), / N above; sum: always gym's; per_leg: / N"},
+      {"max_episode_steps", &C::max_episode_steps, 1, 100000, {}, false,
+       "truncation (not a terminal for bootstrapping)"},
+      {"hidden", &C::hidden, 1, 4096, {}, false, "hidden layer sizes of actor and critics"},
+      {"actor_lr", &C::actor_lr, 0, 1, {}, true, "actor Adam step size (thesis 1e-3)"},
+      {"critic_lr", &C::critic_lr, 0, 1, {}, true, "critic Adam step size (thesis 2e-3)"},
+      {"batch", &C::batch, 1, 65536, {}, false, "TD3 minibatch (thesis 200)"},
+      {"gamma", &C::gamma, 0, 1, {}, true, "discount"},
+      {"tau", &C::tau, 0, 1, {}, true, "target network Polyak step"},
+      {"policy_noise", &C::policy_noise, 0, 10, {}, false, "target policy smoothing noise"},
+      {"noise_clip", &C::noise_clip, 0, 10, {}, false, "clip of the smoothing noise"},
+      {"policy_delay", &C::policy_delay, 1, 1000, {}, false,
+       "critic updates per actor and target update"},
+      {"exploration_noise", &C::exploration_noise, 0, 10, {}, false,
+       "Gaussian exploration on every action"},
+      {"warmup_steps", &C::warmup_steps, 0, 1e10, {}, false,
+       "uniform random actions, no updates, for the first steps"},
+      {"updates_per_step", &C::updates_per_step, 0, 1000, {}, false,
+       "TD3 updates per env step after the warm-up"},
+      {"replay_capacity", &C::replay_capacity, 1, 1e8, {}, false,
+       "transitions kept (N per env step with modules)"},
+      {"critic", &C::critic, 0, 0, {"joint", "local"}, false,
+       "module critic: joint sees the other legs' actions of the step (default; walks), local is "
+       "the thesis's Q(o_i, a_i) (stayed standing on ant4, docs/experiments.md)"},
+      {"eval_interval", &C::eval_interval, 1, 1e10, {}, false,
+       "env steps between deterministic evaluations (and exports)"},
+      {"eval_episodes", &C::eval_episodes, 0, 10000, {}, false, "episodes per evaluation"},
+      {"checkpoint_interval", &C::checkpoint_interval, 1, 1e10, {}, false,
+       "env steps between checkpoints (and at the end)"},
+      {"success_threshold", &C::success_threshold, -kBig, kBig, {}, false,
+       "an episode below this return counts as a failure (low return)"},
+      {"predictor", &C::predictor, 0, 0, {"agsp", "kalman"}, false,
+       "method agsp: the transformer (agsp) or the Kalman linear baseline"},
+      {"agsp_objective", &C::agsp_objective, 0, 0, {"supervised", "rl"}, false,
+       "supervised regression of dV, or the thesis's rl objective (reward = -normalized error)"},
+      {"agsp_seq_len", &C::agsp_seq_len, 1, 64, {}, false, "steps per predictor window"},
+      {"agsp_d_model", &C::agsp_d_model, 1, 1024, {}, false,
+       "transformer width (a multiple of agsp_heads)"},
+      {"agsp_layers", &C::agsp_layers, 1, 32, {}, false, "encoder layers (thesis 8)"},
+      {"agsp_heads", &C::agsp_heads, 1, 64, {}, false, "attention heads (thesis 8)"},
+      {"agsp_expansion", &C::agsp_expansion, 1, 16, {}, false,
+       "feed-forward width / d_model (thesis 4)"},
+      {"agsp_lr", &C::agsp_lr, 0, 1, {}, true, "predictor Adam step size"},
+      {"agsp_batch", &C::agsp_batch, 1, 65536, {}, false, "predictor minibatch"},
+      {"agsp_ema", &C::agsp_ema, 0, 0.999999, {}, false,
+       "Polyak averaging of the predictor's weights (0 = off)"},
+      {"predictor_interval", &C::predictor_interval, 1, 1e10, {}, false,
+       "policy learning steps between predictor trainings (thesis 5000)"},
+      {"predictor_updates", &C::predictor_updates, 0, 1000000, {}, false,
+       "predictor updates per training (thesis 500)"},
+      {"predictor_buffer", &C::predictor_buffer, 1, 1e8, {}, false,
+       "(window, dV) pairs kept for predictor training"},
+      {"predictor_async", &C::predictor_async, 0, 0, {}, false,
+       "train the transformer in a second thread; its weights predict from the next schedule "
+       "point"},
+      {"kalman_forgetting", &C::kalman_forgetting, 0, 1, {}, true,
+       "Kalman baseline: forgetting factor of its statistics (1 = all data alike)"},
+      {"kalman_ridge", &C::kalman_ridge, 0, kBig, {}, true,
+       "Kalman baseline: prior precision on standardized features"},
+  };
+  return k;
+}
+
+// Keys of features that left the suite: accepted at the value that meant "off" (old run
+// directories write them), refused otherwise by name.
+const std::map<std::string, std::string>& removedKeys() {
+  static const std::map<std::string, std::string> r = {
+      {"mirror", "false"},        {"agsp_loss", "mse"},          {"agsp_foot_force", "false"},
+      {"agsp_provisional_action", "false"}, {"agsp_provisional_passes", "1"},
+      {"agsp_autograd", "false"}, {"actor_preact_l2", "0"}};
+  return r;
+}
+
+std::string describe(const Key& k) {
+  std::ostringstream s;
+  s << std::setprecision(12);
+  std::visit(
+      [&](auto m) {
+        using T = std::decay_t<decltype(TrainConfig{}.*m)>;
+        if constexpr (std::is_same_v<T, bool>) {
+          s << "true|false";
+        } else if constexpr (std::is_same_v<T, std::string>) {
+          for (std::size_t i = 0; i < k.choices.size(); ++i) s << (i ? "|" : "") << k.choices[i];
+        } else if constexpr (std::is_same_v<T, std::vector<int>>) {
+          s << "a non-empty list of integers in [" << k.min << ", " << k.max << "]";
+        } else if constexpr (std::is_integral_v<T>) {
+          s << "an integer in [" << k.min << ", " << k.max << "]";
+        } else {
+          s << "a number in " << (k.min_open ? "(" : "[") << k.min << ", " << k.max << "]";
+        }
+      },
+      k.member);
+  return s.str();
+}
+
+[[noreturn]] void bad(const Key& k, const std::string& got) {
+  throw std::invalid_argument("config key '" + k.name + "' must be " + describe(k) + ", got " +
+                              got);
+}
+
+bool inRange(const Key& k, double v) {
+  return std::isfinite(v) && (k.min_open ? v > k.min : v >= k.min) && v <= k.max;
+}
+
+void checkKey(const Key& k, const TrainConfig& c) {
+  std::visit(
+      [&](auto m) {
+        const auto& v = c.*m;
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, std::string>) {
+          bool ok = false;
+          for (const auto& choice : k.choices) ok = ok || v == choice;
+          if (!ok) bad(k, "'" + v + "'");
+        } else if constexpr (std::is_same_v<T, std::vector<int>>) {
+          if (v.empty()) bad(k, "[]");
+          for (int h : v)
+            if (!inRange(k, h)) bad(k, std::to_string(h));
+        } else if constexpr (!std::is_same_v<T, bool>) {
+          if (!inRange(k, static_cast<double>(v))) {
+            std::ostringstream s;
+            s << std::setprecision(12) << v;
+            bad(k, s.str());
+          }
+        }
+      },
+      k.member);
+}
+
+// yaml-cpp reads 0300000 as octal and 0x10 as hex: a config integer is plain decimal, and one
+// too large for its type is refused, not wrapped.
+void readKey(const Key& k, const YAML::Node& n, TrainConfig* c) {
+  std::visit(
+      [&](auto m) {
+        auto& field = c->*m;
+        using T = std::decay_t<decltype(field)>;
+        const auto scalar = [&]() -> std::string {
+          if (!n.IsScalar()) bad(k, "a value that is not a scalar");
+          return n.Scalar();
+        };
+        try {
+          if constexpr (std::is_same_v<T, std::vector<int>>) {
+            if (!n.IsSequence()) bad(k, "a value that is not a list");
+            T out;
+            for (const auto& e : n) {
+              if (!e.IsScalar() || !std::regex_match(e.Scalar(), std::regex("[+-]?(0|[1-9][0-9]{0,8})")))
+                bad(k, "'" + (e.IsScalar() ? e.Scalar() : std::string("?")) + "'");
+              out.push_back(e.as<int>());
+            }
+            field = out;
+          } else if constexpr (std::is_same_v<T, bool> || std::is_same_v<T, std::string>) {
+            scalar();
+            field = n.as<T>();
+          } else if constexpr (std::is_integral_v<T>) {
+            const std::string s = scalar();
+            if (!std::regex_match(s, std::regex("[+-]?(0|[1-9][0-9]*)"))) bad(k, "'" + s + "'");
+            const long double v = std::stold(s);
+            if (v < static_cast<long double>(std::numeric_limits<T>::min()) ||
+                v > static_cast<long double>(std::numeric_limits<T>::max()))
+              bad(k, "'" + s + "' (out of range)");
+            field = n.as<T>();
+          } else {
+            const std::string s = scalar();
+            field = n.as<T>();
+            if (!std::isfinite(field)) bad(k, "'" + s + "'");
+          }
+        } catch (const YAML::Exception&) {
+          bad(k, "'" + (n.IsScalar() ? n.Scalar() : std::string("?")) + "'");
+        } catch (const std::out_of_range&) {
+          bad(k, "'" + (n.IsScalar() ? n.Scalar() : std::string("?")) + "' (out of range)");
+        }
+      },
+      k.member);
+}
+
+void writeKey(const Key& k, const TrainConfig& c, YAML::Emitter& e) {
+  std::visit([&](auto m) { e << YAML::Key << k.name << YAML::Value << c.*m; }, k.member);
+}
+
+std::string defaultText(const Key& k) {
+  const TrainConfig d;
+  YAML::Emitter e;
+  e << YAML::Flow;
+  std::visit([&](auto m) { e << d.*m; }, k.member);
+  return e.c_str();
+}
+
+void applyNode(const YAML::Node& root, const std::string& path, TrainConfig* c) {
+  if (root.IsNull()) return;
+  if (!root.IsMap())
+    throw std::invalid_argument("config file '" + path + "' must be a YAML mapping of key: value");
+  std::map<std::string, const Key*> by_name;
+  for (const Key& k : keys()) by_name[k.name] = &k;
+  std::set<std::string> seen;
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    // yaml-cpp keeps both of a repeated key and the last would silently win.
+    if (!seen.insert(key).second)
+      throw std::invalid_argument("config file '" + path + "': key '" + key + "' appears twice");
+    const auto removed = removedKeys().find(key);
+    if (removed != removedKeys().end()) {
+      const std::string v = kv.second.IsScalar() ? kv.second.Scalar() : "?";
+      const bool off = v == removed->second || (removed->second == "0" && std::stod("0" + v) == 0.0);
+      if (!off)
+        throw std::invalid_argument("config file '" + path + "': key '" + key +
+                                    "' belongs to a feature that left the suite (see "
+                                    "docs/experiments.md); only '" + removed->second +
+                                    "' (off) is accepted, got '" + v + "'");
+      continue;
+    }
+    const auto it = by_name.find(key);
+    if (it == by_name.end())
+      throw std::invalid_argument("config file '" + path + "': unknown key '" + key +
+                                  "' (agsp_train --config-keys lists them)");
+    readKey(*it->second, kv.second, c);
+  }
 }
 
 }  // namespace
 
 void validate(const TrainConfig& c) {
-  need(c.legs >= 4 && c.legs % 2 == 0, "legs", c.legs, "an even integer >= 4");
-  need(c.method == "baseline" || c.method == "agsp" || c.method == "centralized", "method", c.method,
-       "baseline|agsp|centralized");
-  need(c.steps > 0, "steps", c.steps, "a positive integer");
-  need(c.ctrl_cost_mode == "thesis" || c.ctrl_cost_mode == "sum" || c.ctrl_cost_mode == "per_leg",
-       "ctrl_cost_mode", c.ctrl_cost_mode, "thesis|sum|per_leg");
-  need(c.max_episode_steps > 0, "max_episode_steps", c.max_episode_steps, "a positive integer");
-  need(!c.hidden.empty(), "hidden", "[]", "a non-empty list of layer sizes");
-  for (int h : c.hidden) need(h > 0, "hidden", h, "a list of positive layer sizes");
-  need(c.actor_lr > 0, "actor_lr", c.actor_lr, "a positive number");
-  need(c.critic_lr > 0, "critic_lr", c.critic_lr, "a positive number");
-  need(c.batch > 0, "batch", c.batch, "a positive integer");
-  need(c.gamma > 0 && c.gamma <= 1, "gamma", c.gamma, "a number in (0, 1]");
-  need(c.tau > 0 && c.tau <= 1, "tau", c.tau, "a number in (0, 1]");
-  need(c.policy_noise >= 0, "policy_noise", c.policy_noise, "a non-negative number");
-  need(c.noise_clip >= 0, "noise_clip", c.noise_clip, "a non-negative number");
-  need(c.policy_delay > 0, "policy_delay", c.policy_delay, "a positive integer");
-  need(c.actor_preact_l2 >= 0 && std::isfinite(c.actor_preact_l2), "actor_preact_l2",
-       c.actor_preact_l2, "a non-negative number");
-  need(c.exploration_noise >= 0, "exploration_noise", c.exploration_noise, "a non-negative number");
-  need(c.warmup_steps >= 0, "warmup_steps", c.warmup_steps, "a non-negative integer");
-  need(c.updates_per_step >= 0, "updates_per_step", c.updates_per_step, "a non-negative integer");
-  need(c.replay_capacity > 0, "replay_capacity", c.replay_capacity, "a positive integer");
-  need(c.critic == "local" || c.critic == "joint", "critic", c.critic, "local|joint");
-  need(c.eval_interval > 0, "eval_interval", c.eval_interval, "a positive integer");
-  need(c.eval_episodes >= 0, "eval_episodes", c.eval_episodes, "a non-negative integer");
-  need(c.checkpoint_interval > 0, "checkpoint_interval", c.checkpoint_interval, "a positive integer");
-  need(c.predictor == "agsp" || c.predictor == "kalman", "predictor", c.predictor, "agsp|kalman");
-  need(c.agsp_objective == "supervised" || c.agsp_objective == "rl", "agsp_objective", c.agsp_objective,
-       "supervised|rl");
-  need(c.agsp_loss == "mse" || c.agsp_loss == "normalized", "agsp_loss", c.agsp_loss,
-       "mse|normalized");
-  need(c.agsp_seq_len > 0, "agsp_seq_len", c.agsp_seq_len, "a positive integer");
-  need(!c.agsp_provisional_action || (c.predictor == "agsp" && c.agsp_objective == "supervised"),
-       "agsp_provisional_action", "true",
-       "false unless predictor is agsp with agsp_objective supervised");
-  need(c.agsp_provisional_passes >= 1 && c.agsp_provisional_passes <= 10, "agsp_provisional_passes",
-       c.agsp_provisional_passes, "an integer in [1, 10]");
-  need(c.agsp_provisional_passes == 1 || c.agsp_provisional_action, "agsp_provisional_passes",
-       c.agsp_provisional_passes, "1 unless agsp_provisional_action is true");
-  need(c.agsp_heads > 0, "agsp_heads", c.agsp_heads, "a positive integer");
-  need(c.agsp_d_model > 0 && c.agsp_d_model % c.agsp_heads == 0, "agsp_d_model", c.agsp_d_model,
-       "a positive multiple of agsp_heads");
-  need(c.agsp_layers > 0, "agsp_layers", c.agsp_layers, "a positive integer");
-  need(c.agsp_expansion > 0, "agsp_expansion", c.agsp_expansion, "a positive integer");
-  need(c.agsp_lr > 0, "agsp_lr", c.agsp_lr, "a positive number");
-  need(c.agsp_batch > 0, "agsp_batch", c.agsp_batch, "a positive integer");
-  need(c.agsp_ema >= 0 && c.agsp_ema < 1, "agsp_ema", c.agsp_ema, "a number in [0, 1) (0 = off)");
-  need(c.predictor_interval > 0, "predictor_interval", c.predictor_interval, "a positive integer");
-  need(c.predictor_updates >= 0, "predictor_updates", c.predictor_updates, "a non-negative integer");
-  need(c.predictor_buffer > 0, "predictor_buffer", c.predictor_buffer, "a positive integer");
-  need(c.kalman_forgetting > 0 && c.kalman_forgetting <= 1, "kalman_forgetting", c.kalman_forgetting,
-       "a number in (0, 1]");
-  need(c.kalman_ridge > 0, "kalman_ridge", c.kalman_ridge, "a positive number");
+  for (const Key& k : keys()) checkKey(k, c);
+  if (c.legs % 2 != 0)
+    throw std::invalid_argument("config key 'legs' must be even, got " + std::to_string(c.legs));
+  if (c.agsp_d_model % c.agsp_heads != 0)
+    throw std::invalid_argument("config key 'agsp_d_model' must be a multiple of agsp_heads (" +
+                                std::to_string(c.agsp_heads) + "), got " +
+                                std::to_string(c.agsp_d_model));
+  if (c.predictor_async && c.predictor != "agsp")
+    throw std::invalid_argument("config key 'predictor_async' must be false unless predictor is agsp");
+  // A replay buffer of transitions larger than the machine's memory dies inside the allocator:
+  // refuse it here, naming the key (obs and next obs, action, reward, flag; float32).
+  const double obs = 11.0 + 4.0 * c.legs + 3.0, act = 2.0 * c.legs;
+  const double bytes = static_cast<double>(c.replay_capacity) * 4.0 * (2 * obs + act + 2);
+  if (bytes > 64e9)
+    throw std::invalid_argument("config key 'replay_capacity' (" +
+                                std::to_string(c.replay_capacity) + ") needs ~" +
+                                std::to_string(static_cast<long>(bytes / 1e9)) +
+                                " GB of replay memory; at most 64 GB is allowed");
 }
-
-namespace {
-void applyNode(const YAML::Node& root, const std::string& path, TrainConfig* c);
-}  // namespace
 
 void applyYamlString(const std::string& text, const std::string& what, TrainConfig* c) {
   YAML::Node root;
@@ -185,32 +304,56 @@ void applyYamlFile(const std::string& path, TrainConfig* c) {
   applyNode(root, path, c);
 }
 
-namespace {
-void applyNode(const YAML::Node& root, const std::string& path, TrainConfig* c) {
-  if (root.IsNull()) return;
-  if (!root.IsMap()) throw std::invalid_argument("config file '" + path + "' must be a YAML mapping of key: value");
-  auto t = table(c);
-  std::set<std::string> seen;
-  for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
-    // yaml-cpp keeps both of a repeated key and the last would silently win.
-    if (!seen.insert(key).second)
-      throw std::invalid_argument("config file '" + path + "': key '" + key + "' appears twice");
-    auto it = t.read.find(key);
-    if (it == t.read.end()) throw std::invalid_argument("config file '" + path + "': unknown key '" + key + "'");
-    it->second(kv.second);
-  }
-}
-}  // namespace
-
 std::string toYaml(const TrainConfig& c) {
-  TrainConfig copy = c;
-  auto t = table(&copy);
   YAML::Emitter e;
   e << YAML::BeginMap;
-  for (auto& [key, w] : t.write) w(e);
+  for (const Key& k : keys()) writeKey(k, c, e);
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
+}
+
+std::vector<std::string> differingKeys(const TrainConfig& a, const TrainConfig& b) {
+  std::vector<std::string> out;
+  for (const Key& k : keys()) {
+    YAML::Emitter ea, eb;
+    ea << YAML::Flow;
+    eb << YAML::Flow;
+    std::visit([&](auto m) { ea << a.*m; eb << b.*m; }, k.member);
+    if (std::string(ea.c_str()) != eb.c_str())
+      out.push_back(k.name + " (" + ea.c_str() + " vs " + eb.c_str() + ")");
+  }
+  return out;
+}
+
+std::string configKeysMarkdown() {
+  std::ostringstream s;
+  s << "| key | default | values | meaning |\n|---|---|---|---|\n";
+  for (const Key& k : keys())
+    s << "| `" << k.name << "` | `" << defaultText(k) << "` | " << describe(k) << " | " << k.doc
+      << " |\n";
+  return s.str();
+}
+
+predictor::PredictorConfig predictorConfig(const TrainConfig& c) {
+  predictor::PredictorConfig p;
+  p.kind = c.predictor;
+  p.seq_len = c.agsp_seq_len;
+  p.d_model = c.agsp_d_model;
+  p.layers = c.agsp_layers;
+  p.heads = c.agsp_heads;
+  p.expansion = c.agsp_expansion;
+  p.lr = c.agsp_lr;
+  p.batch = c.agsp_batch;
+  p.ema = c.agsp_ema;
+  p.objective = c.agsp_objective;
+  p.interval = c.predictor_interval;
+  p.updates = c.predictor_updates;
+  p.buffer = c.predictor_buffer;
+  p.async = c.predictor_async;
+  p.kalman_forgetting = c.kalman_forgetting;
+  p.kalman_ridge = c.kalman_ridge;
+  p.seed = c.seed;
+  return p;
 }
 
 }  // namespace agsp::learner

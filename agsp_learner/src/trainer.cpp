@@ -12,21 +12,24 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <ostream>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 #include <vector>
 
 #include "agsp_learner/env_adapter.h"
 #include "agsp_learner/evaluator.h"
-#include "agsp_learner/global_predictor.h"
-#include "agsp_learner/predictor_feed.h"
 #include "agsp_learner/replay_buffer.h"
+#include "agsp_learner/rollout.h"
 #include "agsp_learner/td3.h"
 #include "agsp_leg_controller/file_checksum.h"
+#include "agsp_predictor/dv_predictor.h"
+#include "agsp_predictor/token_feed.h"
 
 namespace agsp::learner {
 namespace fs = std::filesystem;
@@ -36,7 +39,7 @@ namespace {
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
-// current prediction (agsp_provisional_action's next step sees it).
+// current prediction.
 constexpr std::uint32_t kCheckpointVersion = 5;
 const char* kMetricsHeader = "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_s\n";
 const char* kPredictionHeader =
@@ -89,7 +92,13 @@ void fsyncPath(const std::string& path, bool directory = false) {
 // write leaves the previous file in place, never a truncated one.
 void commitFile(std::ofstream& out, const std::string& tmp, const std::string& path) {
   out.close();
-  if (!out) throw std::runtime_error("cannot write " + tmp);
+  if (!out) {
+    // A partial temporary file (a checkpoint can be hundreds of MB) would keep the disk full.
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw std::runtime_error("cannot write " + path + " (disk full or not writable); the previous " +
+                             fs::path(path).filename().string() + " is intact");
+  }
   fsyncPath(tmp);
   fs::rename(tmp, path);
   const std::string dir = fs::path(path).parent_path().string();
@@ -118,7 +127,7 @@ struct EpisodeStats {
 
 // An external sim's current episode: its token window and sums.
 struct ExternalEnv {
-  std::unique_ptr<PredictorFeed> feed;
+  std::unique_ptr<predictor::TokenFeed> feed;
   EpisodeStats ep;
   bool running = false;
   std::uint32_t episode = 0;
@@ -127,24 +136,15 @@ struct ExternalEnv {
 
 struct Trainer::State {
   sim::AntEnvConfig env_config;
-  sim::AntEnv env;
-  AgentInterface agent;
+  // Method agsp: the predictor (trained here) that fills the rollout's dV slots.
+  std::unique_ptr<predictor::DvPredictor> predictor;
+  Rollout rollout;
   Td3 td3;
   ReplayBuffer replay;
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
   std::vector<double> env_action;
-  // Method agsp: the predictor, its causal token window and the current prediction.
-  std::unique_ptr<PredictorFeed> feed;
-  std::unique_ptr<GlobalPredictor> predictor;
-  std::unique_ptr<ProvisionalAction> provisional;  // agsp_provisional_action
-  ProvisionalAction::Predict between_passes;       // agsp_provisional_passes > 1
-  float dv[3] = {0, 0, 0};
-  double dvd[3] = {0, 0, 0};
-  // mirror: the mirror image of the current step (observation), kept beside the env's own.
-  std::unique_ptr<TokenMirror> mirror;
-  std::vector<float> mobs, mnext_obs, mact, mtoken, mwindow;
-  sim::AntState mstate;
+  leg_controller::RobotState robot;  // external steps' state for the token feed
   // Progress
   // Fixed width: the checkpoint stores both as 8 bytes whatever `long` is on the machine.
   std::int64_t env_steps = 0, episode = 0;
@@ -166,80 +166,29 @@ struct Trainer::State {
 
   State(const TrainConfig& c, const sim::AntEnvConfig& ec, AgentKind kind)
       : env_config(ec),
-        env(ec),
-        agent(env.legs(), kind),
-        td3(td3Config(c, agent)),
-        // Whole steps; with mirror as much room again for the mirror images.
-        replay((c.mirror ? 2 : 1) * (c.replay_capacity / agent.rows() * agent.rows()),
-               agent.obsDim(), agent.actDim()),
+        predictor(c.method == "agsp"
+                      ? predictor::makePredictor(
+                            predictorConfig(c),
+                            predictor::TokenFeed::tokenDimFor(c.legs))
+                      : nullptr),
+        rollout(ec, kind, predictor.get(), c.agsp_seq_len),
+        td3(td3Config(c, rollout.agent())),
+        replay(c.replay_capacity / rollout.rows() * rollout.rows(), rollout.agent().obsDim(),
+               rollout.agent().actDim()),
         rng(c.seed),
-        obs(agent.rows() * agent.obsDim()),
+        obs(rollout.observation().size()),
         next_obs(obs.size()),
-        act(agent.rows() * agent.actDim()),
-        env_action(env.actionDim()) {
-    if (c.method == "agsp") {
-      feed = std::make_unique<PredictorFeed>(agent.view(), c);
-      TrainConfig pc = c;
-      if (c.mirror) pc.predictor_buffer *= 2;
-      predictor = std::make_unique<GlobalPredictor>(pc, feed->tokenDim());
-      if (feed->provisional()) {
-        provisional = std::make_unique<ProvisionalAction>(agent);
-        between_passes = predictThrough(*feed, *predictor);  // both live as long as the State
-      }
-    }
-    if (c.mirror) {
-      mirror =
-          std::make_unique<TokenMirror>(agent.view(), c.agsp_foot_force, c.agsp_provisional_action);
-      mobs.resize(obs.size());
-      mnext_obs.resize(obs.size());
-      mact.resize(act.size());
-      if (feed) {
-        mtoken.resize(static_cast<std::size_t>(feed->tokenDim()));
-        mwindow.resize(static_cast<std::size_t>(feed->windowSize()));
-      }
-    }
-  }
+        act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()),
+        env_action(rollout.env().actionDim()) {}
 
-  // mirror: the mirror image's observation of state `now` with prediction dv (world frame,
-  // may be null) into `out`.
-  void observeMirrored(const sim::AntState& now, const double* dv, float* out) {
-    mirror->state(now, &mstate);
-    double mdv[3] = {0, 0, 0};
-    if (dv) TokenMirror::target(dv, mdv);
-    agent.observe(mstate, dv ? mdv : nullptr, out);
-  }
+  AgentInterface& agent() { return rollout.agent(); }
+  sim::AntEnv& env() { return rollout.env(); }
 
-  // mirror: the feed's newest pair and token, mirrored, into the predictor.
-  void addMirroredPair(const PredictorFeed& f) {
-    mirror->window(f.lastWindow().data(), f.seqLen(), mwindow.data());
-    float target[3];
-    TokenMirror::target(f.lastTarget(), target);
-    predictor->addPair(mwindow.data(), target);
-  }
-  void observeMirroredToken(const PredictorFeed& f) {
-    mirror->token(f.currentToken(), mtoken.data());
-    predictor->observeToken(mtoken.data());
-  }
-
-  // agsp_provisional_action: the newest token gets the actor's deterministic action for state
-  // `now` with the previous prediction `prev_dv` (zeros at an episode's start), before the
-  // step's prediction and before the token enters the running statistics.
-  // With agsp_provisional_passes > 1 the predictor predicts between the passes from the window
-  // that holds the last pass's action.
-  void setProvisional(const sim::AntState& now, const double* prev_dv) {
-    if (!provisional) return;
-    const Td3& actor = td3;
-    feed->setProvisional(provisional->compute(
-        now, prev_dv, [&actor](const float* o, int n, float* out) { actor.act(o, n, out); },
-        predictor->config().agsp_provisional_passes, between_passes));
-  }
-
-  // The prediction for the current step (zeros until the predictor has been trained).
-  const double* refreshPrediction() {
-    if (!feed) return nullptr;
-    predictor->predictWorld(*feed, dv);
-    for (int k = 0; k < 3; ++k) dvd[k] = dv[k];
-    return dvd;
+  // The rollout's newest token and finished pair into the predictor (after a reset or a step).
+  void feedPredictor(bool pair) {
+    const predictor::TokenFeed& f = *rollout.feed();
+    if (pair) predictor->addPair(f.lastWindow().data(), f.lastTarget());
+    predictor->observeToken(f.currentToken());
   }
 
   static Td3Config td3Config(const TrainConfig& c, const AgentInterface& a) {
@@ -255,7 +204,6 @@ struct Trainer::State {
     t.policy_noise = c.policy_noise;
     t.noise_clip = c.noise_clip;
     t.policy_delay = c.policy_delay;
-    t.actor_preact_l2 = c.actor_preact_l2;
     t.seed = c.seed;
     t.joint_legs = (c.critic == "joint" && a.kind() == AgentKind::kModules) ? a.rows() : 1;
     return t;
@@ -297,8 +245,32 @@ EvalSetup evalSetup(const std::string& run, int legs) {
   return e;
 }
 
-bool isFileNameInRun(const std::string& name) {
-  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos;
+std::unique_ptr<predictor::DvPredictor> loadRunPredictor(const std::string& run_dir,
+                                                         const TrainConfig& c) {
+  predictor::ExportedPredictor e = predictor::loadExportedPredictor(run_dir);
+  const std::string json = run_dir + "/policy.json";
+  if (e.config.kind != c.predictor)
+    throw std::runtime_error(json + ": predictor.kind is " + e.config.kind +
+                             ", the run's config has predictor " + c.predictor);
+  if (e.token_dim != predictor::TokenFeed::tokenDimFor(c.legs))
+    throw std::runtime_error(json + ": the predictor reads tokens of " +
+                             std::to_string(e.token_dim) + " values; the run's " +
+                             std::to_string(c.legs) + " legs make " +
+                             std::to_string(predictor::TokenFeed::tokenDimFor(c.legs)));
+  // Shapes alone do not tell 8 heads from 4: the exported architecture must be the config's.
+  const predictor::PredictorConfig want = predictorConfig(c);
+  for (const auto& [key, got, expected] :
+       {std::tuple<const char*, int, int>{"seq_len", e.config.seq_len, want.seq_len},
+        {"d_model", e.config.d_model, want.d_model},
+        {"layers", e.config.layers, want.layers},
+        {"heads", e.config.heads, want.heads},
+        {"expansion", e.config.expansion, want.expansion}}) {
+    if (c.predictor == "agsp" && got != expected)
+      throw std::runtime_error(json + ": predictor." + key + " is " + std::to_string(got) +
+                               ", the run's config has agsp_" + key + " " +
+                               std::to_string(expected));
+  }
+  return std::move(e.predictor);
 }
 
 TrainConfig loadRunConfig(const std::string& run_dir) {
@@ -314,6 +286,7 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
   if (!resume && (fs::exists(ckpt) || fs::exists(dir_ + "/metrics.csv"))) {
     throw std::runtime_error("run directory '" + dir_ + "' already holds a run; pass --resume or choose another --out");
   }
+  if (resume && !fs::exists(ckpt)) refuseResumeOverRun();
   fs::create_directories(dir_);
   // Two trainers on one run directory would interleave their CSV rows and checkpoints.
   lock_.fd = ::open((dir_ + "/.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -321,6 +294,17 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
   if (::flock(lock_.fd, LOCK_EX | LOCK_NB) != 0) {
     throw std::runtime_error("run directory '" + dir_ + "' is in use by another trainer (" + dir_ +
                              "/.lock is held)");
+  }
+  // What an interrupted write left behind (never a valid file: the rename commits).
+  for (const std::string sub : {"", "/best"}) {
+    if (!fs::is_directory(dir_ + sub)) continue;
+    for (const auto& f : fs::directory_iterator(dir_ + sub)) {
+      if (f.path().extension() == ".tmp") {
+        std::error_code ignored;
+        fs::remove(f.path(), ignored);
+        if (log_) *log_ << "[agsp_train] removed " << f.path().string() << " (an interrupted write)\n";
+      }
+    }
   }
   s_ = std::make_unique<State>(config_, envConfig(config_), agentKindOf(config_.method));
   if (resume && fs::exists(ckpt)) {
@@ -335,12 +319,32 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
     if (resume && log_) *log_ << "[agsp_train] no checkpoint in " << dir_ << ": starting a new run\n";
     std::ofstream(dir_ + "/metrics.csv", std::ios::trunc) << kMetricsHeader;
     std::ofstream(dir_ + "/eval.csv", std::ios::trunc) << kEvalHeader;
-    if (s_->feed) std::ofstream(dir_ + "/prediction.csv", std::ios::trunc) << kPredictionHeader;
+    if (s_->predictor) std::ofstream(dir_ + "/prediction.csv", std::ios::trunc) << kPredictionHeader;
   }
   writeAtomically(dir_ + "/config.yaml", toYaml(config_));
 }
 
 Trainer::~Trainer() = default;
+
+void Trainer::refuseResumeOverRun() const {
+  // A run with no checkpoint that got past its first checkpoint interval is a finished or
+  // exported run (every committed result): starting afresh would overwrite it. One killed
+  // before its first checkpoint restarts (nothing of it could be resumed).
+  const std::string json = dir_ + "/policy.json";
+  if (!fs::exists(json)) return;
+  long exported = 0;
+  {
+    std::ifstream in(json);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto at = text.find("\"env_steps\":");
+    if (at != std::string::npos) exported = std::strtol(text.c_str() + at + 12, nullptr, 10);
+  }
+  if (exported >= config_.checkpoint_interval)
+    throw std::runtime_error("run directory '" + dir_ + "' holds a run exported at " +
+                             std::to_string(exported) +
+                             " env steps but no checkpoint.bin, so it cannot be resumed; "
+                             "--resume would overwrite it. Choose another --out");
+}
 
 Trainer::RunLock::~RunLock() {
   if (fd >= 0) ::close(fd);  // releases the flock (also when the constructor throws)
@@ -349,7 +353,7 @@ Trainer::RunLock::~RunLock() {
 long Trainer::envSteps() const { return s_->env_steps; }
 const Td3& Trainer::td3() const { return s_->td3; }
 const ReplayBuffer& Trainer::replay() const { return s_->replay; }
-const GlobalPredictor* Trainer::predictor() const { return s_->predictor.get(); }
+const predictor::DvPredictor* Trainer::predictor() const { return s_->predictor.get(); }
 
 void Trainer::run() {
   State& s = *s_;
@@ -361,20 +365,13 @@ void Trainer::run() {
   std::ofstream metrics(dir_ + "/metrics.csv", std::ios::app);
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   std::normal_distribution<float> normal(0.0f, 1.0f);
-  const int rows = s.agent.rows();
+  const int rows = s.rollout.rows();
 
   while (s.env_steps < c.steps && s.env_steps < stop_at) {
     if (!s.running) {
-      s.env.reset(sim::episodeSeed(c.seed, s.episode));
-      if (s.feed) {
-        s.feed->start(s.env.state());
-        static constexpr double kNoPrediction[3] = {0, 0, 0};
-        s.setProvisional(s.env.state(), kNoPrediction);
-        s.predictor->observeToken(s.feed->currentToken());
-        if (s.mirror) s.observeMirroredToken(*s.feed);
-      }
-      s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
-      if (s.mirror) s.observeMirrored(s.env.state(), s.feed ? s.dvd : nullptr, s.mobs.data());
+      s.rollout.reset(sim::episodeSeed(c.seed, s.episode));
+      if (s.predictor) s.feedPredictor(false);
+      std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.obs.begin());
       s.running = true;
       s.ep = EpisodeStats{};
       s.ep.wall_start = s.wall();
@@ -385,55 +382,33 @@ void Trainer::run() {
       s.td3.act(s.obs.data(), rows, s.act.data());
       for (auto& a : s.act) a = std::clamp(a + static_cast<float>(c.exploration_noise) * normal(s.rng), -1.0f, 1.0f);
     }
-    s.agent.toEnv(s.act.data(), s.env_action.data());
-    const sim::StepResult r = s.env.step(s.env_action);
-    finishStep(s.env.state(), nullptr, r, s.ep, s.feed.get(), metrics);
+    const sim::StepResult r = s.rollout.step(s.act.data());
+    if (s.predictor && !r.non_finite) s.feedPredictor(true);
+    // A diverged step keeps the rollout's observation: the terminal transition stores its own
+    // observation as the next one (never bootstrapped, but NaN * 0 would still poison the
+    // critic).
+    std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.next_obs.begin());
+    finishStep(s.env().state(), r, s.ep, metrics);
   }
 }
 
-void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const sim::StepResult& r,
-                         EpisodeStats& ep, PredictorFeed* feed, std::ostream& metrics) {
+void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, EpisodeStats& ep,
+                         std::ostream& metrics) {
   State& s = *s_;
   const TrainConfig& c = config_;
-  const int rows = s.agent.rows();
-  // A diverged step ends the episode, and its next state (NaN, or the pose MuJoCo resets to) is no
-  // sample of the dynamics: the predictor does not see it, and the terminal transition stores its
-  // own observation as the next one (never bootstrapped, but NaN * 0 would still poison the
-  // critic).
-  const bool diverged = r.non_finite;
-  if (feed && !diverged) {
-    feed->advance(s.act.data(), next);
-    s.predictor->addPair(feed->lastWindow().data(), feed->lastTarget());
-    if (s.mirror) s.addMirroredPair(*feed);
-    if (feed == s.feed.get()) s.setProvisional(next, s.dvd);  // dvd: the prediction of this step
-    s.predictor->observeToken(feed->currentToken());
-    if (s.mirror) s.observeMirroredToken(*feed);
-  }
-  if (diverged) {
-    std::copy(s.obs.begin(), s.obs.end(), s.next_obs.begin());
-    if (s.mirror) std::copy(s.mobs.begin(), s.mobs.end(), s.mnext_obs.begin());
-  } else {
-    // In-process the run's own predictor sees the new state; from outside, what the modules saw.
-    static constexpr double kZeros[3] = {0, 0, 0};
-    const double* dv = next_dv ? next_dv : (feed == s.feed.get() ? s.refreshPrediction() : nullptr);
-    if (feed && !dv) dv = kZeros;
-    s.agent.observe(next, dv, s.next_obs.data());
-    if (s.mirror) s.observeMirrored(next, dv, s.mnext_obs.data());
-  }
+  const int rows = s.rollout.rows();
   // Truncation bootstraps, termination does not.
   s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward), s.next_obs.data(), r.terminated);
   s.obs.swap(s.next_obs);
-  if (s.mirror) {
-    // Modules (row i: leg i) and the centralized agent (one row, leg i at 2i) alike: N x 2.
-    s.mirror->legActions(s.act.data(), s.mact.data());
-    s.replay.addRows(rows, s.mobs.data(), s.mact.data(), static_cast<float>(r.reward),
-                     s.mnext_obs.data(), r.terminated);
-    s.mobs.swap(s.mnext_obs);
-  }
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
     for (int u = 0; u < c.updates_per_step; ++u) {
       s.last_losses = s.td3.update(s.replay, s.rng);
+      if (!std::isfinite(s.last_losses.critic))
+        throw std::runtime_error(
+            "the critic loss is not finite at env step " + std::to_string(s.env_steps) +
+            ": learning diverged (check critic_lr, actor_lr and the rewards); the last "
+            "checkpoint and policy in " + dir_ + " are the last finite ones");
       if (s.last_losses.actor_updated) s.last_actor_loss = s.last_losses.actor;
       // ~100-update moving average: one minibatch's loss is too noisy to watch.
       s.critic_loss_avg = std::isnan(s.critic_loss_avg) ? s.last_losses.critic
@@ -470,10 +445,10 @@ void Trainer::finishStep(const sim::AntState& next, const double* next_dv, const
       const double eta = (c.steps - s.env_steps) / std::max(1e-9, rate);
       char line[256];
       std::snprintf(line, sizeof(line),
-                    "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d%s  %6.0f steps/s  "
-                    "ETA %5.1f min\n",
+                    "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d  %-17s  %6.0f "
+                    "steps/s  ETA %5.1f min\n",
                     s.episode, s.env_steps, c.steps, ep.ret, next.step - ep.first_step,
-                    r.terminated ? " (fell)" : "", rate, eta / 60.0);
+                    r.terminated ? sim::endCauseName(r.cause) : "", rate, eta / 60.0);
       *log_ << line << std::flush;
     }
     ++s.episode;
@@ -487,20 +462,10 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
                       const sim::AntState& next, const double* next_dv, const sim::StepResult& r) {
   State& s = *s_;
   if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
-  // The mirror image's predictions would be the predictor's on mirrored windows, but an
-  // external step's are the modules' own.
-  if (config_.mirror)
-    throw std::invalid_argument(
-        "Trainer::addStep: mirror needs the in-process env (agsp_train); an external step's "
-        "predictions are the modules', whose mirror images nobody predicted");
-  // The modules would have to send their provisional actions before each prediction.
-  if (config_.agsp_provisional_action)
-    throw std::invalid_argument(
-        "Trainer::addStep: agsp_provisional_action needs the in-process env (agsp_train); external "
-        "steps carry no provisional actions");
   if (!s.metrics_out) s.metrics_out = std::make_unique<std::ofstream>(dir_ + "/metrics.csv", std::ios::app);
   ExternalEnv& x = s.external[env_id];
-  if (s.feed && !x.feed) x.feed = std::make_unique<PredictorFeed>(s.agent.view(), config_);
+  if (s.predictor && !x.feed)
+    x.feed = std::make_unique<predictor::TokenFeed>(s.agent().view(), config_.agsp_seq_len);
   // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
   if (!x.running || state.step != x.next_step || state.step == 0) {
     if (x.running && log_) {
@@ -512,15 +477,30 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
     x.ep.wall_start = s.wall();
     x.running = true;
     if (x.feed) {
-      x.feed->start(state);
+      toRobotState(state, &s.robot);
+      x.feed->start(s.robot);
       s.predictor->observeToken(x.feed->currentToken());
     }
   }
-  s.agent.observe(state, dv, s.obs.data());
-  s.agent.fromEnv(env_action, s.act.data());
+  s.agent().observe(state, dv, s.obs.data());
+  s.agent().fromEnv(env_action, s.act.data());
   for (float& a : s.act) a = std::clamp(a, -1.0f, 1.0f);
   x.next_step = next.step;
-  finishStep(next, next_dv, r, x.ep, x.feed.get(), *s.metrics_out);
+  if (r.non_finite) {
+    // A diverged step's next state is no sample of the dynamics (see run()).
+    s.next_obs = s.obs;
+  } else {
+    if (x.feed) {
+      toRobotState(next, &s.robot);
+      x.feed->advance(s.act.data(), s.robot);  // modules: row i is leg i's (hip, knee)
+      s.predictor->addPair(x.feed->lastWindow().data(), x.feed->lastTarget());
+      s.predictor->observeToken(x.feed->currentToken());
+    }
+    // The modules' own prediction of the next state (zeros when they had none).
+    static constexpr double kZeros[3] = {0, 0, 0};
+    s.agent().observe(next, next_dv ? next_dv : (x.feed ? kZeros : nullptr), s.next_obs.data());
+  }
+  finishStep(next, r, x.ep, *s.metrics_out);
   if (r.terminated || r.truncated) x.running = false;
 }
 
@@ -541,7 +521,7 @@ void Trainer::checkpointNow() { checkpoint(); }
 
 void Trainer::evaluateAndExport() {
   State& s = *s_;
-  const AgentKind kind = s.agent.kind();
+  const AgentKind kind = s.agent().kind();
   const Td3& td3 = s.td3;
   const EvalResult e = evaluate(
       s.env_config, kind, [&td3](const float* o, int rows, float* out) { td3.act(o, rows, out); },
@@ -596,28 +576,29 @@ void Trainer::evaluateAndExport() {
 
 void Trainer::exportPolicy(const std::string& dir) {
   State& s = *s_;
+  requireFiniteWeights("export");
   s.td3.exportActor(dir + "/policy.pt");
   std::vector<double> angles, signs;
-  for (const auto& leg : s.env.legs()) {
+  for (const auto& leg : s.env().legs()) {
     angles.push_back(leg.angle_deg);
     signs.push_back(leg.knee_sign);
   }
   std::vector<double> hidden(config_.hidden.begin(), config_.hidden.end());
   std::ostringstream j;
   j << "{\n  \"format\": \"agsp_policy\",\n  \"version\": 1,\n  \"method\": \"" << config_.method
-    << "\",\n  \"legs\": " << config_.legs << ",\n  \"obs_dim\": " << s.agent.obsDim()
-    << ",\n  \"act_dim\": " << s.agent.actDim() << ",\n  \"hidden\": " << jsonList(hidden)
+    << "\",\n  \"legs\": " << config_.legs << ",\n  \"obs_dim\": " << s.agent().obsDim()
+    << ",\n  \"act_dim\": " << s.agent().actDim() << ",\n  \"hidden\": " << jsonList(hidden)
     << ",\n  \"activation\": \"relu\",\n  \"output\": \"tanh\",\n  \"weights\": \"policy.pt\""
     << ",\n  \"weights_fnv1a\": \""
     << leg_controller::checksumHex(leg_controller::fileChecksum(dir + "/policy.pt")) << "\""
     << ",\n  \"obs_layout\": {\"body\": 11, \"per_leg\": 4, \"legs_observed\": " << config_.legs
-    << ", \"prediction\": " << (s.agent.kind() == AgentKind::kModules ? 3 : 0)
+    << ", \"prediction\": " << (s.agent().kind() == AgentKind::kModules ? 3 : 0)
     << ", \"body_fields\": \"z, mount-frame quaternion wxyz, world linear velocity, mount-frame "
        "angular velocity\""
     << ", \"leg_fields\": \"hip angle, knee angle * knee_sign, hip velocity, knee velocity * "
        "knee_sign\""
     << ", \"leg_order\": \""
-    << (s.agent.kind() == AgentKind::kModules ? "own leg first, then clockwise" : "legs 0..N-1")
+    << (s.agent().kind() == AgentKind::kModules ? "own leg first, then clockwise" : "legs 0..N-1")
     << "\"},\n  \"leg_angles_deg\": " << jsonList(angles)
     << ",\n  \"knee_sign\": " << jsonList(signs) << ",\n  \"ctrl_cost_mode\": \""
     << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
@@ -632,8 +613,17 @@ void Trainer::exportPolicy(const std::string& dir) {
   writeAtomically(dir + "/policy.json", j.str());
 }
 
+void Trainer::requireFiniteWeights(const char* what) const {
+  if (!s_->td3.finite())
+    throw std::runtime_error(std::string("refusing to ") + what + " at env step " +
+                             std::to_string(s_->env_steps) +
+                             ": the TD3 weights are not finite (learning diverged); the last "
+                             "checkpoint and policy in " + dir_ + " are the last finite ones");
+}
+
 void Trainer::checkpoint() {
   State& s = *s_;
+  requireFiniteWeights("checkpoint");
   const std::string path = dir_ + "/checkpoint.bin", tmp = path + ".tmp";
   std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
   putPod(o, kCheckpointMagic);
@@ -653,7 +643,7 @@ void Trainer::checkpoint() {
   std::ostringstream rng;
   rng << s.rng;
   putString(o, rng.str());
-  const auto snap = s.env.snapshot();
+  const auto snap = s.env().snapshot();
   putString(o, std::string(snap.begin(), snap.end()));
   // The sizes recorded here must be on disk before the checkpoint that refers to them (else a
   // power loss leaves CSVs shorter than their checkpoint, which resume refuses).
@@ -667,7 +657,7 @@ void Trainer::checkpoint() {
   putPod(o, static_cast<std::uint8_t>(s.predictor ? 1 : 0));
   if (s.predictor) {
     s.predictor->save(o);
-    s.feed->save(o);
+    s.rollout.feed()->save(o);
     putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/prediction.csv")));
   }
   // Saved, not recomputed on resume: at a schedule point its dV came from the predictor before
@@ -676,9 +666,10 @@ void Trainer::checkpoint() {
   o.write(reinterpret_cast<const char*>(s.obs.data()),
           static_cast<std::streamsize>(s.obs.size() * sizeof(float)));
   putPod(o, s.input_cursor);
-  // Version 5: the current prediction, which the next step's provisional action sees
-  // (agsp_provisional_action).
-  for (double v : s.dvd) putPod(o, v);
+  // Version 5: the current prediction (the one in the observation's dV slots).
+  static constexpr double kNoPrediction[3] = {0, 0, 0};
+  const double* dv = s.rollout.prediction() ? s.rollout.prediction() : kNoPrediction;
+  for (int k = 0; k < 3; ++k) putPod(o, dv[k]);
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) throw std::runtime_error("cannot write " + tmp);
@@ -689,7 +680,7 @@ void Trainer::checkpoint() {
 }
 
 // A function-try-block: a damaged field that a parser refused (not a runtime_error) is
-// reported as a corrupt checkpoint, for resume and for checkpointPairs alike.
+// reported as a corrupt checkpoint.
 Trainer::CheckpointSizes Trainer::readState(const std::string& path, const TrainConfig& config,
                                             State& s) try {
   std::ifstream in(path, std::ios::binary);
@@ -720,7 +711,12 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   applyYamlString(saved_text, path, &saved_config);
   const std::string saved = toYaml(saved_config);
   if (saved != toYaml(no_steps)) {
-    throw std::runtime_error(path + " was written with another config (only 'steps' may change on --resume):\n" + saved);
+    std::string keys;
+    for (const auto& k : differingKeys(saved_config, no_steps)) keys += "\n  " + k;
+    throw std::runtime_error(path +
+                             " was written with another config (only 'steps' may change on "
+                             "--resume); these keys differ (checkpoint vs now):" +
+                             keys);
   }
   getPod(in, s.env_steps);
   getPod(in, s.episode);
@@ -746,7 +742,7 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   if ((has_predictor != 0) != (s.predictor != nullptr)) throw std::runtime_error(path + ": predictor state mismatch");
   if (s.predictor) {
     s.predictor->load(in);
-    s.feed->load(in);
+    s.rollout.feed()->load(in);
     getPod(in, sizes.prediction);
   }
   std::vector<float> obs;
@@ -759,44 +755,27 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     in.read(reinterpret_cast<char*>(obs.data()), static_cast<std::streamsize>(n * sizeof(float)));
     getPod(in, s.input_cursor);
   }
+  double dv[3] = {0, 0, 0};
   if (version >= 5)
-    for (double& v : s.dvd) getPod(in, v);
+    for (double& v : dv) getPod(in, v);
   getPod(in, magic);
   if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is truncated (no trailer)");
   if (s.running) {
-    s.env.restore(std::vector<char>(snap.begin(), snap.end()));
+    s.env().restore(std::vector<char>(snap.begin(), snap.end()));
     if (version >= 3) {
+      // Exact: the saved prediction (version 5) is the one in the observation's dV slots.
+      s.rollout.restoreObservation(obs, dv);
       s.obs = std::move(obs);
     } else {  // older checkpoints: exact unless they fall on a schedule point
-      s.agent.observe(s.env.state(), s.refreshPrediction(), s.obs.data());
+      s.rollout.refresh();
+      s.obs = s.rollout.observation();
     }
-    // Exact: the saved prediction (version 5) is the one in the observation's dV slots.
-    if (s.mirror) s.observeMirrored(s.env.state(), s.feed ? s.dvd : nullptr, s.mobs.data());
   }
   return sizes;
 } catch (const std::runtime_error&) {
   throw;
 } catch (const std::exception& e) {
   throw std::runtime_error(path + " is corrupt: " + e.what());
-}
-
-std::int64_t Trainer::checkpointPairs(const std::string& run_dir, std::int64_t max_pairs,
-                                      std::vector<float>* windows, std::vector<float>* targets,
-                                      long* env_steps) {
-  const std::string path = run_dir + "/checkpoint.bin";
-  if (!fs::exists(path))
-    throw std::runtime_error(path +
-                             " does not exist (the training's pairs are in its checkpoint; "
-                             "an exported or refined run has none)");
-  const TrainConfig config = loadRunConfig(run_dir);
-  validate(config);
-  if (config.method != "agsp" || config.predictor != "agsp")
-    throw std::invalid_argument(run_dir +
-                                " has no transformer predictor (method agsp, predictor agsp)");
-  State s(config, envConfig(config), agentKindOf(config.method));
-  readState(path, config, s);
-  if (env_steps) *env_steps = s.env_steps;
-  return s.predictor->newestPairs(max_pairs, windows, targets);
 }
 
 void Trainer::loadCheckpoint(const std::string& path) {
@@ -812,17 +791,28 @@ void Trainer::loadCheckpoint(const std::string& path) {
       throw std::runtime_error(dir_ + file + " is shorter than at the checkpoint; cannot resume consistently");
     }
   }
-  for (const auto& [file, size] : files) fs::resize_file(dir_ + file, size);
-  // The best evaluation so far (what best/ holds) follows from the kept eval.csv rows.
-  std::ifstream evals(dir_ + "/eval.csv");
-  std::string line;
-  std::getline(evals, line);
-  while (std::getline(evals, line)) {
-    const auto a = line.find(','), b = line.find(',', a + 1);
-    if (a != std::string::npos && b != std::string::npos) {
-      s.best_eval_return = std::max(s.best_eval_return, std::stod(line.substr(b + 1)));
+  // The best evaluation so far (what best/ holds) follows from the eval.csv rows the
+  // checkpoint counts; a damaged row is named before any file is cut.
+  {
+    std::ifstream evals(dir_ + "/eval.csv");
+    std::string line;
+    std::getline(evals, line);
+    std::uint64_t offset = line.size() + 1;
+    int number = 1;
+    while (offset < sizes.eval && std::getline(evals, line)) {
+      ++number;
+      offset += line.size() + 1;
+      const auto a = line.find(','), b = a == std::string::npos ? a : line.find(',', a + 1);
+      char* end = nullptr;
+      const double v = b == std::string::npos ? 0.0 : std::strtod(line.c_str() + b + 1, &end);
+      if (b == std::string::npos || end == line.c_str() + b + 1 || !std::isfinite(v))
+        throw std::runtime_error(dir_ + "/eval.csv line " + std::to_string(number) +
+                                 " is damaged (no mean_return in its third field): '" +
+                                 line.substr(0, 80) + "'; repair or remove the row to resume");
+      s.best_eval_return = std::max(s.best_eval_return, v);
     }
   }
+  for (const auto& [file, size] : files) fs::resize_file(dir_ + file, size);
   s.t0 = std::chrono::steady_clock::now();
   if (log_) *log_ << "[agsp_train] resumed " << dir_ << " at " << s.env_steps << " env steps (episode " << s.episode << ")\n";
 }

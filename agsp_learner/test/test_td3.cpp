@@ -223,69 +223,22 @@ TEST(Td3, LearnsToReachATarget) {
   EXPECT_LT(learned, 0.1) << "random policy: " << random_dist;
 }
 
-// The pre-activation term's gradient: actor pi(s) = tanh(z0) (its last bias), critic 1
-// Q1(s, a) = a + 2 on [-1, 1] (critic step size ~0, so the actor step sees this critic). The
-// actor loss -Q1 + l2 z^2 is stationary in z0 at l2* = (1 - tanh^2 z0) / (2 z0): below l2* its
-// first Adam step raises z0, above it lowers z0.
-TEST(Td3, PreActivationTermBalancesTheCriticAtItsStationaryPoint) {
+// The actor step follows critic 1: actor pi(s) = tanh(z0) (its last bias), critic 1
+// Q1(s, a) = a + 2 on [-1, 1] (critic step size ~0, so the actor step sees this critic): the
+// actor loss is -Q1 and its first Adam step raises z0.
+TEST(Td3, ActorStepFollowsTheCritic) {
   Td3Config c = tiny();
   c.policy_delay = 1;
   c.critic_lr = 1e-12;
   const float z0 = 2.0f;
   const double a0 = std::tanh(static_cast<double>(z0));
-  const double l2_star = (1.0 - a0 * a0) / (2.0 * z0);
   const float obs[4] = {0.3f, -1.0f, 2.0f, 0.0f}, act[4] = {0, 0, 0, 0}, r[4] = {0, 0, 0, 0};
   const float nd[4] = {1, 1, 1, 1};
-  auto step = [&](double l2, double* loss) {
-    c.actor_preact_l2 = l2;
-    Td3 td3(c);
-    td3.setParameters(Td3::Net::kActor, {0, 0, 0, z0});
-    td3.setParameters(Td3::Net::kCritic, {0, 1, 0, 1, 2, 2, 1, 1, 0, 0});
-    const auto losses = td3.updateOnBatch(obs, act, r, obs, nd, nullptr);
-    EXPECT_TRUE(losses.actor_updated);
-    *loss = losses.actor;
-    return td3.parameters(Td3::Net::kActor)[3];
-  };
-  double loss = 0;
-  EXPECT_GT(step(0.0, &loss), z0);
-  EXPECT_NEAR(loss, -(a0 + 2.0), 1e-5);
-  EXPECT_GT(step(0.9 * l2_star, &loss), z0);
-  EXPECT_LT(step(1.1 * l2_star, &loss), z0);
-  EXPECT_NEAR(loss, -(a0 + 2.0) + 1.1 * l2_star * z0 * z0, 1e-5);
-}
-
-// An actor saturated at the bound (tanh(12) rounds to 1 in float, so plain TD3's actor gradient
-// is exactly 0) on a bandit whose best action is 0 (r = -a^2, one-step episodes): plain TD3
-// stays at the bound however well the critic knows better; with the pre-activation term the
-// actor leaves it and follows the critic to the optimum.
-TEST(Td3, PreActivationTermFreesASaturatedActor) {
-  Td3Config c;
-  c.obs_dim = 1;
-  c.act_dim = 1;
-  c.hidden = {16};
-  c.batch = 64;
-  c.actor_lr = 0.02;
-  c.seed = 3;
-  ReplayBuffer b(2000, 1, 1);
-  std::mt19937_64 fill(4);
-  std::uniform_real_distribution<float> u(-1, 1);
-  for (int i = 0; i < 2000; ++i) {
-    float o[1] = {u(fill)}, a[1] = {u(fill)};
-    b.addRows(1, o, a, -a[0] * a[0], o, true);
-  }
-  const float probe[3] = {-0.5f, 0.0f, 0.7f};
-  auto train = [&](double l2) {
-    c.actor_preact_l2 = l2;
-    Td3 td3(c);
-    std::vector<float> actor(td3.parameters(Td3::Net::kActor).size(), 0.0f);
-    actor.back() = 12.0f;  // last layer's bias
-    td3.setParameters(Td3::Net::kActor, actor);
-    std::mt19937_64 rng(5);
-    for (int i = 0; i < 3000; ++i) td3.update(b, rng);
-    std::vector<float> a(3);
-    td3.act(probe, 3, a.data());
-    return a;
-  };
-  for (float a : train(0.0)) EXPECT_EQ(a, 1.0f);
-  for (float a : train(0.01)) EXPECT_LT(std::fabs(a), 0.2f);
+  Td3 td3(c);
+  td3.setParameters(Td3::Net::kActor, {0, 0, 0, z0});
+  td3.setParameters(Td3::Net::kCritic, {0, 1, 0, 1, 2, 2, 1, 1, 0, 0});
+  const auto losses = td3.updateOnBatch(obs, act, r, obs, nd, nullptr);
+  EXPECT_TRUE(losses.actor_updated);
+  EXPECT_NEAR(losses.actor, -(a0 + 2.0), 1e-5);
+  EXPECT_GT(td3.parameters(Td3::Net::kActor)[3], z0);
 }

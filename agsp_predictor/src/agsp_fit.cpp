@@ -1,5 +1,4 @@
-// AgspModel::fitUniform: the uniform-batch training loop agsp_predictor_study and the
-// refinement share. It needs no LibTorch, so it lives outside agsp_model.cpp (the one file that
+// AgspModel::fitUniform: the uniform-batch training loop of agsp_predictor_study. It needs no LibTorch, so it lives outside agsp_model.cpp (the one file that
 // includes <torch/torch.h>, the slow one to compile).
 #include <algorithm>
 #include <cstdint>
@@ -12,11 +11,9 @@
 namespace agsp::predictor {
 
 AgspLosses AgspModel::fitUniform(const float* windows, const float* targets, int rows, int updates,
-                                 std::uint64_t seed, const TailAverage& tail) {
+                                 std::uint64_t seed) {
   if (rows < 1 || updates < 0)
     throw std::invalid_argument("fitUniform needs at least one pair and updates >= 0");
-  tail.check(updates);
-  if (tail.from > 0) discardWeightSnapshots();
   const int batch = config().batch;
   const std::size_t window = static_cast<std::size_t>(config().seq_len) * config().token_dim;
   std::vector<float> w(static_cast<std::size_t>(batch) * window),
@@ -31,11 +28,7 @@ AgspLosses AgspModel::fitUniform(const float* windows, const float* targets, int
       std::copy_n(targets + 3 * i, 3, t.data() + 3 * static_cast<std::size_t>(b));
     }
     last = update(w.data(), t.data(), batch);
-    const int done = u + 1;
-    if (tail.from > 0 && done >= tail.from && (done - tail.from) % tail.every == 0)
-      addWeightSnapshot();
   }
-  if (tail.from > 0) predictWithSnapshotMean();
   return last;
 }
 

@@ -1,9 +1,12 @@
 #include "agsp_predictor/agsp_model.h"
 
+#include <dlfcn.h>
+
 #include <torch/torch.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -279,8 +282,6 @@ struct AgspModel::Impl {
   Tensor in_mean, in_std, out_mean, out_std;  // normalization buffers
   std::int64_t updates = 0;
   torch::Generator gen;
-  std::vector<Tensor> snapshot_sum;  // fitUniform's tail average (float64), empty between calls
-  int snapshots = 0;
   // Batch-1 inference copy of the weights, refreshed on the first prediction after a change.
   mutable std::mutex fast_mutex;
   mutable FastForward fast;
@@ -300,10 +301,6 @@ struct AgspModel::Impl {
     if (!(c.ema >= 0.0 && c.ema < 1.0)) {
       throw std::invalid_argument("AGSP ema must be in [0, 1) (0 = off), got " +
                                   std::to_string(c.ema));
-    }
-    if ((c.loss != "mse" && c.loss != "normalized") || !(c.normalized_loss_floor > 0)) {
-      throw std::invalid_argument(
-          "AGSP loss must be mse|normalized with normalized_loss_floor > 0, got '" + c.loss + "'");
     }
     torch::manual_seed(c.seed);
     net = AgspNet(c);
@@ -341,20 +338,6 @@ struct AgspModel::Impl {
 
   /// The weights that predict and are exported.
   AgspNet inference() const { return avg ? avg : net; }
-
-  // Weight means in float64 (a mean of many float32 snapshots keeps its precision).
-  static void addWeights(const AgspNet& from, std::vector<Tensor>& sum) {
-    torch::NoGradGuard ng;
-    const auto ps = from->parameters();
-    if (sum.empty())
-      for (const auto& p : ps) sum.push_back(torch::zeros_like(p, torch::kFloat64));
-    for (std::size_t k = 0; k < ps.size(); ++k) sum[k].add_(ps[k].to(torch::kFloat64));
-  }
-  static void writeMean(const std::vector<Tensor>& sum, int n, AgspNet& to) {
-    torch::NoGradGuard ng;
-    auto dst = to->parameters();
-    for (std::size_t k = 0; k < dst.size(); ++k) dst[k].copy_(sum[k] / static_cast<double>(n));
-  }
 
   Tensor normalize(const float* windows, int rows) const {
     Tensor x = torch::from_blob(const_cast<float*>(windows), {rows, cfg.seq_len, cfg.token_dim});
@@ -407,25 +390,11 @@ AgspLosses AgspModel::update(const float* windows, const float* targets, int row
   Tensor x = m.normalize(windows, rows);
   Tensor t = torch::from_blob(const_cast<float*>(targets), {rows, 3});
   Tensor tn = (t - m.out_mean) / m.out_std;
-  if (m.cfg.objective == "supervised" && !m.cfg.autograd_update) {
-    // Same loss and gradients as the branch below (tested), written into .grad() by hand.
+  if (m.cfg.objective == "supervised") {
+    // The hand-written pass (equal to LibTorch autograd to float rounding: test_agsp_net).
     Tensor xc = x.contiguous(), tc = tn.contiguous();
-    // The statistics may have come from setNormalization or from a loaded checkpoint.
-    m.backprop->setTargetScale(m.out_mean.data_ptr<float>(), m.out_std.data_ptr<float>());
     l.loss = m.backprop->lossAndGradients(xc.data_ptr<float>(), tc.data_ptr<float>(), rows);
     fusedAdamStep(*m.opt);
-  } else if (m.cfg.objective == "supervised") {
-    Tensor y = m.net->forward(x);
-    Tensor loss = m.cfg.loss == "normalized"
-                      ? ((y - tn).abs() * m.out_std)
-                            .sum(1)
-                            .div(t.abs().sum(1).clamp_min(m.cfg.normalized_loss_floor))
-                            .mean()
-                      : torch::mse_loss(y, tn);
-    m.opt->zero_grad();
-    loss.backward();
-    m.opt->step();
-    l.loss = loss.item<double>();
   } else {
     // Critic: regress the reward of explored predictions; reward = -normalized error (raw units).
     Tensor explored;
@@ -457,102 +426,6 @@ AgspLosses AgspModel::update(const float* windows, const float* targets, int row
   std::lock_guard<std::mutex> lock(m.fast_mutex);
   m.fast_stale = true;
   return l;
-}
-
-void AgspModel::averageOf(const std::vector<const AgspModel*>& models) {
-  auto& m = *impl_;
-  if (models.empty()) throw std::invalid_argument("AGSP average: no models");
-  const AgspConfig& c = m.cfg;
-  const Impl& f = *models.front()->impl_;
-  for (std::size_t i = 0; i < models.size(); ++i) {
-    const Impl& o = *models[i]->impl_;
-    const AgspConfig& oc = o.cfg;
-    if (oc.token_dim != c.token_dim || oc.seq_len != c.seq_len || oc.d_model != c.d_model ||
-        oc.layers != c.layers || oc.heads != c.heads || oc.expansion != c.expansion ||
-        oc.bound != c.bound)
-      throw std::invalid_argument("AGSP average: model " + std::to_string(i) +
-                                  " has another architecture (token_dim, seq_len, d_model, "
-                                  "layers, heads, expansion, bound)");
-    if (!torch::equal(o.in_mean, f.in_mean) || !torch::equal(o.in_std, f.in_std) ||
-        !torch::equal(o.out_mean, f.out_mean) || !torch::equal(o.out_std, f.out_std))
-      throw std::invalid_argument("AGSP average: model " + std::to_string(i) +
-                                  " has another normalization than model 0 (not fine-tunes of "
-                                  "one predictor)");
-  }
-  {
-    // Summed into fresh tensors first: `this` may be one of the models.
-    std::vector<Tensor> sum;
-    for (const AgspModel* o : models) Impl::addWeights(o->impl_->inference(), sum);
-    AgspNet target = m.inference();
-    Impl::writeMean(sum, static_cast<int>(models.size()), target);
-    m.in_mean.copy_(f.in_mean);  // a no-op when this model is model 0
-    m.in_std.copy_(f.in_std);
-    m.out_mean.copy_(f.out_mean);
-    m.out_std.copy_(f.out_std);
-  }
-  std::lock_guard<std::mutex> lock(m.fast_mutex);
-  m.fast_stale = true;
-}
-
-void AgspModel::addWeightSnapshot() {
-  auto& m = *impl_;
-  Impl::addWeights(m.inference(), m.snapshot_sum);
-  ++m.snapshots;
-}
-
-void AgspModel::discardWeightSnapshots() {
-  impl_->snapshot_sum.clear();
-  impl_->snapshots = 0;
-}
-
-void AgspModel::predictWithSnapshotMean() {
-  auto& m = *impl_;
-  if (m.snapshots > 0) {
-    // Under averaging (ema) the mean replaces the averaged copy; the trained copy goes on.
-    AgspNet target = m.inference();
-    Impl::writeMean(m.snapshot_sum, m.snapshots, target);
-  }
-  discardWeightSnapshots();
-  std::lock_guard<std::mutex> lock(m.fast_mutex);
-  m.fast_stale = true;
-}
-
-void AgspModel::appendTokenInputs(int like_first, int extra) {
-  const Impl& old = *impl_;
-  if (extra < 1 || like_first < 0 || like_first + extra > old.cfg.token_dim)
-    throw std::invalid_argument("AGSP appendTokenInputs: " + std::to_string(extra) +
-                                " inputs like inputs " + std::to_string(like_first) +
-                                "... of a token of " + std::to_string(old.cfg.token_dim));
-  if (old.cfg.objective != "supervised")
-    throw std::invalid_argument(
-        "AGSP appendTokenInputs: only the supervised objective (the rl critic sees the window)");
-  AgspConfig c = old.cfg;
-  const int f = c.token_dim;
-  c.token_dim += extra;
-  auto wide = std::make_unique<Impl>(c);
-  // Every parameter as it was; the embedding's new input columns zero.
-  const auto widen = [f](const AgspNet& from, AgspNet& to) {
-    torch::NoGradGuard ng;
-    const auto src = from->named_parameters();
-    auto dst = to->named_parameters();
-    for (const auto& p : src) {
-      Tensor d = dst[p.key()];
-      if (p.key() == "embed.weight") {
-        d.zero_();
-        d.narrow(1, 0, f).copy_(p.value());
-      } else {
-        d.copy_(p.value());
-      }
-    }
-  };
-  widen(old.net, wide->net);
-  if (wide->avg) widen(old.avg, wide->avg);
-  wide->in_mean = torch::cat({old.in_mean, old.in_mean.narrow(0, like_first, extra)});
-  wide->in_std = torch::cat({old.in_std, old.in_std.narrow(0, like_first, extra)});
-  wide->out_mean = old.out_mean.clone();
-  wide->out_std = old.out_std.clone();
-  wide->updates = old.updates;
-  impl_ = std::move(wide);  // the fresh Impl's batch-1 copy is stale: it is rebuilt on use
 }
 
 void AgspModel::save(std::ostream& out) const {
@@ -614,7 +487,7 @@ void AgspModel::load(std::istream& in) {
   m.fast_stale = true;
 }
 
-void AgspModel::exportTo(const std::string& path) const {
+std::string AgspModel::exportToBytes() const {
   auto& m = *impl_;
   torch::serialize::OutputArchive a;
   m.inference()->save(a);  // the averaged weights when averaging: the ones that predict
@@ -622,9 +495,28 @@ void AgspModel::exportTo(const std::string& path) const {
   a.write("norm.in_std", m.in_std);
   a.write("norm.out_mean", m.out_mean);
   a.write("norm.out_std", m.out_std);
-  const std::string tmp = path + ".tmp";
-  a.save_to(tmp);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot write " + path);
+  // Serialized in memory: the torch file writer reports a full disk by throwing from its
+  // destructor, which aborts the process; the caller writes the bytes and reports the error.
+  std::ostringstream out;
+  a.save_to(out);
+  return out.str();
+}
+
+void AgspModel::exportTo(const std::string& path) const {
+  const std::string bytes = exportToBytes(), tmp = path + ".tmp";
+  {
+    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
+    o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    o.close();
+    if (!o) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error("cannot write " + path + " (disk full or not writable)");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write " + path);
+  }
 }
 
 void AgspModel::importFrom(const std::string& path) {
@@ -670,6 +562,21 @@ void AgspModel::importFromBytes(const std::string& bytes, const std::string& pat
   }
   std::lock_guard<std::mutex> lock(m.fast_mutex);
   m.fast_stale = true;
+}
+
+void useSingleThread() {
+  at::set_num_threads(1);
+  // OpenBLAS keeps a pool of its own (OPENBLAS_NUM_THREADS, all cores when unset): its threaded
+  // kernels round differently, so without this a run's numbers depended on the environment
+  // (scripts/env.sh sets 1, a bare shell did not), and its threads oversubscribe the cores.
+  // Looked up at run time: the BLAS behind LibTorch may be another one. The setting is process
+  // wide: it is changed only when it differs, so the predictor's training thread (which calls
+  // this for its own LibTorch setting) never rewrites it while the main thread is in a BLAS call.
+  using GetThreads = int (*)();
+  using SetThreads = void (*)(int);
+  const auto get = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  const auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (get && set && get() != 1) set(1);
 }
 
 }  // namespace agsp::predictor

@@ -106,9 +106,7 @@ EncoderBackprop::EncoderBackprop(AgspNet net, const AgspConfig& c)
       D_(c.d_model),
       H_(c.heads),
       FF_(c.expansion * c.d_model),
-      bound_(static_cast<float>(c.bound)),
-      normalized_loss_(c.loss == "normalized"),
-      loss_floor_(static_cast<float>(c.normalized_loss_floor)) {
+      bound_(static_cast<float>(c.bound)) {
   // Tensor handles (not data pointers): Module::load replaces a parameter's storage in place.
   const auto p = net_->named_parameters(true);
   auto get = [&p](const std::string& n) {
@@ -145,11 +143,6 @@ void EncoderBackprop::resize(int rows) {
   x_ = mk({N, F_}), h_out_ = mk({N, D_}), tmp_ = mk({N, D_}), dh_ = mk({N, D_});
   dr_ = mk({N, D_}), df_ = mk({N, FF_}), datt_ = mk({N, D_}), dqkv_ = mk({N, 3 * D_});
   y_ = mk({rows, 3}), z_ = mk({rows, 3});
-}
-
-void EncoderBackprop::setTargetScale(const float* mean, const float* stddev) {
-  std::copy_n(mean, 3, t_mean_);
-  std::copy_n(stddev, 3, t_std_);
 }
 
 double EncoderBackprop::lossAndGradients(const float* x, const float* tn, int rows) {
@@ -218,33 +211,21 @@ double EncoderBackprop::lossAndGradients(const float* x, const float* tn, int ro
   float* y = ptr(y_);
   float* dz = ptr(z_);
   double loss = 0.0;
-  const float inv_count = 1.0f / static_cast<float>(rows * 3),
-              inv_rows = 1.0f / static_cast<float>(rows);
+  const float inv_count = 1.0f / static_cast<float>(rows * 3);
   for (int b = 0; b < rows; ++b) {
     const float* r = hl + static_cast<std::size_t>(b * S + S - 1) * D;
-    float denom = 0.0f;
-    if (normalized_loss_) {
-      for (int k = 0; k < 3; ++k) denom += std::fabs(t_mean_[k] + t_std_[k] * tn[b * 3 + k]);
-      denom = std::max(denom, loss_floor_);
-    }
     for (int k = 0; k < 3; ++k) {
       float zk = hb[k];
       for (int j = 0; j < D; ++j) zk += hw[k * D + j] * r[j];
       const float th = std::tanh(zk);
       y[b * 3 + k] = bound_ * th;
       const float e = y[b * 3 + k] - tn[b * 3 + k];
-      float de;
-      if (normalized_loss_) {
-        loss += static_cast<double>(t_std_[k] * std::fabs(e) / denom);
-        de = (e > 0.0f ? 1.0f : (e < 0.0f ? -1.0f : 0.0f)) * t_std_[k] / denom * inv_rows;
-      } else {
-        loss += static_cast<double>(e) * e;
-        de = 2.0f * e * inv_count;
-      }
+      loss += static_cast<double>(e) * e;
+      const float de = 2.0f * e * inv_count;
       dz[b * 3 + k] = de * bound_ * (1.0f - th * th);
     }
   }
-  loss /= normalized_loss_ ? rows : rows * 3;
+  loss /= rows * 3;
 
   // ---- backward ----
   {

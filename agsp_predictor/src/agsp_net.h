@@ -38,11 +38,8 @@ class EncoderBackprop {
  public:
   EncoderBackprop(AgspNet net, const AgspConfig& c);
   /// \brief x: rows x S x F normalized windows; tn: rows x 3 normalized targets. Returns the
-  /// loss (AgspConfig::loss); the gradients are in the network's parameters' .grad().
+  /// mean squared error; the gradients are in the network's parameters' .grad().
   double lossAndGradients(const float* x, const float* tn, int rows);
-  /// \brief The targets' normalization (raw = mean + std * normalized), which the normalized
-  /// loss needs to measure errors in m/s.
-  void setTargetScale(const float* mean, const float* stddev);
 
  private:
   struct Layer {
@@ -57,9 +54,6 @@ class EncoderBackprop {
   AgspNet net_;
   int F_, S_, D_, H_, FF_;
   float bound_;
-  bool normalized_loss_;
-  float loss_floor_;
-  float t_mean_[3] = {0, 0, 0}, t_std_[3] = {1, 1, 1};
   torch::Tensor emb_w_, emb_b_, pos_, head_w_, head_b_;
   std::vector<Layer> layers_;
   int rows_ = 0;

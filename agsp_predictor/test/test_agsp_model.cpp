@@ -85,9 +85,6 @@ TEST(AgspModel, ShapesAndBound) {
   AgspConfig bad = small(7);
   bad.objective = "magic";
   EXPECT_THROW(AgspModel{bad}, std::invalid_argument);
-  bad = small(7);
-  bad.loss = "huber";
-  EXPECT_THROW(AgspModel{bad}, std::invalid_argument);
 }
 
 TEST(AgspModel, TheThesisArchitectureRuns) {
@@ -100,13 +97,10 @@ TEST(AgspModel, TheThesisArchitectureRuns) {
   EXPECT_EQ(m.updates(), 1);
 }
 
-class SyntheticDynamics : public testing::TestWithParam<std::string> {};
-
-TEST_P(SyntheticDynamics, BeatsNaivePredictors) {
+TEST(AgspModel, BeatsNaivePredictorsOnSyntheticDynamics) {
   const Oscillator train(400, 5, 1), test(100, 5, 2);
   AgspConfig c = small(3);
   c.seed = 3;
-  c.loss = GetParam();
   AgspModel m(c);
   RunningStats tokens(3), targets(3);
   for (int i = 0; i < train.rows(); ++i) {
@@ -144,16 +138,14 @@ TEST_P(SyntheticDynamics, BeatsNaivePredictors) {
   EXPECT_LT(agsp.normalizedError(), last.normalizedError());
 }
 
-INSTANTIATE_TEST_SUITE_P(AgspModel, SyntheticDynamics, testing::Values("mse", "normalized"));
-
-// fitUniform is the loop agsp_predictor_study and the refinement share: the same draws
+// fitUniform is agsp_predictor_study's training loop: the same draws
 // (mt19937_64, uniform rows with replacement) as that hand-written loop, bit for bit, so their
 // results reproduce; another seed draws other batches.
 TEST(AgspModel, FitUniformDrawsSeededBatches) {
   const Oscillator data(40, 5, 5);
   AgspConfig c = small(3);
   c.batch = 16;
-  c.ema = 0.999;  // the refinement's setting: the averaged copy is updated in every step too
+  c.ema = 0.999;  // the averaged copy is updated in every step too
   AgspModel a(c), b(c), other(c);
   const auto la = a.fitUniform(data.windows.data(), data.targets.data(), data.rows(), 20, 7);
   other.fitUniform(data.windows.data(), data.targets.data(), data.rows(), 20, 8);
@@ -181,56 +173,6 @@ TEST(AgspModel, FitUniformDrawsSeededBatches) {
                std::invalid_argument);
   EXPECT_THROW(a.fitUniform(data.windows.data(), data.targets.data(), 1, -1, 7),
                std::invalid_argument);
-}
-
-// fitUniform's tail average: the mean of the predicting weights after updates 10, 15 and 20 of
-// one call is the weight average of three calls stopped there (the same draws); one snapshot at
-// the last update is the call without it. The trained copy (ema) goes on as without it.
-TEST(AgspModel, FitUniformTailAverageIsTheMeanOfItsSnapshots) {
-  for (const double ema : {0.9, 0.0}) {  // the averaged copy's snapshots, or the trained weights'
-    SCOPED_TRACE(ema);
-    const Oscillator data(40, 5, 5);
-    AgspConfig c = small(3);
-    c.batch = 16;
-    c.ema = ema;
-    const auto fitted = [&](int updates, const TailAverage& tail) {
-      auto m = std::make_unique<AgspModel>(c);
-      m->fitUniform(data.windows.data(), data.targets.data(), data.rows(), updates, 7, tail);
-      return m;
-    };
-    const auto m10 = fitted(10, {}), m15 = fitted(15, {}), m20 = fitted(20, {});
-    TailAverage tail;
-    tail.from = 10;
-    tail.every = 5;
-    EXPECT_EQ(tail.snapshots(20), 3);
-    const auto swa = fitted(20, tail);
-    AgspModel mean(c);
-    mean.averageOf({m10.get(), m15.get(), m20.get()});
-    std::vector<float> ps(data.rows() * 3), pm(ps.size()), p20(ps.size());
-    swa->predict(data.windows.data(), data.rows(), ps.data());
-    mean.predict(data.windows.data(), data.rows(), pm.data());
-    m20->predict(data.windows.data(), data.rows(), p20.data());
-    EXPECT_EQ(ps, pm);
-    EXPECT_NE(ps, p20);
-    TailAverage last;
-    last.from = 20;
-    const auto one = fitted(20, last);
-    one->predict(data.windows.data(), data.rows(), pm.data());
-    EXPECT_EQ(pm, p20);
-    std::vector<float> t(16 * 3, 0.1f);
-    if (ema >
-        0) {  // without averaging the mean is the trained weights, and training goes on from it
-      EXPECT_EQ(swa->update(data.windows.data(), t.data(), 16).loss,
-                m20->update(data.windows.data(), t.data(), 16).loss)
-          << "the trained copy must go on as without the tail average";
-    }
-    for (const auto& [from, every] : {std::pair<int, int>{21, 1}, {-1, 1}, {5, 0}}) {
-      TailAverage bad;
-      bad.from = from;
-      bad.every = every;
-      EXPECT_THROW(fitted(20, bad), std::invalid_argument) << from << " / " << every;
-    }
-  }
 }
 
 TEST(AgspModel, SaveLoadAndExportRoundTrip) {
@@ -316,42 +258,28 @@ TEST(AgspModel, WeightsOfAnotherArchitectureAreRefused) {
   EXPECT_THROW(w.load(state), std::runtime_error);
 }
 
-// The supervised update runs a hand-written forward/backward and a fused Adam step; training
-// with it must follow training with LibTorch autograd + torch::optim::Adam (the reference), and
-// a saved model must continue it exactly (resumed runs).
-class HandWrittenUpdate : public testing::TestWithParam<std::string> {};
-
-TEST_P(HandWrittenUpdate, FollowsAutograd) {
+// Training runs the hand-written pass (its gradients equal LibTorch autograd's: test_agsp_net);
+// it must reduce the loss, and a saved model must continue it exactly (resumed runs).
+TEST(AgspModel, TrainsAndASavedModelContinuesExactly) {
   AgspConfig c = small(6);
   c.layers = 3;
-  c.loss = GetParam();
-  AgspConfig ref = c;
-  ref.autograd_update = true;
-  AgspModel fast(c), slow(ref);
+  AgspModel fast(c);
   std::vector<float> windows(static_cast<std::size_t>(16) * c.seq_len * 6), targets(16 * 3);
   std::mt19937 rng(2);
   std::normal_distribution<float> g(0.0f, 1.0f);
   for (auto& v : windows) v = g(rng);
   for (auto& v : targets) v = 0.5f * g(rng);
-  // Non-trivial statistics, so the normalized loss's raw-unit scaling is exercised too.
   RunningStats tokens(6), stats(3);
   for (std::size_t i = 0; i < windows.size(); i += 6) tokens.add(&windows[i]);
   for (int i = 0; i < 16; ++i) stats.add(&targets[i * 3]);
   fast.setNormalization(tokens, stats);
-  slow.setNormalization(tokens, stats);
   double first_fast = 0.0, last_fast = 0.0;
   for (int u = 0; u < 30; ++u) {
     const auto lf = fast.update(windows.data(), targets.data(), 16);
-    const auto ls = slow.update(windows.data(), targets.data(), 16);
-    EXPECT_NEAR(lf.loss, ls.loss, 1e-3 * (1.0 + ls.loss)) << "update " << u;
     if (u == 0) first_fast = lf.loss;
     last_fast = lf.loss;
   }
   EXPECT_LT(last_fast, 0.5 * first_fast);  // it trained
-  std::vector<float> pf(48), ps(48);
-  fast.predict(windows.data(), 16, pf.data());
-  slow.predict(windows.data(), 16, ps.data());
-  for (int i = 0; i < 48; ++i) EXPECT_NEAR(pf[i], ps[i], 2e-3) << i;
 
   std::stringstream s;
   fast.save(s);
@@ -364,8 +292,6 @@ TEST_P(HandWrittenUpdate, FollowsAutograd) {
               resumed.update(windows.data(), targets.data(), 16).loss);
   }
 }
-
-INSTANTIATE_TEST_SUITE_P(AgspModel, HandWrittenUpdate, testing::Values("mse", "normalized"));
 
 // Batch-1 predictions run a plain C++ copy of the network; they must equal the LibTorch forward
 // (used for rows > 1) for the thesis architecture, after training changes the weights and the
@@ -477,74 +403,3 @@ TEST(AgspModel, WeightAveraging) {
   }
 }
 
-// appendTokenInputs: the new inputs start with zero embedding weights (the same predictions,
-// whatever they hold, batch 1 and batched, averaged weights too), take the normalization of the
-// inputs they are like, and training then uses them.
-TEST(AgspModel, AppendedTokenInputsStartSilentThenLearn) {
-  AgspConfig c = small(3);
-  c.ema = 0.9;
-  c.lr = 3e-3;
-  const int rows = 256, seq = c.seq_len;
-  std::mt19937 rng(11);
-  std::normal_distribution<float> g(0.0f, 1.0f);
-  std::vector<float> narrow(rows * seq * 3), wide(rows * seq * 4), targets(rows * 3);
-  for (int r = 0; r < rows; ++r) {
-    for (int t = 0; t < seq; ++t) {
-      for (int i = 0; i < 3; ++i)
-        narrow[(r * seq + t) * 3 + i] = wide[(r * seq + t) * 4 + i] = g(rng);
-      wide[(r * seq + t) * 4 + 3] = 2.0f + 3.0f * g(rng);  // the new input, far from N(0, 1)
-    }
-    // The target is the newest token's new input: invisible to the narrow model.
-    const float e = wide[(r * seq + seq - 1) * 4 + 3];
-    targets[r * 3] = 0.2f * (e - 2.0f);
-    targets[r * 3 + 1] = 0.1f * narrow[(r * seq + seq - 1) * 3];
-    targets[r * 3 + 2] = 0.0f;
-  }
-  RunningStats tokens(3), stats(3);
-  for (int k = 0; k < rows * seq; ++k) tokens.add(&narrow[k * 3]);
-  for (int r = 0; r < rows; ++r) stats.add(&targets[r * 3]);
-  AgspModel m(c);
-  m.setNormalization(tokens, stats);
-  m.fitUniform(narrow.data(), targets.data(), rows, 100, 1);
-  std::vector<float> before(rows * 3), after(rows * 3);
-  m.predict(narrow.data(), rows, before.data());
-
-  EXPECT_THROW(m.appendTokenInputs(2, 0), std::invalid_argument);
-  EXPECT_THROW(m.appendTokenInputs(3, 1), std::invalid_argument);  // like inputs that do not exist
-  EXPECT_THROW(m.appendTokenInputs(-1, 1), std::invalid_argument);
-  m.appendTokenInputs(2, 1);
-  EXPECT_EQ(m.config().token_dim, 4);
-  EXPECT_EQ(m.updates(), 100);
-  m.predict(wide.data(), rows, after.data());
-  for (int i = 0; i < rows * 3; ++i) EXPECT_NEAR(after[i], before[i], 1e-5) << i;
-  for (int r = 0; r < 4; ++r) {
-    float one[3];
-    m.predict(&wide[static_cast<std::size_t>(r) * seq * 4], 1, one);
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(one[k], before[r * 3 + k], 1e-5) << "row " << r;
-  }
-
-  // Exported and imported as a 4-input model; then trained, the new input is used.
-  const std::string path = testing::TempDir() + "agsp_widened.pt";
-  m.exportTo(path);
-  AgspConfig c4 = c;
-  c4.token_dim = 4;
-  AgspModel loaded(c4);
-  loaded.importFrom(path);
-  std::vector<float> back(rows * 3);
-  loaded.predict(wide.data(), rows, back.data());
-  EXPECT_EQ(back, after);
-  const auto mse = [&](const std::vector<float>& p) {
-    double s = 0;
-    for (int i = 0; i < rows * 3; i += 3) s += (p[i] - targets[i]) * (p[i] - targets[i]);
-    return s / rows;
-  };
-  const double mse_before = mse(after);
-  m.fitUniform(wide.data(), targets.data(), rows, 300, 2);
-  m.predict(wide.data(), rows, after.data());
-  EXPECT_LT(mse(after), 0.5 * mse_before) << "the new input carries the target";
-
-  AgspConfig rl = small(3);
-  rl.objective = "rl";
-  AgspModel actor(rl);
-  EXPECT_THROW(actor.appendTokenInputs(2, 1), std::invalid_argument);
-}

@@ -29,27 +29,15 @@ AgspConfig config(int layers) {
 // Gradients of every parameter from the hand-written pass vs. LibTorch autograd, on the same
 // weights and batch. Inputs are scaled so that attention is far from uniform, some ReLUs are
 // off and the tanh head is not linear: each part of the backward pass is exercised.
-// loss "normalized": errors in raw units (mean + std * normalized) over the floored L1 norm of
-// the raw target; row 0's raw target is ~0, so the floor is exercised.
-void expectSameGradients(int layers, int rows, const std::string& loss_kind = "mse") {
+void expectSameGradients(int layers, int rows) {
   AgspConfig c = config(layers);
-  c.loss = loss_kind;
   torch::manual_seed(3);
   AgspNet net(c);
   torch::Tensor x = torch::randn({rows, c.seq_len, c.token_dim}) * 2.0;
   torch::Tensor t = torch::randn({rows, 3}) * 1.5;
-  const float mean[3] = {0.2f, -0.1f, 0.05f}, stddev[3] = {0.4f, 0.3f, 0.8f};
-  const torch::Tensor m = torch::tensor({mean[0], mean[1], mean[2]}),
-                      s = torch::tensor({stddev[0], stddev[1], stddev[2]});
-  t[0] = -m / s + 1e-3;
 
   torch::Tensor y = net->forward(x);
-  torch::Tensor loss = loss_kind == "normalized"
-                           ? ((y - t).abs() * s)
-                                 .sum(1)
-                                 .div((t * s + m).abs().sum(1).clamp_min(c.normalized_loss_floor))
-                                 .mean()
-                           : torch::mse_loss(y, t);
+  torch::Tensor loss = torch::mse_loss(y, t);
   loss.backward();
   std::map<std::string, torch::Tensor> reference;
   for (auto& p : net->named_parameters(true)) {
@@ -58,7 +46,6 @@ void expectSameGradients(int layers, int rows, const std::string& loss_kind = "m
   }
 
   EncoderBackprop pass(net, c);
-  pass.setTargetScale(mean, stddev);
   const double l = pass.lossAndGradients(x.contiguous().data_ptr<float>(),
                                          t.contiguous().data_ptr<float>(), rows);
   EXPECT_NEAR(l, loss.item<double>(), 1e-6 * (1.0 + std::fabs(l)));
@@ -80,11 +67,6 @@ void expectSameGradients(int layers, int rows, const std::string& loss_kind = "m
 TEST(EncoderBackprop, MatchesAutogradOnTwoLayers) { expectSameGradients(2, 6); }
 
 TEST(EncoderBackprop, MatchesAutogradOnTheThesisArchitecture) { expectSameGradients(8, 4); }
-
-TEST(EncoderBackprop, NormalizedLossMatchesAutograd) {
-  expectSameGradients(2, 6, "normalized");
-  expectSameGradients(8, 4, "normalized");
-}
 
 TEST(EncoderBackprop, OverwritesGradientsOnEveryCall) {
   const AgspConfig c = config(2);
@@ -212,77 +194,3 @@ TEST(AgspModel, ImportRefusesNonFiniteWeightsAndInvalidStatistics) {
   }
 }
 
-// averageOf: the exported weights are the element-wise mean of the members' predicting weights
-// (the averaged copy of a member that averages), the normalization is theirs, and the model
-// averaged into may be a member itself.
-TEST(AgspModel, AverageOfIsTheMeanOfTheMembersWeights) {
-  AgspConfig c = config(2);
-  c.batch = 4;
-  std::vector<float> w(4 * 5 * 7), t(4 * 3);
-  for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::sin(0.37f * static_cast<float>(i));
-  for (std::size_t i = 0; i < t.size(); ++i) t[i] = 0.2f * std::cos(0.5f * static_cast<float>(i));
-  AgspConfig ca = c, cb = c;
-  ca.seed = 1;
-  cb.seed = 2;
-  cb.ema = 0.9;
-  agsp::predictor::AgspModel a(ca), b(cb);
-  agsp::predictor::RunningStats tokens(7), targets(3);
-  for (int r = 0; r < 20; ++r) tokens.add(&w[static_cast<std::size_t>(r) * 7]);
-  for (int r = 0; r < 4; ++r) targets.add(&t[static_cast<std::size_t>(r) * 3]);
-  a.setNormalization(tokens, targets);
-  b.setNormalization(tokens, targets);
-  for (int u = 0; u < 3; ++u) {
-    a.update(w.data(), t.data(), 4);
-    b.update(w.data(), t.data(), 4);
-  }
-  agsp::predictor::AgspModel avg(c);
-  avg.averageOf({&a, &b});
-  const std::string dir = testing::TempDir();
-  a.exportTo(dir + "avg_a.pt");
-  b.exportTo(dir + "avg_b.pt");
-  avg.exportTo(dir + "avg_ab.pt");
-  torch::serialize::InputArchive ia, ib, iab;
-  ia.load_from(dir + "avg_a.pt");
-  ib.load_from(dir + "avg_b.pt");
-  iab.load_from(dir + "avg_ab.pt");
-  AgspNet na(c), nb(c), nab(c);
-  na->load(ia);
-  nb->load(ib);
-  nab->load(iab);
-  const auto wa = na->named_parameters(), wb = nb->named_parameters(),
-             wab = nab->named_parameters();
-  ASSERT_GT(wab.size(), 10u);
-  for (const auto& item : wab) {
-    const torch::Tensor x = wa[item.key()], y = wb[item.key()];
-    EXPECT_TRUE(torch::allclose(item.value(), (x + y) / 2, 1e-6, 1e-7)) << item.key();
-    EXPECT_FALSE(torch::equal(item.value(), x)) << item.key() << " is member a's, not the mean";
-  }
-  for (const char* key : {"norm.in_mean", "norm.in_std", "norm.out_mean", "norm.out_std"}) {
-    torch::Tensor x, z;
-    ASSERT_TRUE(ia.try_read(key, x) && iab.try_read(key, z)) << key;
-    EXPECT_TRUE(torch::equal(x, z)) << key;
-  }
-
-  // Averaged into a member: the same weights as into a third model.
-  std::vector<float> pa(12), pab(12);
-  a.averageOf({&a, &b});
-  a.predict(w.data(), 4, pa.data());
-  avg.predict(w.data(), 4, pab.data());
-  EXPECT_EQ(pa, pab);
-
-  // Refused: no member, another architecture, another normalization (not one predictor's).
-  EXPECT_THROW(avg.averageOf({}), std::invalid_argument);
-  AgspConfig narrow = c;
-  narrow.d_model = 16;
-  agsp::predictor::AgspModel other_arch(narrow);
-  EXPECT_THROW(avg.averageOf({&b, &other_arch}), std::invalid_argument);
-  agsp::predictor::AgspModel other_norm(c);
-  try {
-    avg.averageOf({&b, &other_norm});
-    ADD_FAILURE() << "members of another normalization were averaged";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("normalization"), std::string::npos) << e.what();
-  }
-  avg.predict(w.data(), 4, pa.data());
-  EXPECT_EQ(pa, pab) << "a refused average changed the model";
-}

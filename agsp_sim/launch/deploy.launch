@@ -27,7 +27,7 @@
     <remap from="joint_states" to="$(arg joint_states)"/>
     <remap from="odom" to="$(arg odom)"/>
   </node>
-  <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_learner/PredictorNodelet manager" output="screen">
+  <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_predictor/PredictorNodelet manager" output="screen">
     <param name="legs" value="$(arg legs)"/>
     <param name="policy" value="$(arg policy_path)"/>
   </node>

@@ -214,6 +214,11 @@ StepResult AntEnv::step(const double* action, std::size_t size) {
   const double z = data_->qpos[2];
   r.terminated = r.non_finite || z < config_.healthy_z_min || z > config_.healthy_z_max;
   r.truncated = !r.terminated && state_.step >= config_.max_steps;
+  r.cause = r.non_finite                    ? EndCause::kNonFinite
+            : z < config_.healthy_z_min     ? EndCause::kBelowRange
+            : z > config_.healthy_z_max     ? EndCause::kAboveRange
+            : r.truncated                   ? EndCause::kTruncated
+                                            : EndCause::kNone;
   done_ = r.terminated || r.truncated;
   return r;
 }
@@ -291,6 +296,17 @@ void AntEnv::readState() {
     state_.foot_force[i] = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
   }
   std::copy(data_->cfrc_ext, data_->cfrc_ext + 6 * model_->nbody, state_.contact_forces.begin());
+}
+
+const char* endCauseName(EndCause c) {
+  switch (c) {
+    case EndCause::kBelowRange: return "torso_below_range";
+    case EndCause::kAboveRange: return "torso_above_range";
+    case EndCause::kNonFinite: return "non_finite";
+    case EndCause::kTruncated: return "truncated";
+    case EndCause::kNone: break;
+  }
+  return "running";
 }
 
 }  // namespace agsp::sim

@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "agsp_learner/env_adapter.h"
+#include "agsp_predictor/dv_predictor.h"
 #include "agsp_predictor/metrics.h"
 #include "agsp_sim/ant_env.h"
 
@@ -19,26 +20,25 @@ struct EvalResult {
   double mean_return = 0, std_return = 0, min_return = 0, max_return = 0;
   double failure_rate = 0;           ///< terminated early or return < success_threshold
   double early_termination_rate = 0; ///< terminated before the step limit
+  /// Failures by cause: the torso left the healthy range below or above, the state diverged,
+  /// or the episode ran to its end with a return below success_threshold.
+  int below_range = 0, above_range = 0, non_finite = 0, low_return = 0;
   double mean_forward_velocity = 0;  ///< mean torso dx/dt per step [m/s]
   double mean_forward = 0, mean_healthy = 0, mean_ctrl = 0, mean_contact = 0;  ///< per-episode sums
   double mean_length = 0;
   /// With a predictor: its accuracy, and that of the naive "dV = 0" and "dV = last dV".
   bool has_prediction = false;
   predictor::PredictionMetrics prediction, zero_prediction, last_prediction;
-  /// With agsp_provisional_action: the mean |token's provisional action - action taken| per leg
-  /// action value (normalized units; 0 when the passes reach their fixed point); -1 without.
-  double provisional_gap = -1;
 };
-
-class GlobalPredictor;
 
 /// \brief Runs `episodes` episodes from randomized starts (seeds seed, seed+1, ...) without
 /// exploration noise. Without a predictor the predicted-dV slots of module observations stay
 /// zero; with one (method agsp) they carry its prediction and its accuracy is measured.
-/// The predictor's tokens follow its config (agsp_seq_len, agsp_foot_force).
+/// Episodes run through the suite's one rollout loop (Rollout).
 /// `trace` (agsp only): CSV of the first episode, true and predicted world-frame dV per step.
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act,
                     int episodes, std::uint64_t seed, double success_threshold = 1500.0,
-                    const GlobalPredictor* predictor = nullptr, std::ostream* trace = nullptr);
+                    const predictor::DvPredictor* predictor = nullptr,
+                    std::ostream* trace = nullptr);
 
 }  // namespace agsp::learner

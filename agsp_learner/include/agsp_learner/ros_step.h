@@ -14,17 +14,10 @@ namespace agsp::learner {
 
 /// \brief Checks a transition for a run with `legs` legs; empty when valid, else what is wrong.
 /// The next state of a diverged step (non_finite) is not checked: the trainer does not use it.
-inline std::string validateTransition(const agsp_msgs::Transition& t, int legs,
-                                      bool needs_foot_force = false) {
+inline std::string validateTransition(const agsp_msgs::Transition& t, int legs) {
   std::string e = agsp::msgs::validate(t.state, legs);
   if (e.empty() && !t.non_finite) e = agsp::msgs::validate(t.next_state, legs);
   if (!e.empty()) return e;
-  // A run whose tokens hold the feet's contact forces (agsp_foot_force) cannot learn without them.
-  if (needs_foot_force &&
-      (t.state.foot_force.empty() || (!t.non_finite && t.next_state.foot_force.empty()))) {
-    return "Transition states carry no foot_force, which this run's predictor tokens need "
-           "(agsp_foot_force)";
-  }
   if (static_cast<int>(t.action.size()) != 2 * legs) {
     return "Transition.action has " + std::to_string(t.action.size()) + " values, expected " + std::to_string(2 * legs);
   }

@@ -7,14 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "agsp_predictor/agsp_model.h"
+
 namespace agsp::learner {
 
 class ReplayBuffer;
 
-/// \brief One intra-op thread for LibTorch and one thread for OpenBLAS (when it is the BLAS
-/// loaded): fastest for these network sizes (docs/benchmarks.md), and a run's numbers do not
-/// depend on OMP_NUM_THREADS / OPENBLAS_NUM_THREADS.
-void useSingleThread();
+/// \brief See agsp::predictor::useSingleThread (defined with the other LibTorch code there).
+using predictor::useSingleThread;
 
 /// \brief TD3 hyper-parameters (Fujimoto et al. 2018; the thesis's learning rates and batch).
 struct Td3Config {
@@ -35,10 +35,6 @@ struct Td3Config {
   /// target uses the target actor on every leg's next observation, and the actor step varies
   /// only the own action (a centralized critic for decentralized actors; needs sampleJoint).
   int joint_legs = 1;
-  /// Actor loss term actor_preact_l2 * mean over the batch of sum_j z_j^2, z the actor's
-  /// pre-tanh outputs (0: plain TD3). Unlike a penalty on the action, its gradient does not
-  /// vanish where tanh saturates, so an actor pushed to the action bounds is pulled back.
-  double actor_preact_l2 = 0.0;
 };
 
 /// \brief Losses of one update.
@@ -93,6 +89,8 @@ class Td3 {
   void load(std::istream& in);
   /// \brief Writes the actor as a LibTorch archive (layers.K.weight [out, in], layers.K.bias)
   /// that agsp_leg_controller::PolicyRuntime loads.
+  /// \brief True if every weight of the actor, the critics and their targets is finite.
+  bool finite() const;
   void exportActor(const std::string& path) const;
 
   /// \brief One matrix product shape of an update, (m x k) * (k x n), and how often it runs per

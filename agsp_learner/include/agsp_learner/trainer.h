@@ -14,11 +14,12 @@ namespace agsp::learner {
 
 class Td3;
 class ReplayBuffer;
-class GlobalPredictor;
-class PredictorFeed;
 struct EpisodeStats;
 
 }  // namespace agsp::learner
+namespace agsp::predictor {
+class DvPredictor;
+}  // namespace agsp::predictor
 namespace agsp::sim {
 struct AntState;
 struct StepResult;
@@ -37,8 +38,10 @@ namespace agsp::learner {
 class Trainer {
  public:
   /// \brief Prepares the run directory. With resume, loads the checkpoint (if one exists) and
-  /// requires the config to equal the saved one except `steps`. Throws std::runtime_error on a
-  /// directory that already holds a run when not resuming, or a corrupt checkpoint.
+  /// requires the config to equal the saved one except `steps` (the error names the keys that
+  /// differ). Throws std::runtime_error on a directory that already holds a run when not
+  /// resuming, on resume over a run that has no checkpoint but was exported past its first
+  /// checkpoint interval (it would be overwritten), or a corrupt checkpoint.
   Trainer(const TrainConfig& config, const std::string& run_dir, bool resume, std::ostream* log);
   ~Trainer();
 
@@ -80,22 +83,12 @@ class Trainer {
 
   long envSteps() const;
   const Td3& td3() const;
-  /// \brief The pooled transitions (rows() per env step; with mirror the mirror image's rows
-  /// follow each step's own).
+  /// \brief The pooled transitions (rows() per env step).
   const ReplayBuffer& replay() const;
   /// \brief The dV predictor of an agsp run, null otherwise.
-  const GlobalPredictor* predictor() const;
+  const predictor::DvPredictor* predictor() const;
   const TrainConfig& config() const { return config_; }
 
-  /// \brief The newest `max_pairs` (window, heading-frame dV) pairs of the predictor's pair
-  /// buffer in an agsp run's checkpoint.bin, oldest first (what the training drew its
-  /// predictor batches from). Read only: no lock taken, nothing in the run changes. Returns the
-  /// pairs and sets `env_steps` (if not null) to the checkpoint's env steps. Throws
-  /// std::runtime_error for a missing, corrupt or mismatched checkpoint, std::invalid_argument
-  /// for a run without a transformer predictor.
-  static std::int64_t checkpointPairs(const std::string& run_dir, std::int64_t max_pairs,
-                                      std::vector<float>* windows, std::vector<float>* targets,
-                                      long* env_steps = nullptr);
 
  private:
   struct State;
@@ -106,8 +99,10 @@ class Trainer {
   /// Reads checkpoint `path` into `s` (written with `config`, `steps` aside); touches no file.
   static CheckpointSizes readState(const std::string& path, const TrainConfig& config, State& s);
   void checkpoint();
-  void finishStep(const sim::AntState& next, const double* next_dv, const sim::StepResult& r, EpisodeStats& ep,
-                  PredictorFeed* feed, std::ostream& metrics);
+  void finishStep(const sim::AntState& next, const sim::StepResult& r, EpisodeStats& ep,
+                  std::ostream& metrics);
+  void refuseResumeOverRun() const;
+  void requireFiniteWeights(const char* what) const;
   void loadCheckpoint(const std::string& path);
   void evaluateAndExport();
   void exportPolicy(const std::string& dir);
@@ -127,9 +122,7 @@ class Trainer {
 /// leaves the previous file in place, never a truncated one. Throws std::runtime_error.
 void writeAtomically(const std::string& path, const std::string& text);
 
-/// \brief Whether `name` (from a run's policy.json) is a plain file name, as the trainer writes
-/// them: not empty, not "." or "..", no '/' (so it cannot point outside the run directory).
-bool isFileNameInRun(const std::string& name);
+using predictor::isFileNameInRun;
 
 /// \brief Reads <run_dir>/config.yaml (the resolved config of a run).
 TrainConfig loadRunConfig(const std::string& run_dir);
@@ -150,5 +143,11 @@ struct EvalSetup {
 /// \brief The run's own environment and success threshold when `run` (a run directory, or the
 /// policy.json in one) has a config.yaml; else the defaults. `legs` > 0 overrides the legs.
 EvalSetup evalSetup(const std::string& run, int legs);
+
+/// \brief The exported predictor of an agsp run (policy.json in `run_dir`), checked against the
+/// run's config: kind, token size (legs) and architecture must be the config's, or
+/// std::runtime_error names the key that differs.
+std::unique_ptr<predictor::DvPredictor> loadRunPredictor(const std::string& run_dir,
+                                                         const TrainConfig& run_config);
 
 }  // namespace agsp::learner

@@ -2,9 +2,8 @@
 //   agsp_bench env [--steps K] [--rounds R] [--json]
 //   agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates U] [--json]
 //   agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] [--predictor_updates P]
-//   [--critic local|joint] [--autograd_training 0|1] [--agsp_ema D] [--predictor_async 0|1]
-//   [--provisional_action 0|1] [--json] agsp_bench ros [--legs N] [--steps K] [--warmup W]
-//   [--critic local|joint] [--port P] [--json]
+//   [--critic joint|local] [--agsp_ema D] [--predictor_async 0|1] [--json]
+//   agsp_bench ros [--legs N] [--steps K] [--warmup W] [--critic joint|local] [--port P] [--json]
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -74,8 +73,8 @@ int main(int argc, char** argv) {
       "       agsp_bench td3 [--obs O] [--act A] [--batch B] [--hidden H] [--joint N] [--updates "
       "U] [--json]\n"
       "       agsp_bench predictor [--legs N] [--steps K] [--d_model D] [--updates U] "
-      "[--predictor_updates P] [--critic local|joint] [--autograd_training 0|1] [--agsp_ema D] "
-      "[--predictor_async 0|1] [--provisional_action 0|1] [--json]\n"
+      "[--predictor_updates P] [--critic joint|local] [--agsp_ema D] [--predictor_async 0|1] "
+      "[--json]\n"
       "       agsp_bench ros [--legs N] [--steps K] [--warmup W] [--critic local|joint] [--port P] "
       "[--json]";
   if (argc < 2) {

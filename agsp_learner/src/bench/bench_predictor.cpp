@@ -54,8 +54,8 @@ int runPredictorBench(const Options& opt) {
   base.checkpoint_interval = base.steps * 10;
   base.replay_capacity = 200000;
   base.agsp_d_model = static_cast<int>(opt.getLong("d_model", base.agsp_d_model));
-  base.critic = opt.getString("critic", "local");
-  // The thesis's schedule by default; larger values measure configs such as joint_critic_pred2000.
+  base.critic = opt.getString("critic", "joint");
+  // The thesis's schedule by default.
   // (Options::getLong rejects values <= 0.)
   base.predictor_updates =
       static_cast<int>(opt.getLong("predictor_updates", base.predictor_updates));
@@ -65,13 +65,8 @@ int runPredictorBench(const Options& opt) {
   if (!(ema >= 0.0 && ema < 1.0))
     throw std::invalid_argument("--agsp_ema expects a number in [0, 1)");
   // Switches are read before any training runs, so a malformed one fails at once.
-  // --autograd_training 1: a third training with the autograd predictor update (before/after).
-  const bool with_autograd = opt.getFlag("autograd_training");
   // --predictor_async 1: the same agsp training with the predictor trained in a second thread.
   const bool with_async = opt.getFlag("predictor_async");
-  // --provisional_action 1: the same agsp training with the provisional action in the tokens
-  // (one more actor forward per step, 2N more token inputs).
-  const bool with_provisional = opt.getFlag("provisional_action");
 
   predictor::AgspConfig a;
   a.token_dim = 11 + 6 * legs;
@@ -93,16 +88,6 @@ int runPredictorBench(const Options& opt) {
     return l;
   };
   const std::vector<double> lat = latencies(model, w);
-  // The widened token of agsp_provisional_action (2N more inputs), as a module would call it.
-  std::vector<double> lat_prov;
-  const int token_dim_prov = a.token_dim + 2 * legs;
-  if (with_provisional) {
-    predictor::AgspConfig ap = a;
-    ap.token_dim = token_dim_prov;
-    predictor::AgspModel widened(ap);
-    lat_prov = latencies(
-        widened, std::vector<float>(static_cast<std::size_t>(ap.seq_len) * ap.token_dim, 0.1f));
-  }
   const int n_up = static_cast<int>(opt.getLong("updates", 100));
   // Updates/s of a model on the same batch (5 untimed updates first).
   auto updatesPerSecond = [&](predictor::AgspModel& m) {
@@ -112,11 +97,6 @@ int runPredictorBench(const Options& opt) {
     return n_up / seconds(t0);
   };
   const double ups = updatesPerSecond(model);
-  // The same updates through LibTorch autograd (the reference the hand-written pass replaced).
-  predictor::AgspConfig ar = a;
-  ar.autograd_update = true;
-  predictor::AgspModel reference(ar);
-  const double ups_autograd = updatesPerSecond(reference);
   double ups_ema = 0.0;
   if (ema > 0.0) {
     predictor::AgspConfig ae = a;
@@ -130,12 +110,6 @@ int runPredictorBench(const Options& opt) {
   agsp.method = "agsp";
   const auto [wall_base, cpu_base] = trainTime(base, tmp + "_baseline");
   const auto [wall_agsp, cpu_agsp] = trainTime(agsp, tmp + "_agsp");
-  double wall_ag = 0.0, cpu_ag = 0.0;
-  if (with_autograd) {
-    TrainConfig ag = agsp;
-    ag.agsp_autograd = true;
-    std::tie(wall_ag, cpu_ag) = trainTime(ag, tmp + "_agsp_autograd");
-  }
   double wall_ema = 0.0, cpu_ema = 0.0;
   if (ema > 0.0) {
     TrainConfig e = agsp;
@@ -148,18 +122,11 @@ int runPredictorBench(const Options& opt) {
     as.predictor_async = true;
     std::tie(wall_async, cpu_async) = trainTime(as, tmp + "_agsp_async");
   }
-  double wall_prov = 0.0, cpu_prov = 0.0;
-  if (with_provisional) {
-    TrainConfig pr = agsp;
-    pr.agsp_provisional_action = true;
-    std::tie(wall_prov, cpu_prov) = trainTime(pr, tmp + "_agsp_provisional");
-  }
   const long learning = base.steps - base.warmup_steps;
   std::printf(
       "{\"bench\": \"predictor\", \"legs\": %d, \"token_dim\": %d, \"d_model\": %d, \"layers\": "
       "%d, \"heads\": %d, "
       "\"latency_ms_p50\": %.4f, \"latency_ms_p99\": %.4f, \"batch\": %d, \"updates_per_s\": %.2f, "
-      "\"updates_per_s_autograd\": %.2f, "
       "\"train_steps\": %ld, \"learning_steps\": %ld, \"predictor_trainings\": %ld, "
       "\"predictor_updates\": %d, "
       "\"wall_s_baseline\": %.2f, "
@@ -167,16 +134,10 @@ int runPredictorBench(const Options& opt) {
       "%.2f, \"cpu_s_agsp\": %.2f, "
       "\"agsp_cpu_overhead\": %.4f",
       legs, a.token_dim, a.d_model, a.layers, a.heads, lat[lat.size() / 2],
-      lat[lat.size() * 99 / 100], a.batch, ups, ups_autograd, base.steps, learning,
+      lat[lat.size() * 99 / 100], a.batch, ups, base.steps, learning,
       learning / base.predictor_interval, base.predictor_updates, wall_base, wall_agsp,
       wall_agsp / wall_base - 1.0, base.critic.c_str(), cpu_base, cpu_agsp,
       cpu_agsp / cpu_base - 1.0);
-  if (with_autograd) {
-    std::printf(
-        ", \"wall_s_agsp_autograd\": %.2f, \"cpu_s_agsp_autograd\": %.2f, "
-        "\"agsp_autograd_cpu_overhead\": %.4f",
-        wall_ag, cpu_ag, cpu_ag / cpu_base - 1.0);
-  }
   if (ema > 0.0) {
     std::printf(
         ", \"agsp_ema\": %g, \"updates_per_s_ema\": %.2f, \"wall_s_agsp_ema\": %.2f, "
@@ -187,14 +148,6 @@ int runPredictorBench(const Options& opt) {
     std::printf(
         ", \"wall_s_agsp_async\": %.2f, \"cpu_s_agsp_async\": %.2f, \"agsp_async_overhead\": %.4f",
         wall_async, cpu_async, wall_async / wall_base - 1.0);
-  }
-  if (with_provisional) {
-    std::printf(
-        ", \"wall_s_agsp_provisional\": %.2f, \"cpu_s_agsp_provisional\": %.2f, "
-        "\"agsp_provisional_cpu_overhead\": %.4f, \"token_dim_provisional\": %d, "
-        "\"latency_ms_p50_provisional\": %.4f, \"latency_ms_p99_provisional\": %.4f",
-        wall_prov, cpu_prov, cpu_prov / cpu_base - 1.0, token_dim_prov,
-        lat_prov[lat_prov.size() / 2], lat_prov[lat_prov.size() * 99 / 100]);
   }
   std::printf("}\n");
   return 0;

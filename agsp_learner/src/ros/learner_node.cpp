@@ -14,7 +14,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "agsp_learner/global_predictor.h"
+#include "agsp_predictor/dv_predictor.h"
 #include "agsp_learner/ros_step.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
@@ -70,15 +70,9 @@ class LearnerNode {
                                        "seconds >= 0 (bag mode: wait this long for a learner/status subscriber)",
                                        [](const double& v) { return v >= 0; });
     validate(cfg);
-    // The ROS step carries no provisional actions: refused here, not at the first transition.
-    if (cfg.method == "agsp" && cfg.agsp_provisional_action) {
-      throw P::ParamError("agsp_provisional_action (from ~config or " + run_dir_ +
-                          "/config.yaml) needs the in-process env: train it with agsp_train");
-    }
     useSingleThread();
     trainer_ = std::make_unique<Trainer>(cfg, run_dir_, resume, &log_);
     legs_ = cfg.legs;
-    foot_force_ = cfg.method == "agsp" && cfg.agsp_foot_force;
     warmup_ = cfg.warmup_steps;
     status_pub_ = nh_.advertise<agsp_msgs::TrainingStatus>("learner/status", 10, true);
     policy_pub_ = nh_.advertise<agsp_msgs::PolicyUpdate>("learner/policy_update", 2, true);
@@ -208,7 +202,7 @@ class LearnerNode {
   }
 
   bool consume(const agsp_msgs::Transition& t) {
-    const std::string err = validateTransition(t, legs_, foot_force_);
+    const std::string err = validateTransition(t, legs_);
     if (!err.empty()) {
       ROS_ERROR_THROTTLE(1.0, "learner: transition rejected: %s", err.c_str());
       return false;
@@ -266,7 +260,6 @@ class LearnerNode {
   std::unique_ptr<Trainer> trainer_;
   TransitionFeeder feeder_;
   int legs_ = 4, policy_every_ = 1000, status_every_ = 1000;
-  bool foot_force_ = false;
   double wait_subscribers_ = 0.0;
   long warmup_ = 0, steps_at_start_ = 0;
   std::int64_t updates_at_start_ = 0;

@@ -68,6 +68,13 @@ struct AntState {
   std::vector<double> foot_force;          ///< N: norm of cfrc_ext force on each shin body [N]
 };
 
+/// \brief How an episode ended (kNone while it runs). The healthy range is the task's safety
+/// envelope: the 8-leg ant's early ends are bounds above it, not falls.
+enum class EndCause { kNone, kBelowRange, kAboveRange, kNonFinite, kTruncated };
+
+/// \brief "running", "torso_below_range", "torso_above_range", "non_finite", "truncated".
+const char* endCauseName(EndCause c);
+
 /// \brief Outcome of one control step. reward == forward + healthy - ctrl - contact.
 struct StepResult {
   double reward = 0.0;
@@ -78,6 +85,7 @@ struct StepResult {
   bool terminated = false;  ///< unhealthy: non-finite state or torso z outside the range
   bool truncated = false;   ///< reached max_steps without terminating
   bool non_finite = false;  ///< termination cause: MuJoCo diverged
+  EndCause cause = EndCause::kNone;  ///< why the episode ended with this step
 };
 
 /// \brief The N-leg ant task with gym Ant-v2 semantics. Not thread-safe; one per thread.

@@ -38,7 +38,7 @@
     <remap from="transitions" to="/transitions"/>
     <remap from="learner_ack" to="/learner/ack"/>
   </node>
-  <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_learner/PredictorNodelet manager" output="screen" machine="$(arg machine)">
+  <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_predictor/PredictorNodelet manager" output="screen" machine="$(arg machine)">
     <param name="legs" value="$(arg legs)"/>
     <param name="policy" value="$(arg policy)"/>
     <remap from="policy_update" to="/learner/policy_update"/>

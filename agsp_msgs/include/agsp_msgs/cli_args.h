@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -10,9 +11,9 @@
 #include <string>
 #include <type_traits>
 
-namespace agsp::learner::cli {
+namespace agsp::cli {
 
-/// \brief Minimal --flag [value] parser shared by agsp_train and agsp_eval.
+/// \brief Minimal --flag [value] parser shared by the suite's command-line tools.
 class Args {
  public:
   /// \brief `flags` take no value; every other known option takes one. Unknown options throw.
@@ -33,14 +34,19 @@ class Args {
   }
   bool has(const std::string& k) const { return values_.count(k) > 0; }
   std::string str(const std::string& k) const { return values_.at(k); }
-  /// \brief An integer >= min (the whole value must parse: "1.5" is refused).
-  long integer(const std::string& k, long min) const { return parsed<long>(k, min, "an integer"); }
+  /// \brief An integer in [min, max] (the whole value must parse: "1.5" is refused; a value out
+  /// of range is refused, never wrapped).
+  long integer(const std::string& k, long min, long max = std::numeric_limits<int>::max()) const {
+    return parsed<long>(k, min, max, "an integer");
+  }
   /// \brief A finite number >= min (the whole value must parse: "1e-3x" is refused).
-  double real(const std::string& k, double min) const { return parsed<double>(k, min, "a number"); }
+  double real(const std::string& k, double min) const {
+    return parsed<double>(k, min, std::numeric_limits<double>::max(), "a number");
+  }
 
  private:
   template <typename T>
-  T parsed(const std::string& k, T min, const char* kind) const {
+  T parsed(const std::string& k, T min, T max, const char* kind) const {
     const std::string& v = values_.at(k);
     std::size_t pos = 0;
     T x{};
@@ -52,11 +58,13 @@ class Args {
     } catch (const std::exception&) {
       pos = 0;
     }
-    bool ok = pos != 0 && pos == v.size() && x >= min;
+    bool ok = pos != 0 && pos == v.size() && x >= min && x <= max;
     if constexpr (!std::is_integral_v<T>) ok = ok && std::isfinite(x);
     if (!ok) {
       std::ostringstream m;
-      m << "--" << k << " expects " << kind << " >= " << min << ", got '" << v << "'";
+      m << "--" << k << " expects " << kind << " >= " << min;
+      if (max < std::numeric_limits<T>::max()) m << " and <= " << max;
+      m << ", got '" << v << "'";
       throw std::invalid_argument(m.str());
     }
     return x;
@@ -65,4 +73,4 @@ class Args {
   std::map<std::string, std::string> values_;
 };
 
-}  // namespace agsp::learner::cli
+}  // namespace agsp::cli

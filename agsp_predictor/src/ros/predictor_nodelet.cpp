@@ -10,28 +10,29 @@
 #include <ros/ros.h>
 
 #include <atomic>
+#include <cmath>
+#include <memory>
+#include <vector>
 #include <fstream>
 #include <mutex>
 
-#include "agsp_learner/env_adapter.h"
-#include "agsp_learner/global_predictor.h"
-#include "agsp_learner/predictor_feed.h"
-#include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/background_loader.h"
-#include "agsp_sim/ant_model.h"
-#include "agsp_sim/ros/conversions.h"
+#include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_leg_controller/ros/conversions.h"
+#include "agsp_predictor/dv_predictor.h"
+#include "agsp_predictor/token_feed.h"
 
-namespace agsp::learner {
+namespace agsp::predictor {
 
 /// \brief Keeps the last seq_len tokens of the state stream and publishes one PredictedDv per
 /// AntState (valid = false and zeros until trained weights are loaded).
 ///
 /// Parameters: `~legs` (even >= 4), `~policy` (a run directory with policy.json + predictor,
-/// optional), `~seq_len` (5; the loaded run's own value wins). Topics: `state` in,
-/// `predicted_dv` out, `policy_update` (loads on a thread of its own and swaps a pointer;
-/// the prediction path never waits), service `~load_policy`. The token of a state needs the
-/// previous actions: AntState.last_action.
-/// (It lives in agsp_learner because the token feed and the exported-predictor loader do.)
+/// optional). Topics: `state` in, `predicted_dv` out, `policy_update` (loads on a thread of its
+/// own and swaps a pointer; the prediction path never waits), service `~load_policy`. The
+/// token of a state needs the previous actions: AntState.last_action. The leg geometry and the
+/// window length come from the loaded export (policy.json), so a robot needs no training
+/// config and no simulator.
 class PredictorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
@@ -43,16 +44,11 @@ class PredictorNodelet : public nodelet::Nodelet {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     namespace P = agsp::params;
     legs_ = P::require<int>(pnh, "legs", "an even integer >= 4", [](const int& v) { return v >= 4 && v % 2 == 0; });
-    seq_len_ = P::get<int>(pnh, "seq_len", 5, "an integer >= 1", [](const int& v) { return v >= 1; });
-    sim::AntModelSpec spec;
-    spec.legs = legs_;
-    view_ = std::make_unique<leg_controller::ModuleView>(makeModuleView(sim::legLayout(spec)));
     const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory of an agsp run");
     if (!policy.empty()) {
       std::string why;
       if (!load(policy, &why)) throw std::runtime_error("~policy: " + why);
     }
-    if (!feed_) feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_, foot_force_);
     pub_ = nh.advertise<agsp_msgs::PredictedDv>("predicted_dv", 4);
     sub_ = nh.subscribe("state", 4, &PredictorNodelet::onState, this, ros::TransportHints().tcpNoDelay());
     loader_ = std::make_unique<leg_controller::BackgroundLoader>([this](const std::string& dir) {
@@ -68,25 +64,22 @@ class PredictorNodelet : public nodelet::Nodelet {
     // The background loader and the service may load at once: one at a time, the later wins.
     std::lock_guard<std::mutex> serial(load_mutex_);
     try {
-      const TrainConfig cfg = loadRunConfig(dir);
-      if (cfg.method != "agsp") throw std::runtime_error(dir + " is a '" + cfg.method + "' run: no predictor");
-      if (cfg.legs != legs_) throw std::runtime_error(dir + " has " + std::to_string(cfg.legs) + " legs, ~legs is " + std::to_string(legs_));
-      // Its tokens need each module's provisional action before the prediction of the step,
-      // which the ROS step (state -> prediction -> actions) does not carry.
-      if (cfg.agsp_provisional_action)
-        throw std::runtime_error(dir +
-                                 "'s predictor needs the modules' provisional actions "
-                                 "(agsp_provisional_action), which the ROS nodes do not publish; "
-                                 "evaluate it with agsp_eval");
-      PredictorFeed probe(*view_, cfg);
-      std::shared_ptr<const GlobalPredictor> p = GlobalPredictor::fromRun(dir, cfg, probe.tokenDim());
-      std::lock_guard<std::mutex> lock(swap_mutex_);
-      if (cfg.agsp_seq_len != seq_len_ || cfg.agsp_foot_force != foot_force_ || !feed_) {
-        seq_len_ = cfg.agsp_seq_len;
-        foot_force_ = cfg.agsp_foot_force;
-        next_feed_ = true;
+      const leg_controller::PolicyInfo info = leg_controller::readPolicyInfo(dir);
+      if (info.method != "agsp") throw std::runtime_error(dir + " is a '" + info.method + "' run: no predictor");
+      if (info.legs != legs_) throw std::runtime_error(dir + " has " + std::to_string(info.legs) + " legs, ~legs is " + std::to_string(legs_));
+      std::vector<leg_controller::LegGeometry> legs(info.legs);
+      for (int i = 0; i < info.legs; ++i) {
+        legs[i].angle_rad = info.leg_angles_deg[i] * M_PI / 180.0;
+        legs[i].knee_sign = info.knee_sign[i];
       }
-      std::atomic_store(&predictor_, p);
+      auto view = std::make_shared<const leg_controller::ModuleView>(legs);
+      ExportedPredictor e = loadExportedPredictor(dir);
+      if (e.token_dim != TokenFeed::tokenDimFor(legs_))
+        throw std::runtime_error(dir + ": the predictor reads tokens of " + std::to_string(e.token_dim) +
+                                 " values, " + std::to_string(legs_) + " legs make " +
+                                 std::to_string(TokenFeed::tokenDimFor(legs_)));
+      std::shared_ptr<const Loaded> l(new Loaded{view, std::move(e.predictor), e.config.seq_len});
+      std::atomic_store(&loaded_, l);
       return true;
     } catch (const std::exception& e) {
       *why = e.what();
@@ -119,30 +112,30 @@ class PredictorNodelet : public nodelet::Nodelet {
   }
 
   void predict(const agsp_msgs::AntState::ConstPtr& m) {
-    {
-      std::lock_guard<std::mutex> lock(swap_mutex_);
-      if (next_feed_) {
-        feed_ = std::make_unique<PredictorFeed>(*view_, seq_len_, foot_force_);
-        next_feed_ = false;
-        running_ = false;
-      }
-    }
-    if (feed_->footForce() && m->foot_force.size() != static_cast<std::size_t>(legs_)) {
-      NODELET_ERROR_THROTTLE(
-          1.0,
-          "predictor: state rejected (this predictor's tokens need AntState.foot_force, "
-          "%d values; got %zu)",
-          legs_, m->foot_force.size());
+    auto out = boost::make_shared<agsp_msgs::PredictedDv>();
+    out->header = m->header;
+    out->episode = m->episode;
+    out->step = m->step;
+    const auto l = std::atomic_load(&loaded_);
+    if (!l) {  // nothing loaded yet: no prediction
+      running_ = false;
+      pub_.publish(out);
       return;
     }
-    sim::fromMsg(*m, &state_);
+    // A newly loaded export may want other tokens or geometry: a new window from this state on.
+    if (l != feed_owner_) {
+      feed_ = std::make_unique<TokenFeed>(*l->view, l->seq_len);
+      feed_owner_ = l;
+      running_ = false;
+    }
+    leg_controller::fromMsg(*m, &state_);
     const bool continues = running_ && m->episode == episode_ && m->step == step_ + 1;
     if (!continues) {
       feed_->start(state_);
       unknown_actions_ = 0;
     } else {
       if (!m->last_action.empty()) {
-        view_->envToLegActions(m->last_action.data(), actions_.data());
+        l->view->envToLegActions(m->last_action.data(), actions_.data());
       } else {
         // The actions that led here are unknown: zeros in this token (not the previous step's),
         // and no prediction while a window holds it.
@@ -159,19 +152,12 @@ class PredictorNodelet : public nodelet::Nodelet {
     running_ = true;
     episode_ = m->episode;
     step_ = m->step;
-    auto out = boost::make_shared<agsp_msgs::PredictedDv>();
-    out->header = m->header;
-    out->episode = m->episode;
-    out->step = m->step;
     const bool actions_known = unknown_actions_ == 0;
     if (unknown_actions_ > 0) --unknown_actions_;
-    const auto p = std::atomic_load(&predictor_);
-    // A predictor swapped in after this state's feed was chosen may want other tokens: skip
-    // one step (valid = false); the next state builds the matching feed. A non-finite
-    // prediction throws in predictWorld and is answered by onState's handler.
-    if (actions_known && p && p->ready() && p->accepts(*feed_)) {
+    // A non-finite prediction throws in predictWorld and is answered by onState's handler.
+    if (actions_known && l->predictor->ready()) {
       float dv[3];
-      p->predictWorld(*feed_, dv);
+      predictWorld(*l->predictor, *feed_, dv);
       out->valid = true;
       out->dv.x = dv[0];
       out->dv.y = dv[1];
@@ -189,17 +175,23 @@ class PredictorNodelet : public nodelet::Nodelet {
     return true;
   }
 
-  int legs_ = 8, seq_len_ = 5;  // seq_len_ and foot_force_: under swap_mutex_ once running
+  /// What one load produced: the geometry, the predictor and its window length.
+  struct Loaded {
+    std::shared_ptr<const leg_controller::ModuleView> view;
+    std::unique_ptr<DvPredictor> predictor;
+    int seq_len;
+  };
+
+  int legs_ = 8;
   std::mutex load_mutex_;
-  bool foot_force_ = false;
-  std::unique_ptr<leg_controller::ModuleView> view_;
-  std::unique_ptr<PredictorFeed> feed_;
-  std::shared_ptr<const GlobalPredictor> predictor_;  // std::atomic_load / store
-  std::mutex swap_mutex_;
-  bool next_feed_ = false, running_ = false;
+  std::shared_ptr<const Loaded> loaded_;  // std::atomic_load / store
+  // The state path's own (one subscriber thread): the feed of the export it was built for.
+  std::shared_ptr<const Loaded> feed_owner_;
+  std::unique_ptr<TokenFeed> feed_;
+  bool running_ = false;
   std::uint32_t episode_ = 0, step_ = 0;
   int unknown_actions_ = 0;  // steps left whose window holds a token of unknown actions
-  sim::AntState state_;
+  leg_controller::RobotState state_;
   std::vector<float> actions_;
   ros::Publisher pub_;
   ros::Subscriber sub_, update_sub_;
@@ -207,6 +199,6 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::unique_ptr<leg_controller::BackgroundLoader> loader_;  // last: joined first
 };
 
-}  // namespace agsp::learner
+}  // namespace agsp::predictor
 
-PLUGINLIB_EXPORT_CLASS(agsp::learner::PredictorNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(agsp::predictor::PredictorNodelet, nodelet::Nodelet)

@@ -1,0 +1,191 @@
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "agsp_learner/evaluator.h"
+#include "agsp_learner/replay_buffer.h"
+#include "agsp_learner/td3.h"
+#include "agsp_learner/trainer.h"
+#include "agsp_leg_controller/file_checksum.h"
+#include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_sim/ant_env.h"
+#include "test_util.h"
+
+using agsp::learner::Td3;
+using namespace agsp_test;
+
+#include "agsp_predictor/dv_predictor.h"
+
+TEST(EvalSetup, ARunIsEvaluatedInItsOwnEnvironment) {
+  // small(): 150-step episodes and another success threshold, where the defaults are 1000 / 1500.
+  TrainConfig c = small();
+  c.steps = 400;  // the evaluation at 400 exports policy.json
+  c.success_threshold = 200.0;
+  const std::string d = freshDir("eval_setup");
+  Trainer(c, d, false, nullptr).run();
+  for (const std::string& run : {d, d + "/policy.json"}) {
+    const agsp::learner::EvalSetup e = agsp::learner::evalSetup(run, 0);
+    EXPECT_EQ(e.env.max_steps, 150) << run;
+    EXPECT_EQ(e.env.model.legs, c.legs) << run;
+    EXPECT_EQ(e.success_threshold, 200.0) << run;
+    EXPECT_EQ(e.dir, d) << run;
+    ASSERT_TRUE(e.config.has_value()) << run;
+    EXPECT_EQ(e.config->method, c.method) << run;
+  }
+  agsp::leg_controller::PolicyRuntime policy(d);
+  const auto r = agsp::learner::evaluate(
+      agsp::learner::evalSetup(d, 0).env, agsp::learner::agentKindOf(c.method),
+      [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); }, 2, 7);
+  EXPECT_LE(r.mean_length, 150.0);
+  // Without a config.yaml (a bare exported policy): the defaults.
+  const std::string bare = freshDir("eval_setup_bare");
+  fs::create_directories(bare);
+  fs::copy_file(d + "/policy.json", bare + "/policy.json");
+  const agsp::learner::EvalSetup e = agsp::learner::evalSetup(bare, 4);
+  EXPECT_EQ(e.env.max_steps, agsp::sim::AntEnvConfig{}.max_steps);
+  EXPECT_EQ(e.success_threshold, 1500.0);
+  EXPECT_EQ(e.env.model.legs, 4);
+  EXPECT_FALSE(e.config.has_value());
+}
+
+
+// An export writes policy.pt, then the predictor, then policy.json: a process killed in between
+// leaves weights that are not the ones policy.json (and the other file) were written with. Each
+// file's checksum in policy.json refuses such a pair by name; exports without it still load.
+TEST(Trainer, AnExportsFilesMustBeTheOnesItsPolicyJsonWasWrittenWith) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 400;
+  const std::string d = freshDir("export_pair"), other = freshDir("export_other");
+  Trainer(c, d, false, nullptr).run();
+  c.seed = 4;
+  Trainer(c, other, false, nullptr).run();
+  const YAML::Node j = YAML::LoadFile(d + "/policy.json");
+  ASSERT_TRUE(j["weights_fnv1a"]);
+  ASSERT_TRUE(j["predictor"]["file_fnv1a"]);
+  EXPECT_EQ(
+      j["weights_fnv1a"].as<std::string>(),
+      agsp::leg_controller::checksumHex(agsp::leg_controller::fileChecksum(d + "/policy.pt")));
+  const TrainConfig back = agsp::learner::loadRunConfig(d);
+  EXPECT_NO_THROW(agsp::leg_controller::PolicyRuntime{d});
+  EXPECT_NO_THROW(agsp::learner::loadRunPredictor(d, back));
+  const auto mixed = [&](const std::string& file) {
+    const std::string m = freshDir("export_mixed");
+    fs::create_directories(m);
+    copyRunFiles(d, m);
+    fs::copy_file(other + "/" + file, m + "/" + file, fs::copy_options::overwrite_existing);
+    return m;
+  };
+  const std::string why = "is not the file its policy.json was written with";
+  try {
+    agsp::leg_controller::PolicyRuntime runtime(mixed("policy.pt"));
+    ADD_FAILURE() << "ran another export's policy.pt";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("policy.pt"), std::string::npos) << e.what();
+  }
+  try {
+    agsp::learner::loadRunPredictor(mixed("predictor.pt"), back);
+    ADD_FAILURE() << "predicted with another export's predictor.pt";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+  }
+  // An export from before the checksums (no such fields) loads as before.
+  const std::string old = mixed("policy.pt");
+  std::string text = fileBytes(old + "/policy.json");
+  const std::string field = "\"weights_fnv1a\": \"" + j["weights_fnv1a"].as<std::string>() + "\",";
+  ASSERT_NE(text.find(field), std::string::npos);
+  text.erase(text.find(field), field.size());
+  std::ofstream(old + "/policy.json", std::ios::trunc) << text;
+  EXPECT_NO_THROW(agsp::leg_controller::PolicyRuntime{old});
+  const std::string old_predictor = mixed("predictor.pt");
+  text = fileBytes(old_predictor + "/policy.json");
+  const std::string predictor_field =
+      "\"file_fnv1a\": \"" + j["predictor"]["file_fnv1a"].as<std::string>() + "\", ";
+  ASSERT_NE(text.find(predictor_field), std::string::npos);
+  text.erase(text.find(predictor_field), predictor_field.size());
+  std::ofstream(old_predictor + "/policy.json", std::ios::trunc) << text;
+  testing::internal::CaptureStderr();  // loads, and says loudly that nothing checked it
+  EXPECT_NO_THROW(agsp::learner::loadRunPredictor(old_predictor, back));
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("no checksum"), std::string::npos);
+}
+
+
+TEST(PolicyRuntime, RejectsMissingAndMismatchedFiles) {
+  EXPECT_THROW(agsp::leg_controller::PolicyRuntime("/nonexistent/run"), std::runtime_error);
+  const std::string d = freshDir("badpolicy");
+  fs::create_directories(d);
+  std::ofstream(d + "/policy.json") << "{\"format\": \"agsp_policy\", \"version\": 1, \"method\": \"baseline\"}";
+  try {
+    agsp::leg_controller::PolicyRuntime p(d);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("legs"), std::string::npos) << e.what();
+  }
+  // A sidecar whose dimensions disagree with the weights is refused.
+  TrainConfig c = small();
+  c.steps = 400;
+  const std::string run = freshDir("mismatch");
+  Trainer(c, run, false, nullptr).run();
+  std::string json;
+  {
+    std::stringstream s;
+    s << std::ifstream(run + "/policy.json").rdbuf();
+    json = s.str();
+  }
+  const auto pos = json.find("\"obs_dim\": 30");
+  ASSERT_NE(pos, std::string::npos);
+  json.replace(pos, 13, "\"obs_dim\": 46");
+  std::ofstream(run + "/policy.json", std::ios::trunc) << json;
+  EXPECT_THROW(agsp::leg_controller::PolicyRuntime p(run), std::runtime_error);
+}
+
+
+// agsp_eval's path (loadRunConfig + loadRunPredictor + evaluate) on an exported agsp run: its
+// predictor fills the dV slots and is scored; a config that does not match the export (another
+// architecture, another leg count) is refused by the key's name.
+TEST(Export, AnAgspRunEvaluatesWithItsPredictor) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.steps = 400;
+  const std::string d = freshDir("agsp_export");
+  Trainer(c, d, false, nullptr).run();
+  const TrainConfig back = agsp::learner::loadRunConfig(d);
+  const auto p = agsp::learner::loadRunPredictor(d, back);
+  ASSERT_TRUE(p->ready());
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = 50;
+  agsp::leg_controller::PolicyRuntime policy(d);
+  const auto r = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules,
+      [&](const float* o, int n, float* out) { policy.act(o, n, out); }, 1, 5, 1500.0, p.get());
+  ASSERT_TRUE(r.has_prediction);
+  EXPECT_GT(r.prediction.steps(), 0);
+  EXPECT_TRUE(std::isfinite(r.prediction.normalizedError()));
+  for (const auto& [key, change] :
+       std::vector<std::pair<std::string, std::function<void(TrainConfig&)>>>{
+           {"heads", [](TrainConfig& t) { t.agsp_heads = 4; }},
+           {"seq_len", [](TrainConfig& t) { t.agsp_seq_len = 4; }},
+           {"legs", [](TrainConfig& t) { t.legs = 6; }},
+           {"kind", [](TrainConfig& t) { t.predictor = "kalman"; }}}) {
+    TrainConfig other = back;
+    change(other);
+    try {
+      agsp::learner::loadRunPredictor(d, other);
+      ADD_FAILURE() << "a config with another " << key << " was accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(key == "legs" ? "legs" : key), std::string::npos)
+          << e.what();
+    }
+  }
+}

@@ -1,0 +1,79 @@
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "agsp_learner/evaluator.h"
+#include "agsp_learner/replay_buffer.h"
+#include "agsp_learner/td3.h"
+#include "agsp_learner/trainer.h"
+#include "agsp_leg_controller/file_checksum.h"
+#include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_sim/ant_env.h"
+#include "test_util.h"
+
+using agsp::learner::Td3;
+using namespace agsp_test;
+
+// Smoke test: a short seeded ant4 training must clearly beat the random policy, and the exported
+// policy must run in the controller's runtime with the learner's own actions.
+TEST(Trainer, Ant4SmokeTrainingBeatsRandomPolicy) {
+  TrainConfig c;
+  c.legs = 4;
+  c.steps = 8000;
+  c.warmup_steps = 1000;
+  c.hidden = {64, 64};
+  c.batch = 100;
+  c.max_episode_steps = 200;
+  c.eval_interval = 8000;
+  c.eval_episodes = 3;
+  c.checkpoint_interval = 8000;
+  c.replay_capacity = 40000;
+  c.seed = 0;
+  const std::string d = freshDir("smoke");
+  Trainer t(c, d, false, nullptr);
+  t.run();
+
+  agsp::sim::AntEnvConfig env;
+  env.max_steps = c.max_episode_steps;
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<float> u(-1, 1);
+  const auto random = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules,
+      [&](const float*, int rows, float* out) {
+        for (int i = 0; i < 2 * rows; ++i) out[i] = u(rng);
+      },
+      5, 123);
+  agsp::leg_controller::PolicyRuntime policy(d);
+  EXPECT_EQ(policy.info().legs, 4);
+  EXPECT_EQ(policy.info().obs_dim, 30);
+  EXPECT_EQ(policy.info().method, "baseline");
+  const auto trained = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules, [&](const float* o, int rows, float* out) { policy.act(o, rows, out); },
+      5, 123);
+  EXPECT_GT(trained.mean_return, random.mean_return + 100.0)
+      << "trained " << trained.mean_return << " vs random " << random.mean_return;
+
+  std::vector<float> obs(4 * 30);
+  for (std::size_t i = 0; i < obs.size(); ++i) obs[i] = std::sin(0.37f * i);
+  std::vector<float> a(8), b(8);
+  t.td3().act(obs.data(), 4, a.data());
+  policy.act(obs.data(), 4, b.data());
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(a[i], b[i], 1e-6);
+  obs[3] = std::nanf("");
+  EXPECT_THROW(policy.act(obs.data(), 4, b.data()), std::invalid_argument);
+
+  EXPECT_TRUE(fs::exists(d + "/config.yaml"));
+  EXPECT_GT(lines(d + "/metrics.csv").size(), 10u);
+  EXPECT_EQ(lines(d + "/eval.csv").size(), 2u);
+}
+

@@ -1,0 +1,111 @@
+#include "agsp_predictor/token_feed.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <istream>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+
+namespace agsp::predictor {
+
+TokenFeed::TokenFeed(const leg_controller::ModuleView& view, int seq_len)
+    : view_(view),
+      token_dim_(view.centralizedObsDim() + view.envActionDim()),
+      history_(seq_len, token_dim_),
+      token_(token_dim_),
+      last_window_(static_cast<std::size_t>(seq_len) * token_dim_) {}
+
+void TokenFeed::buildToken(const leg_controller::RobotState& s, const float* prev_actions) {
+  view_.centralizedObservation(s, token_.data());
+  // Heading frame: remove the torso's yaw from the orientation and the linear velocity, so the
+  // same motion looks the same whichever way the ant happens to face.
+  const auto& q = s.quaternion;
+  yaw_ = std::atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+  const double ch = std::cos(0.5 * yaw_), sh = -std::sin(0.5 * yaw_);  // q_z(-yaw) (x) q
+  token_[1] = static_cast<float>(ch * q[0] - sh * q[3]);
+  token_[2] = static_cast<float>(ch * q[1] - sh * q[2]);
+  token_[3] = static_cast<float>(ch * q[2] + sh * q[1]);
+  token_[4] = static_cast<float>(ch * q[3] + sh * q[0]);
+  const double c = std::cos(yaw_), sn = std::sin(yaw_);
+  const auto& v = s.linear_velocity;
+  token_[5] = static_cast<float>(c * v[0] + sn * v[1]);
+  token_[6] = static_cast<float>(-sn * v[0] + c * v[1]);
+  token_[7] = static_cast<float>(v[2]);
+  float* a = token_.data() + view_.centralizedObsDim();
+  if (prev_actions) {
+    std::copy_n(prev_actions, view_.envActionDim(), a);
+  } else {
+    std::fill_n(a, view_.envActionDim(), 0.0f);
+  }
+  velocity_ = s.linear_velocity;
+}
+
+void TokenFeed::start(const leg_controller::RobotState& s) {
+  history_.reset();
+  buildToken(s, nullptr);
+  history_.push(token_.data());
+}
+
+void TokenFeed::advance(const float* leg_actions, const leg_controller::RobotState& next) {
+  last_window_ = history_.window();
+  for (int k = 0; k < 3; ++k)
+    last_target_world_[k] = static_cast<float>(next.linear_velocity[k] - velocity_[k]);
+  // The target in the heading frame of step t (the window's last step).
+  const double c = std::cos(yaw_), sn = std::sin(yaw_);
+  last_target_[0] = static_cast<float>(c * last_target_world_[0] + sn * last_target_world_[1]);
+  last_target_[1] = static_cast<float>(-sn * last_target_world_[0] + c * last_target_world_[1]);
+  last_target_[2] = last_target_world_[2];
+  buildToken(next, leg_actions);
+  history_.push(token_.data());
+}
+
+void TokenFeed::toWorld(const float* dv_heading, float* dv_world) const {
+  const double c = std::cos(yaw_), sn = std::sin(yaw_);
+  const float x = dv_heading[0], y = dv_heading[1];
+  dv_world[0] = static_cast<float>(c * x - sn * y);
+  dv_world[1] = static_cast<float>(sn * x + c * y);
+  dv_world[2] = dv_heading[2];
+}
+
+namespace {
+void writeFloats(std::ostream& o, const float* p, std::size_t n) {
+  o.write(reinterpret_cast<const char*>(p), static_cast<std::streamsize>(sizeof(float) * n));
+}
+void readFloats(std::istream& i, float* p, std::size_t n) {
+  i.read(reinterpret_cast<char*>(p), static_cast<std::streamsize>(sizeof(float) * n));
+}
+}  // namespace
+
+void TokenFeed::save(std::ostream& out) const {
+  const std::int32_t filled = history_.filled();
+  out.write(reinterpret_cast<const char*>(&filled), sizeof(filled));
+  writeFloats(out, history_.window().data(), history_.window().size());
+  writeFloats(out, token_.data(), token_.size());
+  writeFloats(out, last_window_.data(), last_window_.size());
+  writeFloats(out, last_target_.data(), 3);
+  writeFloats(out, last_target_world_.data(), 3);
+  out.write(reinterpret_cast<const char*>(velocity_.data()), sizeof(double) * 3);
+  out.write(reinterpret_cast<const char*>(&yaw_), sizeof(yaw_));
+}
+
+void TokenFeed::load(std::istream& in) {
+  std::int32_t filled = 0;
+  in.read(reinterpret_cast<char*>(&filled), sizeof(filled));
+  std::vector<float> window(history_.window().size());
+  readFloats(in, window.data(), window.size());
+  readFloats(in, token_.data(), token_.size());
+  readFloats(in, last_window_.data(), last_window_.size());
+  readFloats(in, last_target_.data(), 3);
+  readFloats(in, last_target_world_.data(), 3);
+  in.read(reinterpret_cast<char*>(velocity_.data()), sizeof(double) * 3);
+  in.read(reinterpret_cast<char*>(&yaw_), sizeof(yaw_));
+  if (!in) throw std::runtime_error("token feed state is truncated");
+  if (filled < 0 || filled > history_.seqLen())
+    throw std::runtime_error("token feed state is corrupt (window fill " + std::to_string(filled) +
+                             ")");
+  history_.restore(window, filled);
+}
+
+}  // namespace agsp::predictor
