@@ -51,6 +51,8 @@ void LoadedPolicy::requirePredictionInput(const PolicyInfo& info, bool use_predi
 LegController::LegController(const Options& o) : options_(o), rng_(o.seed) {
   if (o.leg < 0) throw std::invalid_argument("LegController: leg index must be >= 0");
   if (!(o.exploration_noise >= 0.0)) throw std::invalid_argument("LegController: exploration noise must be >= 0");
+  const std::string bad = o.limits.invalidField();
+  if (!bad.empty()) throw std::invalid_argument("LegController: limits." + bad + " is out of range");
 }
 
 void LegController::setPolicy(std::shared_ptr<const LoadedPolicy> p) { std::atomic_store(&policy_, std::move(p)); }
@@ -59,6 +61,12 @@ std::shared_ptr<const LoadedPolicy> LegController::policy() const { return std::
 
 LegController::Command LegController::compute(const RobotState& s, const double* dv) {
   Command c;
+  // Before anything else: a broken sensor must not pass as a state even in the warm-up.
+  c.implausible = checkPlausible(s, options_.limits);
+  if (c.implausible) {
+    c.error = "implausible state: " + c.implausible.describe(options_.limits);
+    return c;
+  }
   const auto p = std::atomic_load(&policy_);
   if (!p) {
     if (options_.training) {

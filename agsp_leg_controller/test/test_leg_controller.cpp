@@ -114,9 +114,11 @@ TEST(LegController, RejectsNonFiniteInputWithZeroTorque) {
 
 TEST(LegController, AnOverflowingPolicyOutputIsRejectedWithZeroTorque) {
   // Finite but huge readings (a broken encoder) overflow the hidden layers: inf - inf is NaN, and
-  // tanh and clamp pass NaN on. The controller must not command it.
+  // tanh and clamp pass NaN on. The controller must not command it. (The plausibility limits
+  // are opened up here so the state reaches the actor.)
   LegController::Options o;
   o.leg = 0;
+  o.limits.max_linear_velocity = o.limits.max_joint_velocity = 1e39;
   LegController leg(o);
   leg.setPolicy(LoadedPolicy::load(kPolicy, 0));
   RobotState s = standing();
@@ -130,6 +132,52 @@ TEST(LegController, AnOverflowingPolicyOutputIsRejectedWithZeroTorque) {
   EXPECT_EQ(c.knee, 0.0);
   EXPECT_NE(c.error.find("output is not finite"), std::string::npos)
       << c.error;  // not the input check
+}
+
+TEST(LegController, RejectsFiniteButImplausibleInputWithZeroTorque) {
+  struct Case {
+    const char* field;
+    void (*spoil)(RobotState*);
+  };
+  const Case cases[] = {
+      {"linear_velocity", [](RobotState* s) { s->linear_velocity[0] = 1e30; }},
+      {"angular_velocity", [](RobotState* s) { s->angular_velocity[2] = -60.0; }},
+      {"quaternion", [](RobotState* s) { s->quaternion = {0, 0, 0, 0}; }},
+      {"quaternion", [](RobotState* s) { s->quaternion = {10, 0, 0, 0}; }},
+      {"knee_velocity", [](RobotState* s) { s->knee_velocity[2] = 500.0; }},
+      {"hip_angle", [](RobotState* s) { s->hip_angle[1] = 7.0; }},
+      {"z", [](RobotState* s) { s->z = 50.0; }},
+  };
+  LegController::Options o;
+  o.leg = 0;
+  LegController deployed(o);
+  deployed.setPolicy(LoadedPolicy::load(kPolicy, 0));
+  o.training = true;  // the uniform warm-up explores, but not on a broken sensor
+  LegController warm_up(o);
+  for (LegController* leg : {&deployed, &warm_up}) {
+    for (const Case& k : cases) {
+      RobotState s = standing();
+      k.spoil(&s);
+      const auto c = leg->compute(s, nullptr);
+      EXPECT_FALSE(c.accepted) << k.field;
+      EXPECT_EQ(c.hip, 0.0);
+      EXPECT_EQ(c.knee, 0.0);
+      ASSERT_TRUE(c.implausible) << k.field;
+      EXPECT_STREQ(c.implausible.field, k.field);
+      EXPECT_NE(c.error.find(k.field), std::string::npos) << c.error;
+    }
+    // The same controller still acts on a good state.
+    EXPECT_TRUE(leg->compute(standing(), nullptr).accepted);
+  }
+  // A wider limit lets the same reading through.
+  o.training = false;
+  o.limits.max_angular_velocity = 100.0;
+  LegController wide(o);
+  RobotState s = standing();
+  s.angular_velocity[2] = -60.0;
+  EXPECT_TRUE(wide.compute(s, nullptr).accepted);
+  o.limits.max_torso_height = o.limits.min_torso_height;
+  EXPECT_THROW(LegController bad(o), std::invalid_argument);
 }
 
 TEST(LoadedPolicy, RefusesNonFiniteBiases) {

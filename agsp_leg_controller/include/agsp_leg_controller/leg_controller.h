@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "agsp_leg_controller/module_view.h"
+#include "agsp_leg_controller/plausibility.h"
 #include "agsp_leg_controller/policy_runtime.h"
 
 namespace agsp::leg_controller {
@@ -31,7 +32,8 @@ struct LoadedPolicy {
 /// Before a policy is set, training mode explores uniformly in [-1, 1] (the trainer's warm-up)
 /// and deployment mode commands zero torque. With a policy: the module view's observation of
 /// this leg, the actor, Gaussian exploration noise in training mode, clamp to [-1, 1], and the
-/// knee sign back to MuJoCo's. A non-finite state or prediction is rejected (zero torque).
+/// knee sign back to MuJoCo's. A non-finite state or prediction, and a state outside
+/// Options::limits (checkPlausible), is rejected (zero torque), with or without a policy.
 /// setPolicy() may be called from another thread: compute() takes the pointer atomically and
 /// never waits for a load.
 class LegController {
@@ -41,6 +43,7 @@ class LegController {
     bool training = false;
     double exploration_noise = 0.1;
     std::uint64_t seed = 0;
+    PlausibilityLimits limits;  ///< beyond these a finite state is a fault, not a state
   };
   /// \brief The outcome of compute(): efforts in MuJoCo's joint sign, in [-1, 1].
   struct Command {
@@ -48,6 +51,7 @@ class LegController {
     bool accepted = false;  ///< false: input rejected, zero torque
     bool from_policy = false;
     std::string error;      ///< why the input was rejected
+    Implausible implausible;  ///< set when the state failed the plausibility check
   };
   explicit LegController(const Options& o);
   void setPolicy(std::shared_ptr<const LoadedPolicy> p);

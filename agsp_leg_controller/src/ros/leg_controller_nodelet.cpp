@@ -22,7 +22,9 @@
 #include "agsp_leg_controller/background_loader.h"
 #include "agsp_leg_controller/command_timing.h"
 #include "agsp_leg_controller/leg_controller.h"
+#include "agsp_leg_controller/plausibility.h"
 #include "agsp_leg_controller/ros/conversions.h"
+#include "agsp_leg_controller/ros/params.h"
 
 namespace agsp::leg_controller {
 
@@ -41,6 +43,10 @@ namespace agsp::leg_controller {
 /// torque once more on its way out.
 /// The wait and the watchdog are CommandTiming's rules (ROS-free, unit-tested with a given clock).
 /// `~latency` (std_msgs/Float64MultiArray: p50, p99, max in microseconds, count) every 5 s.
+/// Safety of finite input: a state outside the plausibility limits (~max_linear_velocity, ...)
+/// or stamped older than ~max_state_age or more than ~max_stamp_lead ahead of ros::Time::now()
+/// (sim time under /use_sim_time) is answered with zero torque and a throttled error naming the
+/// field and value. Parameters: README_params.md.
 class LegControllerNodelet : public nodelet::Nodelet {
  public:
   ~LegControllerNodelet() override {
@@ -86,6 +92,18 @@ class LegControllerNodelet : public nodelet::Nodelet {
         << watchdog_timeout_ << ")";
       throw P::ParamError(m.str());
     }
+    o.limits = readPlausibilityLimits(pnh);
+    stamp_limits_.max_age = P::get<double>(pnh, "max_state_age", watchdog_timeout_,
+                                           "finite seconds > 0 (default ~watchdog_timeout)",
+                                           finite_positive);
+    stamp_limits_.max_lead =
+        P::get<double>(pnh, "max_stamp_lead", stamp_limits_.max_lead, "finite seconds >= 0",
+                       [](const double& v) { return std::isfinite(v) && v >= 0; });
+    const std::string check = P::get<std::string>(
+        pnh, "stamp_check", "auto", "auto | on | off", [](const std::string& v) {
+          return v == "auto" || v == "on" || v == "off";
+        });
+    stamp_check_ = check == "on" ? StampCheck::kOn : check == "off" ? StampCheck::kOff : StampCheck::kAuto;
     const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory or policy.json");
     if (legs_ > 0 && o.leg >= legs_) {
       throw P::ParamError(pnh.resolveName("leg_index") + " is " + std::to_string(o.leg) +
@@ -136,6 +154,11 @@ class LegControllerNodelet : public nodelet::Nodelet {
       publish(*s, 0.0, 0.0);
       return;
     }
+    if (!stampUsable(*s)) {
+      timing_->drop();
+      publish(*s, 0.0, 0.0);
+      return;
+    }
     if (controller_->options().leg >= s->legs) {
       NODELET_ERROR_THROTTLE(1.0, "leg %d: the state has only %u legs: zero torque",
                              controller_->options().leg, s->legs);
@@ -174,6 +197,30 @@ class LegControllerNodelet : public nodelet::Nodelet {
                             controller_->options().leg);
       publishZero();
     }
+  }
+
+  /// False (after a throttled error) for a state whose stamp is too old or too far ahead.
+  bool stampUsable(const agsp_msgs::AntState& s) {
+    if (stamp_check_ == StampCheck::kOff) return true;
+    const double stamp = s.header.stamp.toSec(), now = ros::Time::now().toSec();
+    const StampVerdict v = checkStamp(stamp, now, ros::Time::isSimTime(), stamp_limits_);
+    if (v == StampVerdict::kOk) return true;
+    const int leg = controller_->options().leg;
+    if (v == StampVerdict::kNotComparable && stamp_check_ == StampCheck::kAuto) {
+      // A simulator's own clock (/use_sim_time false), or sim time before the first /clock:
+      // there is no "now" to hold the stamp against; the watchdog still guards silence.
+      NODELET_WARN_ONCE(
+          "leg %d: state stamp %.3f and the node's clock (%s, now %.3f) are not comparable: no "
+          "stamp check (set /use_sim_time true when a simulator stamps with its /clock)",
+          leg, stamp, ros::Time::isSimTime() ? "sim time" : "wall time", now);
+      return true;
+    }
+    NODELET_ERROR_THROTTLE(1.0,
+                           "leg %d: rejected state (stamp %s: %.3f, now %.3f on %s, max age %.3f, "
+                           "max lead %.3f): zero torque",
+                           leg, toString(v), stamp, now, ros::Time::isSimTime() ? "sim time" : "wall time",
+                           stamp_limits_.max_age, stamp_limits_.max_lead);
+    return false;
   }
 
   /// Zero torque that answers no state (a lock-step sim must not take it for an answer).
@@ -264,6 +311,9 @@ class LegControllerNodelet : public nodelet::Nodelet {
   int legs_ = 0;
   bool use_prediction_ = false;
   double prediction_timeout_ = 0.05, watchdog_timeout_ = 0.5;
+  enum class StampCheck { kAuto, kOn, kOff };
+  StampCheck stamp_check_ = StampCheck::kAuto;
+  StampLimits stamp_limits_;
   // Which state waits for its prediction, and the watchdog (ros::SteadyTime seconds).
   using Timing = CommandTiming<agsp_msgs::AntState::ConstPtr>;
   std::unique_ptr<Timing> timing_;
