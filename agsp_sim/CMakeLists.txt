@@ -62,7 +62,8 @@ if(CATKIN_ENABLE_TESTING)
   # Behaviour through ROS (rostest; Python test nodes, each .test has a time-limit). They need
   # the nodelets and nodes of every package, so run them after the whole workspace is built.
   find_package(rostest REQUIRED)
-  foreach(t closed_loop_4 closed_loop_8 safety bag_learner rviz_config sim_diagnostics truncation)
+  foreach(t closed_loop_4 closed_loop_8 safety bag_learner rviz_config sim_diagnostics truncation
+          plausibility sim_time_stamps)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()
