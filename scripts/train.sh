@@ -12,8 +12,8 @@ source "${REPO}/scripts/env.sh"
 RUN="${AGSP_RUN_DIR:-${REPO}/runs/ant8_agsp_seed0}"
 mkdir -p "${RUN}"
 echo "[train] run directory: ${RUN} (metrics.csv, eval.csv, policy.pt/json, checkpoint.bin)"
-# The joint module critic: with the thesis's local critic no ant4 run learned to walk in 300k
-# steps, with the joint one 2 of 3 did (results/README.md).
+# The defaults include the joint module critic (critic: joint): with the thesis's local critic no
+# ant4 run learned to walk in 300k steps, with the joint one 2 of 3 did (docs/experiments.md).
 rosrun agsp_learner agsp_train --legs 8 --method agsp --steps 500000 --seed 0 --out "${RUN}" \
-  --config "${REPO}/agsp_learner/config/joint_critic.yaml" --resume "$@"
+  --resume "$@"
 rosrun agsp_learner agsp_eval --run "${RUN}" --episodes 10 --json
