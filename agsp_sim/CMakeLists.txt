@@ -14,7 +14,8 @@ catkin_package(
   CATKIN_DEPENDS agsp_msgs
   CFG_EXTRAS agsp_mujoco.cmake)
 
-# ROS-free core: model generator and AntEnv.
+# ROS-free core: model generator, AntEnv and the stepping protocol. Nothing of ROS on its link
+# line or include path (test_lockstep checks the built library with ldd).
 add_library(agsp_sim_core src/ant_model.cpp src/ant_env.cpp src/lockstep.cpp)
 target_include_directories(agsp_sim_core PUBLIC include)
 target_link_libraries(agsp_sim_core PRIVATE mujoco::mujoco)
@@ -51,6 +52,10 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_ant_model GTest::gtest_main agsp_sim_core mujoco::mujoco ${urdfdom_LIBRARIES})
   catkin_add_gtest(test_ant_env test/test_ant_env.cpp)
   target_link_libraries(test_ant_env GTest::gtest_main agsp_sim_core mujoco::mujoco)
+  # No ROS include path or library: the protocol and its headers must build without them.
+  catkin_add_gtest(test_lockstep test/test_lockstep.cpp)
+  target_compile_definitions(test_lockstep PRIVATE AGSP_SIM_CORE_LIB="$<TARGET_FILE:agsp_sim_core>")
+  target_link_libraries(test_lockstep GTest::gtest_main agsp_sim_core)
   catkin_add_gtest(test_agsp_env_cli test/test_agsp_env_cli.cpp)
   target_compile_definitions(test_agsp_env_cli PRIVATE AGSP_ENV_BIN="$<TARGET_FILE:agsp_env>")
   target_link_libraries(test_agsp_env_cli GTest::gtest_main)

@@ -1,13 +1,18 @@
-// Conversions sim state <-> agsp_msgs/AntState, message validation, and the lock-step gate.
+// Conversions sim state <-> agsp_msgs/AntState and Transition, message validation, markers.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <deque>
 #include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "agsp_msgs/validate.h"
 #include "agsp_sim/ant_env.h"
 #include "agsp_sim/lockstep.h"
 #include "agsp_sim/ros/conversions.h"
+#include "agsp_sim/ros/markers.h"
 
 namespace {
 
@@ -92,58 +97,114 @@ TEST(Validate, RejectsWrongSizesAndNonFiniteValues) {
   EXPECT_FALSE(agsp::msgs::validate(m, 0).empty());
 }
 
-TEST(LockstepGate, WaitsForEveryLegOfTheStep) {
-  agsp::sim::LockstepGate g(4, 0.5);
-  g.begin(2, 10, 100.0);
-  EXPECT_FALSE(g.ready(100.1));
-  using V = agsp::sim::LockstepGate::Verdict;
-  EXPECT_EQ(g.command(0, 2, 10, 0.5, -0.5), V::kAccepted);
-  EXPECT_EQ(g.command(1, 2, 9, 0.5, 0.5), V::kWrongStep);  // an old step's command
-  EXPECT_EQ(g.command(4, 2, 10, 0.5, 0.5), V::kBadLeg);
-  EXPECT_EQ(g.command(2, 2, 10, std::nan(""), 0.0), V::kNotFinite);
-  EXPECT_EQ(g.command(0, 2, 10, 0.1, 0.1), V::kDuplicate);
-  EXPECT_EQ(g.missing(), "1, 2, 3");
-  EXPECT_EQ(g.command(1, 2, 10, 2.0, -3.0), V::kAccepted);  // clamped
-  EXPECT_EQ(g.command(2, 2, 10, 0.0, 0.0), V::kAccepted);
-  EXPECT_FALSE(g.complete());
-  EXPECT_EQ(g.command(3, 2, 10, 0.25, 0.75), V::kAccepted);
-  EXPECT_TRUE(g.complete());
-  EXPECT_TRUE(g.ready(100.0));
-  const std::vector<double> expect{0.5, -0.5, 1.0, -1.0, 0.0, 0.0, 0.25, 0.75};
-  EXPECT_EQ(g.action(), expect);
+// The ROS shell's side of the protocol: the real env behind a LockstepShell that keeps the last
+// published state, as the nodelet does.
+struct EnvShell : agsp::sim::LockstepShell {
+  explicit EnvShell(int legs)
+      : env([legs] {
+          AntEnvConfig c;
+          c.model.legs = legs;
+          return c;
+        }()) {}
+  AntEnv env;
+  agsp::sim::PublishedState last;
+  std::vector<agsp::sim::PendingTransition> transitions;
+  const agsp::sim::AntState& resetEnv(std::uint64_t seed) override { return env.reset(seed); }
+  const agsp::sim::AntState& stepEnv(const std::vector<double>& a,
+                                     agsp::sim::StepResult* r) override {
+    *r = env.step(a);
+    return env.state();
+  }
+  void publishState(const agsp::sim::PublishedState& s, bool resend) override {
+    if (!resend) last = s;
+  }
+  void publishTransition(const agsp::sim::PendingTransition& t) override {
+    transitions.push_back(t);
+  }
+  void report(const agsp::sim::LockstepEvent&) override {}
+};
+
+double length(const visualization_msgs::Marker& m) {
+  const auto& a = m.points.at(0);
+  const auto& b = m.points.at(1);
+  return std::sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y) +
+                   (b.z - a.z) * (b.z - a.z));
 }
 
-TEST(LockstepGate, TimeoutGivesZeroTorqueToMissingLegs) {
-  agsp::sim::LockstepGate g(4, 0.5);
-  g.begin(0, 3, 10.0);
-  g.command(2, 0, 3, 0.5, 0.5);
-  EXPECT_FALSE(g.ready(10.49));
-  EXPECT_TRUE(g.ready(10.5));
-  const std::vector<double> expect{0, 0, 0, 0, 0.5, 0.5, 0, 0};
-  EXPECT_EQ(g.action(), expect);
-  g.begin(0, 4, 11.0);  // the next step starts empty
-  for (double v : g.action()) EXPECT_EQ(v, 0.0);
-  EXPECT_EQ(g.missing(), "0, 1, 2, 3");
-  EXPECT_THROW(agsp::sim::LockstepGate(0, 1.0), std::invalid_argument);
-  EXPECT_THROW(agsp::sim::LockstepGate(4, -1.0), std::invalid_argument);
+const visualization_msgs::Marker& byNs(const visualization_msgs::MarkerArray& m,
+                                       const std::string& ns) {
+  for (const auto& x : m.markers) {
+    if (x.ns == ns) return x;
+  }
+  throw std::runtime_error("no marker " + ns);
 }
 
-// A reset right after a reset (or at start-up) opens step 0 again: the old episode's step-0
-// answers, still in flight, must not drive the new episode's first step.
-TEST(LockstepGate, RefusesAnAnswerToTheSameStepOfAnotherEpisode) {
-  using V = agsp::sim::LockstepGate::Verdict;
-  agsp::sim::LockstepGate g(2, 0.5);
-  g.begin(7, 0, 1.0);
-  EXPECT_EQ(g.command(0, 7, 0, 0.5, 0.5), V::kAccepted);
-  g.begin(8, 0, 1.1);  // reset at step 0
-  EXPECT_EQ(g.command(1, 7, 0, 0.9, 0.9), V::kWrongEpisode);
-  EXPECT_EQ(g.command(0, 7, 0, 0.9, 0.9), V::kWrongEpisode);
-  EXPECT_EQ(g.missing(), "0, 1");
-  EXPECT_EQ(g.episode(), 8u);
-  EXPECT_EQ(g.command(0, 8, 0, -0.25, 0.25), V::kAccepted);
-  EXPECT_EQ(g.command(1, 8, 0, 0.5, -0.5), V::kAccepted);
-  const std::vector<double> expect{-0.25, 0.25, 0.5, -0.5};
-  EXPECT_EQ(g.action(), expect);
+// The predicted-dV arrow of a state shows the prediction its step used (it used to be drawn
+// after the next state had cleared it: always zero length).
+TEST(Markers, ThePredictedArrowShowsThePredictionTheStepUsed) {
+  EnvShell sh(4);
+  agsp::sim::LockstepConfig c;
+  c.legs = 4;
+  c.wait_for_prediction = true;
+  c.dt = sh.env.dt();
+  agsp::sim::LockstepProtocol p(c, &sh);
+  p.tick(0.0, true, false);
+  std_msgs::Header h;
+  h.frame_id = "odom";
+  std::deque<geometry_msgs::Point> path;
+  visualization_msgs::MarkerArray m;
+  agsp::sim::fillMarkers(sh.last, h, path, &m);
+  EXPECT_DOUBLE_EQ(length(byNs(m, "predicted_dv")), 0.0);  // no step yet
+  const auto v0 = sh.last.state.linear_velocity;
+  for (int i = 0; i < 4; ++i) p.command(i, 0, 0, 0.5, -0.5, 0.01);
+  p.prediction(0, 0, {0.6, -0.8, 0.0}, 0.02);
+  ASSERT_EQ(sh.last.state.step, 1);
+  agsp::sim::fillMarkers(sh.last, h, path, &m);
+  const auto& pred = byNs(m, "predicted_dv");
+  EXPECT_EQ(pred.type, visualization_msgs::Marker::ARROW);
+  EXPECT_NEAR(length(pred), agsp::sim::kDvArrowScale * 1.0, 1e-12);
+  EXPECT_NEAR(pred.points[1].y - pred.points[0].y, -0.8 * agsp::sim::kDvArrowScale, 1e-12);
+  EXPECT_DOUBLE_EQ(pred.points[0].z, sh.env.state().position[2]);  // at the torso
+  const auto& truth = byNs(m, "true_dv");
+  const auto& v1 = sh.env.state().linear_velocity;
+  EXPECT_GT(length(truth), 0.0);
+  EXPECT_NEAR(truth.points[1].x - truth.points[0].x, agsp::sim::kDvArrowScale * (v1[0] - v0[0]),
+              1e-12);
+}
+
+TEST(Conversions, PublishedStateAndTransitionMessages) {
+  EnvShell sh(4);
+  agsp::sim::LockstepConfig c;
+  c.legs = 4;
+  c.dt = sh.env.dt();
+  agsp::sim::LockstepProtocol p(c, &sh);
+  p.tick(0.0, true, false);
+  for (int k = 0; k < 2; ++k) {
+    p.prediction(0, k, {0.1 * (k + 1), 0.0, 0.0}, 0.0);
+    for (int i = 0; i < 4; ++i) p.command(i, 0, k, 0.25, -0.25, 0.0);
+  }
+  ASSERT_EQ(sh.transitions.size(), 1u);
+  agsp_msgs::AntState s;
+  agsp::sim::toMsg(sh.last, "odom", &s);
+  EXPECT_EQ(s.header.frame_id, "odom");
+  EXPECT_DOUBLE_EQ(s.header.stamp.toSec(), 1.1);
+  EXPECT_EQ(s.step, 2u);
+  EXPECT_EQ(s.last_action,
+            (std::vector<double>{0.25, -0.25, 0.25, -0.25, 0.25, -0.25, 0.25, -0.25}));
+  agsp_msgs::Transition t;
+  agsp::sim::toMsg(sh.transitions[0], 3, "odom", &t);
+  EXPECT_EQ(t.env_id, 3);
+  EXPECT_EQ(t.seq, 0u);
+  EXPECT_EQ(t.state.step, 0u);
+  EXPECT_EQ(t.next_state.step, 1u);
+  EXPECT_DOUBLE_EQ(t.header.stamp.toSec(), 1.05);
+  EXPECT_DOUBLE_EQ(t.next_state.header.stamp.toSec(), 1.05);
+  EXPECT_DOUBLE_EQ(t.predicted_dv[0], 0.1);
+  EXPECT_DOUBLE_EQ(t.next_predicted_dv[0], 0.2);
+  EXPECT_EQ(t.action.size(), 8u);
+  EXPECT_DOUBLE_EQ(t.reward, t.forward + t.healthy - t.ctrl - t.contact);
+  EXPECT_DOUBLE_EQ(t.true_dv[0], t.next_state.linear_velocity.x - t.state.linear_velocity.x);
+  EXPECT_EQ(agsp::msgs::validate(t.next_state, 4), "");
 }
 
 TEST(EpisodeSeed, MatchesTheInProcessTrainer) {
