@@ -38,6 +38,12 @@ class RvizConfig(unittest.TestCase):
         frames = {(t.header.frame_id, t.child_frame_id) for t in tf.transforms}
         self.assertIn((fixed, target), frames)
 
+    def test_window_fits_a_1280x800_screen(self):
+        # Room for a title bar and a panel on a 1280x800 laptop screen.
+        geometry = yaml.safe_load(open(RVIZ))['Window Geometry']
+        self.assertLessEqual(geometry['Width'], 1280)
+        self.assertLessEqual(geometry['Height'], 720)
+
 
 if __name__ == '__main__':
     rospy.init_node('rviz_config_test')
