@@ -12,7 +12,7 @@
   <arg name="num_envs" default="1" doc="number of sims feeding the one learner"/>
   <arg name="learner_lag" default="1" doc="max unacknowledged transitions per sim (1 = agsp_train's update-to-data ratio)"/>
   <arg name="resume" default="true" doc="continue from run_dir/checkpoint.bin if there is one"/>
-  <arg name="sim_machine" default="" doc="machine tag (declared in an including launch file) to run the sims on"/>
+  <arg name="sim_machine" default="local" doc="machine tag (declared in an including launch file) to run the sims on; local = this machine"/>
   <arg name="policy_every" default="100" doc="env steps between PolicyUpdates: agsp_train acts with the newest actor at every step, the controllers with weights at most this many steps old"/>
   <include file="$(dirname)/include/train.launch.xml">
     <arg name="legs" value="8"/>
@@ -26,7 +26,7 @@
     <arg name="num_envs" value="$(arg num_envs)"/>
     <arg name="learner_lag" value="$(arg learner_lag)"/>
     <arg name="resume" value="$(arg resume)"/>
-    <arg name="sim_machine" value="$(arg sim_machine)"/>
+    <arg name="sim_machine" value="$(eval '' if arg('sim_machine') == 'local' else arg('sim_machine'))"/>
     <arg name="policy_every" value="$(arg policy_every)"/>
   </include>
 </launch>

@@ -13,33 +13,37 @@
   <arg name="watchdog_timeout" default="0.1" doc="seconds without state before the controllers command zero torque"/>
   <arg name="control_period" default="0.05" doc="seconds per control step (the policies' 0.05 s); 0 = one step per JointState"/>
   <arg name="use_prediction" value="$(eval arg('method') == 'agsp')"/>
-  <!-- Paths given relative to the shell's directory (nodes run in ROS_HOME, not there). -->
-  <arg name="policy_path" value="$(eval arg('policy') if arg('policy')[:1] in ('/', '') else env('PWD') + '/' + arg('policy'))"/>
-  <arg name="joint_names_path" value="$(eval arg('joint_names') if arg('joint_names')[:1] in ('/', '') else env('PWD') + '/' + arg('joint_names'))"/>
-  <!-- Wall-clock time on the robot: a /use_sim_time left on the parameter server by eval.launch
-       would freeze ros::Time without a /clock and blind the aggregator's stale-odometry check. -->
-  <param name="/use_sim_time" value="false"/>
-  <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen"/>
-  <node pkg="nodelet" type="nodelet" name="aggregator" args="load agsp_leg_controller/StateAggregatorNodelet manager" output="screen">
-    <param name="legs" value="$(arg legs)"/>
-    <param name="control_period" value="$(arg control_period)"/>
-    <rosparam command="load" file="$(arg joint_names_path)"/>
-    <remap from="joint_states" to="$(arg joint_states)"/>
-    <remap from="odom" to="$(arg odom)"/>
-  </node>
-  <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_predictor/PredictorNodelet manager" output="screen">
-    <param name="legs" value="$(arg legs)"/>
-    <param name="policy" value="$(arg policy_path)"/>
-  </node>
-  <include file="$(dirname)/include/legs.launch.xml">
-    <arg name="index" value="0"/>
-    <arg name="legs" value="$(arg legs)"/>
-    <arg name="manager" value="manager"/>
-    <arg name="training" value="false"/>
-    <arg name="policy" value="$(arg policy_path)"/>
-    <arg name="use_prediction" value="$(arg use_prediction)"/>
-    <arg name="seed" value="0"/>
-    <arg name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
-    <arg name="policy_update_topic" value="policy_update"/>
-  </include>
+  <!-- Everything in one group: listing the arguments (roslaunch's ros-args option) then does not
+       evaluate the paths below, which need a policy. -->
+  <group>
+    <!-- Paths given relative to the shell's directory (nodes run in ROS_HOME, not there). -->
+    <arg name="policy_path" value="$(eval arg('policy') if arg('policy')[:1] in ('/', '') else env('PWD') + '/' + arg('policy'))"/>
+    <arg name="joint_names_path" value="$(eval arg('joint_names') if arg('joint_names')[:1] in ('/', '') else env('PWD') + '/' + arg('joint_names'))"/>
+    <!-- Wall-clock time on the robot: a /use_sim_time left on the parameter server by eval.launch
+         would freeze ros::Time without a /clock and blind the aggregator's stale-odometry check. -->
+    <param name="/use_sim_time" value="false"/>
+    <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen"/>
+    <node pkg="nodelet" type="nodelet" name="aggregator" args="load agsp_leg_controller/StateAggregatorNodelet manager" output="screen">
+      <param name="legs" value="$(arg legs)"/>
+      <param name="control_period" value="$(arg control_period)"/>
+      <rosparam command="load" file="$(arg joint_names_path)"/>
+      <remap from="joint_states" to="$(arg joint_states)"/>
+      <remap from="odom" to="$(arg odom)"/>
+    </node>
+    <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_predictor/PredictorNodelet manager" output="screen">
+      <param name="legs" value="$(arg legs)"/>
+      <param name="policy" value="$(arg policy_path)"/>
+    </node>
+    <include file="$(dirname)/include/legs.launch.xml">
+      <arg name="index" value="0"/>
+      <arg name="legs" value="$(arg legs)"/>
+      <arg name="manager" value="manager"/>
+      <arg name="training" value="false"/>
+      <arg name="policy" value="$(arg policy_path)"/>
+      <arg name="use_prediction" value="$(arg use_prediction)"/>
+      <arg name="seed" value="0"/>
+      <arg name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
+      <arg name="policy_update_topic" value="policy_update"/>
+    </include>
+  </group>
 </launch>

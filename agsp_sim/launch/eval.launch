@@ -9,10 +9,11 @@
   <arg name="real_time_factor" default="1.0" doc="free mode: sim seconds per wall second"/>
   <arg name="episodes" default="0" doc="stop the sim after this many episodes (0 = run forever)"/>
   <arg name="rviz" default="false" doc="start rviz (needs a display)"/>
-  <!-- Paths given relative to the shell's directory (nodes run in ROS_HOME, not there). -->
-  <arg name="policy_path" value="$(eval arg('policy') if arg('policy')[:1] in ('/', '') else env('PWD') + '/' + arg('policy'))"/>
   <param name="/use_sim_time" value="true"/>
   <group ns="env0">
+    <!-- Paths given relative to the shell's directory (nodes run in ROS_HOME, not there). Inside
+         the group: listing the arguments (roslaunch's ros-args option) then needs no policy. -->
+    <arg name="policy_path" value="$(eval arg('policy') if arg('policy')[:1] in ('/', '') else env('PWD') + '/' + arg('policy'))"/>
     <param name="robot_description" command="rosrun agsp_sim agsp_env --legs $(arg legs) --urdf"/>
     <include file="$(dirname)/include/sim_stack.launch.xml">
       <arg name="legs" value="$(arg legs)"/>
@@ -24,6 +25,7 @@
       <arg name="training" value="false"/>
       <arg name="policy" value="$(arg policy_path)"/>
       <arg name="max_episodes" value="$(arg episodes)"/>
+      <arg name="log_episodes" value="true"/>
     </include>
   </group>
   <include if="$(arg rviz)" file="$(dirname)/view.launch">

@@ -16,6 +16,7 @@
   <arg name="watchdog_timeout" default="0.5" doc="controllers: seconds without state before zero torque"/>
   <arg name="prediction_timeout" default="0.05" doc="controllers: seconds to wait for the prediction of a state before using zeros"/>
   <arg name="max_episodes" default="0" doc="stop after this many episodes (0 = run forever)"/>
+  <arg name="log_episodes" default="false" doc="log each finished episode's return, length and end"/>
   <arg name="machine" default="" doc="name of a machine tag to run this sim on ('' = local)"/>
   <arg name="use_prediction" value="$(eval arg('method') == 'agsp')"/>
 
@@ -35,6 +36,7 @@
     <param name="publish_tf" value="$(arg publish_clock)"/>
     <param name="command_timeout" value="$(arg command_timeout)"/>
     <param name="max_episodes" value="$(arg max_episodes)"/>
+    <param name="log_episodes" value="$(arg log_episodes)"/>
     <remap from="transitions" to="/transitions"/>
     <remap from="learner_ack" to="/learner/ack"/>
   </node>
