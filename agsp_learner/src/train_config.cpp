@@ -45,6 +45,9 @@ const std::vector<Key>& keys() {
        "thesis: 0.5 sum(a^2) for 4 legs (gym), / N above; sum: always gym's; per_leg: / N"},
       {"max_episode_steps", &C::max_episode_steps, 1, 100000, {}, false,
        "truncation (not a terminal for bootstrapping)"},
+      {"train_healthy_z_max", &C::train_healthy_z_max, 0.3, 1.0, {}, false,
+       "training episodes end when the torso rises above this (a margin below the task's 1.0; "
+       "evaluations always use the task's range)"},
       {"hidden", &C::hidden, 1, 4096, {}, false, "hidden layer sizes of actor and critics"},
       {"actor_lr", &C::actor_lr, 0, 1, {}, true, "actor Adam step size (thesis 1e-3)"},
       {"critic_lr", &C::critic_lr, 0, 1, {}, true, "critic Adam step size (thesis 2e-3)"},
@@ -66,6 +69,8 @@ const std::vector<Key>& keys() {
       {"critic", &C::critic, 0, 0, {"joint", "local"}, false,
        "module critic: joint sees the other legs' actions of the step (default; walks), local is "
        "the thesis's Q(o_i, a_i) (stayed standing on ant4, docs/experiments.md)"},
+      {"critic_layer_norm", &C::critic_layer_norm, 0, 0, {}, false,
+       "LayerNorm (no gain or bias) before every ReLU of the critics; the actor is unchanged"},
       {"eval_interval", &C::eval_interval, 1, 1e10, {}, false,
        "env steps between deterministic evaluations (and exports)"},
       {"eval_episodes", &C::eval_episodes, 0, 10000, {}, false, "episodes per evaluation"},

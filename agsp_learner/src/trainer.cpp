@@ -47,6 +47,11 @@ const char* kPredictionHeader =
     "zero_within_30,zero_r2_mean,last_normalized_error,last_within_30,last_r2_mean,predictor_updates\n";
 const char* kEvalHeader =
     "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
+    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,wall_s,"
+    "torso_below_range,torso_above_range,non_finite,low_return\n";
+// Runs started before the failure causes were counted: their rows keep this layout on resume.
+const char* kEvalHeaderWithoutCauses =
+    "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
     "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,wall_s\n";
 
 std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000ULL; }
@@ -163,6 +168,7 @@ struct Trainer::State {
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   long steps_at_start = 0;
   std::unique_ptr<std::ofstream> metrics_out;  // external steps' metrics.csv
+  bool eval_causes = true;  // eval.csv has the failure-cause columns (false: an older run's)
 
   State(const TrainConfig& c, const sim::AntEnvConfig& ec, AgentKind kind)
       : env_config(ec),
@@ -171,7 +177,7 @@ struct Trainer::State {
                             predictorConfig(c),
                             predictor::TokenFeed::tokenDimFor(c.legs))
                       : nullptr),
-        rollout(ec, kind, predictor.get(), c.agsp_seq_len),
+        rollout(trainingEnv(ec, c), kind, predictor.get(), c.agsp_seq_len),
         td3(td3Config(c, rollout.agent())),
         replay(c.replay_capacity / rollout.rows() * rollout.rows(), rollout.agent().obsDim(),
                rollout.agent().actDim()),
@@ -180,6 +186,12 @@ struct Trainer::State {
         next_obs(obs.size()),
         act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()),
         env_action(rollout.env().actionDim()) {}
+
+  // The training episodes' env: the task's, with the training-time ceiling.
+  static sim::AntEnvConfig trainingEnv(sim::AntEnvConfig e, const TrainConfig& c) {
+    e.healthy_z_max = std::min(e.healthy_z_max, c.train_healthy_z_max);
+    return e;
+  }
 
   AgentInterface& agent() { return rollout.agent(); }
   sim::AntEnv& env() { return rollout.env(); }
@@ -204,6 +216,7 @@ struct Trainer::State {
     t.policy_noise = c.policy_noise;
     t.noise_clip = c.noise_clip;
     t.policy_delay = c.policy_delay;
+    t.critic_layer_norm = c.critic_layer_norm;
     t.seed = c.seed;
     t.joint_legs = (c.critic == "joint" && a.kind() == AgentKind::kModules) ? a.rows() : 1;
     return t;
@@ -527,11 +540,18 @@ void Trainer::evaluateAndExport() {
       s.env_config, kind, [&td3](const float* o, int rows, float* out) { td3.act(o, rows, out); },
       config_.eval_episodes, evalSeed(config_.seed), config_.success_threshold, s.predictor.get());
   char row[512];
-  std::snprintf(row, sizeof(row), "%ld,%d,%.6f,%.6f,%.6f,%.6f,%.2f,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f\n",
+  std::snprintf(row, sizeof(row), "%ld,%d,%.6f,%.6f,%.6f,%.6f,%.2f,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f",
                 s.env_steps, e.episodes, e.mean_return, e.std_return, e.min_return, e.max_return, e.mean_length,
                 e.failure_rate, e.early_termination_rate, e.mean_forward_velocity, e.mean_forward, e.mean_healthy,
                 e.mean_ctrl, e.mean_contact, s.wall());
-  std::ofstream(dir_ + "/eval.csv", std::ios::app) << row;
+  {
+    std::ofstream eval(dir_ + "/eval.csv", std::ios::app);
+    eval << row;
+    if (s.eval_causes)
+      eval << ',' << e.below_range << ',' << e.above_range << ',' << e.non_finite << ','
+           << e.low_return;
+    eval << '\n';
+  }
   s.last_eval_return = e.mean_return;
   if (e.has_prediction) {
     const auto& p = e.prediction;
@@ -672,7 +692,13 @@ void Trainer::checkpoint() {
   for (int k = 0; k < 3; ++k) putPod(o, dv[k]);
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
-  if (!o) throw std::runtime_error("cannot write " + tmp);
+  if (!o) {
+    o.close();
+    std::error_code ignored;
+    fs::remove(tmp, ignored);  // a partial checkpoint would keep the disk full
+    throw std::runtime_error("cannot write " + path +
+                             " (disk full or not writable); the previous checkpoint is intact");
+  }
   // Version 4's checksum (leg_controller::fileChecksum, FNV-1a): a byte damaged after writing
   // (disk, copy) is refused instead of resuming with, e.g., a changed replay buffer.
   putPod(o, leg_controller::fileChecksum(tmp, static_cast<std::uint64_t>(o.tellp())));
@@ -797,6 +823,7 @@ void Trainer::loadCheckpoint(const std::string& path) {
     std::ifstream evals(dir_ + "/eval.csv");
     std::string line;
     std::getline(evals, line);
+    s.eval_causes = line + "\n" != kEvalHeaderWithoutCauses;
     std::uint64_t offset = line.size() + 1;
     int number = 1;
     while (offset < sizes.eval && std::getline(evals, line)) {

@@ -67,7 +67,7 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     const auto ea = lines(a + "/eval.csv"), eb = lines(b + "/eval.csv");
     ASSERT_EQ(ea.size(), 4u);  // header + evaluations at 400, 800, 1200
     ASSERT_EQ(ea.size(), eb.size());
-    for (std::size_t i = 1; i < ea.size(); ++i) EXPECT_EQ(withoutTimes(ea[i], 1), withoutTimes(eb[i], 1));
+    for (std::size_t i = 1; i < ea.size(); ++i) EXPECT_EQ(evalWithoutTime(ea[i]), evalWithoutTime(eb[i]));
     // best/ holds the policy of the best evaluation, also across the resume.
     std::string best_steps;
     double best = -1e300;

@@ -189,3 +189,71 @@ TEST(Export, AnAgspRunEvaluatesWithItsPredictor) {
     }
   }
 }
+
+// Failures by cause wherever a user looks: every eval.csv row splits its failures into torso
+// below / above the healthy range, non-finite state and low return, and the trainer's log names
+// how each early episode ended (never "fell" for a bound above the range).
+TEST(Export, FailuresAreCountedByCause) {
+  TrainConfig c = small();
+  c.steps = 800;
+  c.eval_episodes = 3;
+  const std::string d = freshDir("causes");
+  std::ostringstream log;
+  Trainer(c, d, false, &log).run();
+  const auto rows = lines(d + "/eval.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_NE(rows[0].find("torso_below_range,torso_above_range,non_finite,low_return"),
+            std::string::npos);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    std::vector<double> f;
+    std::stringstream in(rows[i]);
+    for (std::string v; std::getline(in, v, ',');) f.push_back(std::stod(v));
+    ASSERT_EQ(f.size(), 19u) << rows[i];
+    const double failures = f[7] * f[1];  // failure_rate x episodes
+    EXPECT_NEAR(f[15] + f[16] + f[17] + f[18], failures, 1e-9) << rows[i];
+  }
+  EXPECT_EQ(log.str().find("(fell)"), std::string::npos);
+  const auto metrics = lines(d + "/metrics.csv");
+  int terminated = 0;
+  for (std::size_t i = 1; i < metrics.size(); ++i)
+    terminated += metrics[i].substr(metrics[i].rfind(',', metrics[i].rfind(',') - 1) - 1, 1) == "1";
+  const std::string text = log.str();
+  int named = 0;
+  for (const char* cause : {"torso_below_range", "torso_above_range", "non_finite"})
+    for (auto at = text.find(cause); at != std::string::npos; at = text.find(cause, at + 1)) ++named;
+  EXPECT_EQ(named, terminated) << text;
+}
+
+// A run started before the causes were counted keeps its eval.csv layout when resumed.
+TEST(Export, AnOlderRunsEvalCsvKeepsItsLayoutOnResume) {
+  TrainConfig c = small();
+  c.steps = 900;
+  c.eval_interval = 300;
+  const std::string d = freshDir("old_eval_layout");
+  {
+    Trainer t(c, d, false, nullptr);
+    t.stopAfter(300);
+    t.run();
+  }
+  // Rewrite eval.csv as an older trainer wrote it (no cause columns); the checkpoint's size
+  // record follows the file, so resume the same byte count.
+  auto rows = lines(d + "/eval.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  const std::string old_header =
+      "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
+      "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,"
+      "mean_contact,wall_s";
+  std::string row = rows[1];
+  for (int k = 0; k < 4; ++k) row = row.substr(0, row.rfind(','));
+  // Pad to the recorded size so that resume accepts the file and cuts nothing of it.
+  const std::size_t size = fs::file_size(d + "/eval.csv");
+  std::string text = old_header + "\n" + row;
+  text += std::string(size - text.size() - 1, ' ') + "\n";
+  std::ofstream(d + "/eval.csv", std::ios::trunc) << text;
+  Trainer resumed(c, d, true, nullptr);
+  resumed.run();
+  rows = lines(d + "/eval.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  for (std::size_t i = 2; i < rows.size(); ++i)
+    EXPECT_EQ(std::count(rows[i].begin(), rows[i].end(), ','), 14) << rows[i];
+}

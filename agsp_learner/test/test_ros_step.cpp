@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -74,3 +75,38 @@ TEST(RosStep, ADivergedTransitionIsTerminalWithoutItsNextState) {
 }
 
 }  // namespace
+
+// A bag record's bytes are checked against the Transition layout before ROS deserializes them:
+// a valid record passes; a damaged array length (which ROS would allocate before failing) or a
+// cut record is named with its position.
+TEST(RosStep, TheWireCheckBoundsADamagedRecord) {
+  agsp::sim::AntEnvConfig cfg;
+  cfg.model.legs = 4;
+  agsp::sim::AntEnv env(cfg);
+  env.reset(3);
+  agsp_msgs::Transition t = stepOf(env, 0);
+  const std::uint32_t size = ros::serialization::serializationLength(t);
+  std::vector<std::uint8_t> bytes(size);
+  ros::serialization::OStream out(bytes.data(), size);
+  ros::serialization::serialize(out, t);
+  EXPECT_EQ(agsp::learner::checkTransitionWire(bytes.data(), bytes.size(), 4), "");
+  EXPECT_NE(agsp::learner::checkTransitionWire(bytes.data(), bytes.size(), 8), "");
+  // The state's hip_position length: after header (12 + 4 + frame_id), env_id, seq, the state's
+  // header and fixed fields.
+  const std::size_t frame = t.header.frame_id.size(), state_frame = t.state.header.frame_id.size();
+  const std::size_t hip = 16 + frame + 10 + 16 + state_frame + 4 + 4 + 2 + 56 + 48;
+  std::uint32_t claimed = 0;
+  std::memcpy(&claimed, bytes.data() + hip, 4);
+  ASSERT_EQ(claimed, 4u);
+  std::vector<std::uint8_t> damaged = bytes;
+  const std::uint32_t huge = 268435456;
+  std::memcpy(damaged.data() + hip, &huge, 4);
+  const std::string why = agsp::learner::checkTransitionWire(damaged.data(), damaged.size(), 4);
+  EXPECT_NE(why.find("state.hip_position claims 268435456"), std::string::npos) << why;
+  EXPECT_NE(why.find("byte " + std::to_string(hip)), std::string::npos) << why;
+  const std::string cut = agsp::learner::checkTransitionWire(bytes.data(), bytes.size() - 9, 4);
+  EXPECT_NE(cut.find("past the record's end"), std::string::npos) << cut;
+  std::vector<std::uint8_t> longer = bytes;
+  longer.push_back(0);
+  EXPECT_NE(agsp::learner::checkTransitionWire(longer.data(), longer.size(), 4), "");
+}

@@ -1,5 +1,6 @@
 #include <dlfcn.h>
 #include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include <cmath>
 #include <random>
@@ -241,4 +242,119 @@ TEST(Td3, ActorStepFollowsTheCritic) {
   EXPECT_TRUE(losses.actor_updated);
   EXPECT_NEAR(losses.actor, -(a0 + 2.0), 1e-5);
   EXPECT_GT(td3.parameters(Td3::Net::kActor)[3], z0);
+}
+
+namespace {
+
+// The reference: the twin critics (and the actor) of a parameter vector as LibTorch modules
+// would compute them, with autograd, in the layout td3.cpp documents (per layer: W [G, in, out]
+// then b [G, 1, out]).
+std::vector<torch::Tensor> layersOf(const std::vector<float>& flat, int groups,
+                                    const std::vector<int>& d) {
+  std::vector<torch::Tensor> out;
+  std::size_t at = 0;
+  for (std::size_t k = 0; k + 1 < d.size(); ++k) {
+    const std::int64_t nw = static_cast<std::int64_t>(groups) * d[k] * d[k + 1],
+                       nb = static_cast<std::int64_t>(groups) * d[k + 1];
+    out.push_back(torch::tensor(std::vector<float>(flat.begin() + at, flat.begin() + at + nw))
+                      .view({groups, d[k], d[k + 1]})
+                      .set_requires_grad(true));
+    at += nw;
+    out.push_back(torch::tensor(std::vector<float>(flat.begin() + at, flat.begin() + at + nb))
+                      .view({groups, 1, d[k + 1]})
+                      .set_requires_grad(true));
+    at += nb;
+  }
+  return out;
+}
+
+torch::Tensor mlp(const std::vector<torch::Tensor>& p, torch::Tensor h, bool layer_norm,
+                  bool tanh_out) {
+  const std::size_t layers = p.size() / 2;
+  for (std::size_t k = 0; k < layers; ++k) {
+    h = torch::baddbmm(p[2 * k + 1], h, p[2 * k]);
+    if (k + 1 < layers) {
+      if (layer_norm) h = torch::layer_norm(h, {h.size(2)}, {}, {}, 1e-5);
+      h = torch::relu(h);
+    } else if (tanh_out) {
+      h = torch::tanh(h);
+    }
+  }
+  return h;
+}
+
+// Adam's first step moves every parameter by -lr * g / (|g| + eps): its sign is -sign(g).
+void expectFirstAdamStepFollows(const std::vector<float>& before, const std::vector<float>& after,
+                                const std::vector<torch::Tensor>& ref, double lr, const char* what) {
+  std::vector<float> g;
+  for (const auto& t : ref) {
+    const auto c = t.grad().contiguous().view({-1});
+    g.insert(g.end(), c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  }
+  ASSERT_EQ(g.size(), before.size()) << what;
+  int checked = 0;
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    if (std::fabs(g[i]) < 1e-5f) continue;  // too small to tell from rounding
+    EXPECT_NEAR(after[i] - before[i], -lr * (g[i] > 0 ? 1.0 : -1.0), 1e-3 * lr)
+        << what << " parameter " << i << " gradient " << g[i];
+    ++checked;
+  }
+  EXPECT_GT(checked, static_cast<int>(g.size()) / 2) << what;
+}
+
+}  // namespace
+
+// critic_layer_norm: the critics' forward (their loss) and backward (the sign of every
+// parameter's first Adam step, critics and, through critic 1, the actor) equal LibTorch's
+// layer_norm with autograd; the actor stays a plain MLP.
+TEST(Td3, CriticLayerNormMatchesAutograd) {
+  Td3Config c;
+  c.obs_dim = 3;
+  c.act_dim = 2;
+  c.hidden = {8, 6};
+  c.batch = 16;
+  c.policy_delay = 1;
+  c.critic_lr = 1e-4;
+  c.actor_lr = 1e-4;
+  c.critic_layer_norm = true;
+  c.seed = 4;
+  Td3 td3(c);
+  std::mt19937 rng(7);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  std::vector<float> obs(16 * 3), act(16 * 2), r(16), next(16 * 3), nd(16, 1.0f);
+  for (auto& v : obs) v = g(rng);
+  for (auto& v : act) v = std::tanh(g(rng));
+  for (auto& v : r) v = g(rng);
+  for (auto& v : next) v = g(rng);
+  const auto y = td3.targetQ(r.data(), next.data(), nd.data(), nullptr, 16);
+  const auto critic0 = td3.parameters(Td3::Net::kCritic), actor0 = td3.parameters(Td3::Net::kActor);
+
+  auto cref = layersOf(critic0, 2, {5, 8, 6, 1});
+  const auto x = torch::cat({torch::tensor(obs).view({16, 3}), torch::tensor(act).view({16, 2})}, 1);
+  const auto q = mlp(cref, x.unsqueeze(0).expand({2, 16, 5}), true, false);
+  const auto loss = (q - torch::tensor(y).view({1, 16, 1})).pow(2).sum() / 16;
+  loss.backward();
+  // The critic values the class reports use the same normalization.
+  const auto values = td3.criticValues(obs.data(), act.data(), 16);
+  for (int i = 0; i < 16; ++i)
+    for (int k = 0; k < 2; ++k)
+      EXPECT_NEAR(values[2 * i + k], q[k][i][0].item<float>(), 1e-5) << i;
+
+  const auto losses = td3.updateOnBatch(obs.data(), act.data(), r.data(), next.data(), nd.data(), nullptr);
+  EXPECT_NEAR(losses.critic, loss.item<double>(), 1e-5 * (1 + loss.item<double>()));
+  const auto critic1 = td3.parameters(Td3::Net::kCritic);
+  expectFirstAdamStepFollows(critic0, critic1, cref, c.critic_lr, "critic");
+
+  // The actor step: maximize Q1(s, pi(s)) through the updated critic 1.
+  ASSERT_TRUE(losses.actor_updated);
+  auto aref = layersOf(actor0, 1, {3, 8, 6, 2});
+  auto c1 = layersOf(critic1, 2, {5, 8, 6, 1});
+  std::vector<torch::Tensor> q1;
+  for (auto& t : c1) q1.push_back(t.detach().narrow(0, 0, 1));
+  const auto o = torch::tensor(obs).view({1, 16, 3});
+  const auto pi = mlp(aref, o, false, true);
+  const auto aloss = -mlp(q1, torch::cat({o, pi}, 2), true, false).mean();
+  aloss.backward();
+  EXPECT_NEAR(losses.actor, aloss.item<double>(), 1e-5 * (1 + std::fabs(aloss.item<double>())));
+  expectFirstAdamStepFollows(actor0, td3.parameters(Td3::Net::kActor), aref, c.actor_lr, "actor");
 }

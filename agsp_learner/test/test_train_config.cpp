@@ -207,3 +207,37 @@ TEST(CliArgs, NumbersAreCheckedWhole) {
   EXPECT_EQ(b.integer("steps", 1, 10000000000L), 9999999999L);
 }
 
+
+// train_healthy_z_max: training episodes end at the margin below the task's ceiling (the same
+// seed's first episode ends no later, and some end where the task's range would go on), while
+// evaluations keep the task's range.
+TEST(TrainConfig, TheTrainingCeilingEndsTrainingEpisodesOnly) {
+  TrainConfig c = small();
+  c.steps = 400;
+  c.warmup_steps = 400;  // random actions throughout: the same actions for both runs until an end
+  const std::string plain = freshDir("ceiling_plain"), margin = freshDir("ceiling_margin");
+  Trainer(c, plain, false, nullptr).run();
+  c.train_healthy_z_max = 0.8;
+  std::ostringstream log;
+  Trainer(c, margin, false, &log).run();
+  const auto a = lines(plain + "/metrics.csv"), b = lines(margin + "/metrics.csv");
+  ASSERT_GE(a.size(), 2u);
+  ASSERT_GE(b.size(), 2u);
+  const auto length = [](const std::string& row) {
+    std::stringstream in(row);
+    std::string f;
+    for (int i = 0; i < 4; ++i) std::getline(in, f, ',');
+    return std::stoi(f);
+  };
+  EXPECT_LE(length(b[1]), length(a[1]));
+  EXPECT_GT(b.size(), a.size()) << "the lower ceiling ended no more episodes";
+  EXPECT_NE(log.str().find("torso_above_range"), std::string::npos);
+  // The evaluation at 400 ran in the task's range: episodes of the same (untrained) policy
+  // scored alike whatever the training ceiling.
+  const auto ea = lines(plain + "/eval.csv"), eb = lines(margin + "/eval.csv");
+  ASSERT_EQ(ea.size(), 2u);
+  ASSERT_EQ(eb.size(), 2u);
+  EXPECT_EQ(evalWithoutTime(ea[1]), evalWithoutTime(eb[1]));
+  c.train_healthy_z_max = 0.1;
+  EXPECT_THROW(agsp::learner::validate(c), std::invalid_argument);
+}

@@ -76,6 +76,17 @@ inline std::string withoutTimes(std::string line, int drop_from_end) {
 }
 
 
+// An eval.csv row without its wall_s column (the 15th), which legitimately differs.
+inline std::string evalWithoutTime(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream in(line);
+  for (std::string v; std::getline(in, v, ',');) f.push_back(v);
+  std::string out;
+  for (std::size_t i = 0; i < f.size(); ++i)
+    if (i != 14) out += (out.empty() ? "" : ",") + f[i];
+  return out;
+}
+
 inline agsp::leg_controller::RobotState robotOf(const agsp::sim::AntState& s) {
   agsp::leg_controller::RobotState r;
   agsp::learner::toRobotState(s, &r);

@@ -8,12 +8,14 @@
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <mutex>
 #include <regex>
 #include <thread>
 #include <vector>
 
 #include "agsp_leg_controller/background_loader.h"
+#include "agsp_leg_controller/file_checksum.h"
 #include "agsp_leg_controller/leg_controller.h"
 
 namespace fs = std::filesystem;
@@ -23,11 +25,11 @@ using agsp::leg_controller::RobotState;
 
 namespace {
 
-// A committed 4-leg module policy (results/ant4/baseline-joint/seed2).
-const std::string kPolicy = std::string(AGSP_REPO_DIR) + "/results/ant4/baseline-joint/seed2";
+// A committed 4-leg module policy (results/ant4/baseline/seed2).
+const std::string kPolicy = std::string(AGSP_REPO_DIR) + "/results/ant4/baseline/seed2";
 // A committed 4-leg agsp policy (its modules expect the AGSP prediction).
 const std::string kAgspPolicy =
-    std::string(AGSP_REPO_DIR) + "/results/ant4/agsp-joint-pred2000-d64-ema/seed1";
+    std::string(AGSP_REPO_DIR) + "/results/ant4/agsp/seed1";
 
 RobotState standing() {
   RobotState s;
@@ -205,6 +207,16 @@ TEST(LoadedPolicy, RefusesNonFiniteBiases) {
     out.write("layers." + std::to_string(k) + ".bias", biases[k]);
   }
   out.save_to(d + "/policy.pt");
+  // The sidecar records the new file's checksum: the NaN itself must be what is refused.
+  {
+    std::ifstream in_json(d + "/policy.json");
+    std::string json((std::istreambuf_iterator<char>(in_json)), std::istreambuf_iterator<char>());
+    const auto at = json.find("\"weights_fnv1a\": \"");
+    ASSERT_NE(at, std::string::npos);
+    json.replace(at + 18, 16,
+                 agsp::leg_controller::checksumHex(agsp::leg_controller::fileChecksum(d + "/policy.pt")));
+    std::ofstream(d + "/policy.json", std::ios::trunc) << json;
+  }
   try {
     LoadedPolicy::load(d, 0);
     FAIL() << "a policy with a NaN bias was accepted";

@@ -1,5 +1,5 @@
 <!-- Run a trained policy in the sim (free-running at real time by default), optionally in rviz:
-       roslaunch agsp_sim eval.launch policy:=results/ant4/agsp-joint/seed0 legs:=4 method:=agsp rviz:=true -->
+       roslaunch agsp_sim eval.launch policy:=results/ant4/agsp/seed0 legs:=4 method:=agsp rviz:=true -->
 <launch>
   <arg name="policy" doc="run directory (or policy.json) of a trained baseline or agsp run"/>
   <arg name="legs" default="8" doc="number of legs of that policy"/>

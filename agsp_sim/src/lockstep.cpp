@@ -305,11 +305,11 @@ void LockstepProtocol::doStep(const std::vector<double>& action, double now) {
   next.step_true_dv = tr.true_dv;
   have_pending_ = true;
   if (r.terminated || r.truncated) {
-    const double z = next.state.position[2];
-    pending_end_ = !r.terminated               ? EpisodeEnd::kTruncated
-                   : r.non_finite              ? EpisodeEnd::kNonFinite
-                   : z > config_.healthy_z_max ? EpisodeEnd::kAbove
-                                               : EpisodeEnd::kBelow;
+    // The env's own classification (AntEnv: StepResult::cause).
+    pending_end_ = !r.terminated                          ? EpisodeEnd::kTruncated
+                   : r.cause == EndCause::kNonFinite      ? EpisodeEnd::kNonFinite
+                   : r.cause == EndCause::kAboveRange     ? EpisodeEnd::kAbove
+                                                          : EpisodeEnd::kBelow;
     if (config_.lockstep && config_.wait_for_prediction && !r.terminated) {
       // Bootstrapped: its next observation needs the prediction of that state.
       final_wait_ = true;

@@ -69,6 +69,10 @@ struct FakeShell : agsp::sim::LockstepShell {
       r->terminated = true;
       r->non_finite = non_finite;
       env.position[2] = z_at_end;
+      // As AntEnv classifies it (healthy range [0.2, 1.0]).
+      r->cause = non_finite        ? agsp::sim::EndCause::kNonFinite
+                 : z_at_end > 1.0  ? agsp::sim::EndCause::kAboveRange
+                                   : agsp::sim::EndCause::kBelowRange;
     } else if (env.step >= truncate_at) {
       r->truncated = true;
     }

@@ -126,6 +126,25 @@ class LearnerNode {
         // the error, no checkpoint of the half-updated step: --resume goes on from the last one.
         boost::shared_ptr<agsp_msgs::Transition> t;
         try {
+          // The record's bytes against the layout first (bounded memory for a damaged one).
+          if (m.getMD5Sum() == ros::message_traits::md5sum<agsp_msgs::Transition>()) {
+            wire_.resize(m.size());
+            ros::serialization::OStream out(wire_.data(), static_cast<std::uint32_t>(wire_.size()));
+            m.write(out);
+            const std::string bad = checkTransitionWire(wire_.data(), wire_.size(), legs_);
+            if (!bad.empty()) {
+              // Every one of the first damaged records is named; then at most one a second.
+              if (skipped < 20) {
+                ROS_ERROR("learner: bag message %ld is damaged: %s (skipped)",
+                          static_cast<long>(index - 1), bad.c_str());
+              } else {
+                ROS_ERROR_THROTTLE(1.0, "learner: bag message %ld is damaged: %s (skipped)",
+                                   static_cast<long>(index - 1), bad.c_str());
+              }
+              ++skipped;
+              continue;
+            }
+          }
           t = m.instantiate<agsp_msgs::Transition>();
         } catch (const rosbag::BagException&) {
           throw;
@@ -259,6 +278,7 @@ class LearnerNode {
   std::string run_dir_, bag_;
   std::unique_ptr<Trainer> trainer_;
   TransitionFeeder feeder_;
+  std::vector<std::uint8_t> wire_;  // a bag record's bytes
   int legs_ = 4, policy_every_ = 1000, status_every_ = 1000;
   double wait_subscribers_ = 0.0;
   long warmup_ = 0, steps_at_start_ = 0;

@@ -19,7 +19,6 @@ struct LockstepConfig {
   int max_episodes = 0;              ///< stop after this many episodes (0: never)
   std::uint64_t seed = 0;            ///< episode e resets with episodeSeed(seed, e)
   double dt = 0.05;                  ///< s of sim time per step (state stamps)
-  double healthy_z_max = 1.0;        ///< only to tell a bound above from a fall
 };
 
 /// \brief A state as the sim publishes it.

@@ -106,7 +106,6 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
     lc.legs = env_->numLegs();
     lc.seed = seed + 7919ULL * static_cast<std::uint64_t>(env_id_);
     lc.dt = env_->dt();
-    lc.healthy_z_max = cfg.healthy_z_max;
     protocol_ = std::make_unique<LockstepProtocol>(lc, static_cast<LockstepShell*>(this));
     if (!nh.hasParam("robot_description"))
       nh.setParam("robot_description", generateUrdf(cfg.model));

@@ -8,8 +8,8 @@ import rospy
 from rosgraph_msgs.msg import Log
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..', '..'))
-POLICY4 = os.path.join(REPO, 'results', 'ant4', 'baseline-joint', 'seed2')
-AGSP_POLICY4 = os.path.join(REPO, 'results', 'ant4', 'agsp-joint-pred2000-d64-ema', 'seed1')
+POLICY4 = os.path.join(REPO, 'results', 'ant4', 'baseline', 'seed2')
+AGSP_POLICY4 = os.path.join(REPO, 'results', 'ant4', 'agsp', 'seed1')
 
 
 class Collector(object):

@@ -4,6 +4,7 @@ falls), refuses a corrupt bag, skips a damaged record, and resumes from its chec
 import io
 import math
 import os
+import struct
 import re
 import signal
 import subprocess
@@ -79,18 +80,27 @@ class BagLearner(unittest.TestCase):
         buf = io.BytesIO()
         self.transitions[300].serialize(buf)
         short = buf.getvalue()[:len(buf.getvalue()) // 2]  # its arrays now run past the record's end
+        # A record of the right size whose first joint array claims 2^28 values: ROS would
+        # allocate 2 GB for it before failing; the layout check refuses it first.
+        huge = bytearray(buf.getvalue())
+        t = self.transitions[300]
+        hip = 16 + len(t.header.frame_id) + 10 + 16 + len(t.state.header.frame_id) + 4 + 4 + 2 + 56 + 48
+        huge[hip:hip + 4] = struct.pack('<I', 1 << 28)
         with rosbag.Bag(damaged_bag, 'w') as bag:
             for t in self.transitions[:300]:
                 bag.write('/transitions', t)
             bag.write('/transitions', (Transition._type, short, Transition._md5sum, Transition), raw=True)
+            bag.write('/transitions', (Transition._type, bytes(huge), Transition._md5sum, Transition), raw=True)
             for t in self.transitions[300:600]:
                 bag.write('/transitions', t)
         p = subprocess.run(learner_cmd(os.path.join(TMP, 'damaged_run'), 600, bag=damaged_bag, name='damaged_learner'),
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=120)
         out = p.stdout.decode()
         self.assertEqual(p.returncode, 0, out)
-        self.assertIn('bag message 300 cannot be read', out)
-        self.assertIn('bag done: 600 transitions learned from, 1 skipped', out)
+        self.assertIn('bag message 300 is damaged', out)
+        self.assertIn("past the record's end", out)
+        self.assertIn('bag message 301 is damaged: state.hip_position claims 268435456 values', out)
+        self.assertIn('bag done: 600 transitions learned from, 2 skipped', out)
 
     def test_2c_a_bag_of_another_message_definition_is_an_error(self):
         # Transitions recorded with another agsp_msgs (another MD5): none can be read, and the

@@ -174,8 +174,8 @@ class Safety(unittest.TestCase):
         finally:
             shutil.rmtree(d)
 
-    def test_4c_predictor_refuses_a_provisional_action_run(self):
-        # Its tokens need the modules' provisional actions, which the ROS step does not carry.
+    def test_4c_predictor_refuses_a_removed_feature_export(self):
+        # Its tokens would need the modules' provisional actions, which the suite no longer builds.
         rospy.wait_for_service('/robot_pred/predictor/load_policy', 10.0)
         load = rospy.ServiceProxy('/robot_pred/predictor/load_policy', LoadPolicy)
         d = tempfile.mkdtemp()
@@ -183,11 +183,13 @@ class Safety(unittest.TestCase):
             for f in os.listdir(u.AGSP_POLICY4):
                 if os.path.isfile(os.path.join(u.AGSP_POLICY4, f)):
                     shutil.copy(os.path.join(u.AGSP_POLICY4, f), d)
-            with open(os.path.join(d, 'config.yaml'), 'a') as c:
-                c.write('\nagsp_provisional_action: true\n')
+            with open(os.path.join(d, 'policy.json')) as j:
+                text = j.read()
+            with open(os.path.join(d, 'policy.json'), 'w') as j:
+                j.write(text.replace('"token_dim":', '"provisional_action": true, "token_dim":', 1))
             r = load(d)
             self.assertFalse(r.success)
-            self.assertIn('agsp_provisional_action', r.message)
+            self.assertIn('provisional_action', r.message)
             r = load(u.AGSP_POLICY4)
             self.assertTrue(r.success, r.message)
         finally:
