@@ -59,10 +59,11 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_td3 GTest::gtest_main agsp_learner_core ${TORCH_LIBRARIES})
   # The trainer's tests by subject (test_util.h: a small, fast config and file helpers).
   foreach(t test_train_config test_checkpoint test_export test_predictor_in_training
-      test_trainer_external test_rollout test_learning)
+      test_trainer_external test_rollout test_learning test_progress)
     catkin_add_gtest(${t} test/${t}.cpp)
     target_link_libraries(${t} GTest::gtest_main agsp_learner_core yaml-cpp)
   endforeach()
+  target_compile_definitions(test_train_config PRIVATE AGSP_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/..")
   catkin_add_gtest(test_ros_step test/test_ros_step.cpp)
   target_include_directories(test_ros_step PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
   target_link_libraries(test_ros_step GTest::gtest_main agsp_learner_core ${AGSP_ROS_LIBRARIES})

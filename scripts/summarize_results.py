@@ -15,13 +15,11 @@ import sys
 SUCCESS = 1500.0
 METHODS = ("centralized", "baseline", "agsp")
 THESIS_FAILURE = {(4, "baseline"): "6%", (4, "agsp"): "3%", (8, "baseline"): "84%", (8, "agsp"): "35%"}
-# Evaluations made before the policy's inference arithmetic changed; to be re-run with the current
-# agsp_eval (the table marks them until their eval_100.json is rewritten).
-PENDING_REEVAL = {(4, "centralized", 0), (4, "centralized", 1),
-                  (4, "baseline", 0), (4, "baseline", 1), (4, "baseline", 2)}
-# Termination causes, where agsp_eval's JSON has them (key in eval_100.json -> column).
-CAUSES = (("terminated_above", "above 1.0"), ("terminated_below", "below 0.2"),
-          ("terminated_nonfinite", "non-finite"), ("low_return", "low return"))
+# Evaluations to be re-run with the current agsp_eval (scripts/reevaluate); the tables mark them.
+PENDING_REEVAL = set()
+# Failure causes in agsp_eval's JSON ("failures": key -> column).
+CAUSES = (("torso_above_range", "above 1.0"), ("torso_below_range", "below 0.2"),
+          ("non_finite", "non-finite"), ("low_return", "low return"))
 
 
 def read_csv(path):
@@ -53,8 +51,8 @@ def summarize(run):
                   "mean_forward_velocity", "mean_forward", "mean_healthy", "mean_ctrl", "mean_contact"):
             row["eval100_" + k] = e[k]
         for k, _ in CAUSES:
-            if k in e:
-                row["eval100_" + k] = e[k]
+            if k in e.get("failures", {}):
+                row["eval100_" + k] = e["failures"][k]
         p = e.get("prediction")
         if p:
             row["pred_normalized_error"] = p["normalized_error"]
@@ -140,19 +138,39 @@ def main(root):
     agg_table = table(agg, list(agg[0].keys())) if agg else "(no runs)"
     text = ("### Per cell (100-episode evaluations of the final policies)\n\n" + agg_table +
             "\n\n### Per run (agsp_eval --episodes 100 --seed 0; failure: the episode ended early or "
-            "returned < 1500)\n\n" + per_run +
-            "\n\n(*) evaluated before the change of the policy's inference arithmetic; to be "
-            "re-evaluated with the current agsp_eval.\n"
+            "returned < 1500)\n\n" + per_run
+            + ("\n\n(*) to be re-evaluated with the current agsp_eval (scripts/reevaluate).\n"
+               if any(r["pending_reevaluation"] for r in rows) else "\n") +
             "\n### AGSP's predictions inside the 100-episode evaluations (within 30%: L1 reading, "
             "within_30_l2: Euclidean; R^2 mean over x, y, z; zero / last: naive predictors on the same "
             "steps)\n\n" + pred + "\n")
-    readme = root / "README.md"
-    if readme.exists():
-        s = readme.read_text()
-        a, b = "<!-- AUTO-TABLES -->", "<!-- /AUTO-TABLES -->"
-        if a in s and b in s:
-            s = s[:s.index(a) + len(a)] + "\n" + text + s[s.index(b):]
-            readme.write_text(s)
+    # The headline table of the top-level README: the per-cell failures by cause beside the
+    # thesis's rates.
+    head = []
+    for legs in sorted({r["legs"] for r in rows}):
+        for m in METHODS:
+            rs = [r for r in rows if r["legs"] == legs and r["method"] == m and "eval100_mean_return" in r]
+            if not rs:
+                continue
+            causes = {k: sum(int(r.get("eval100_" + k, 0)) for r in rs) for k, _ in CAUSES}
+            episodes = sum(int(r["eval100_episodes"]) for r in rs)
+            head.append({"legs": legs, "method": m,
+                         "mean return per seed": ", ".join("%.0f" % float(r["eval100_mean_return"]) for r in rs),
+                         "failure rate per seed (mean)": "%s (%.2f)" % (
+                             ", ".join("%.2f" % float(r["eval100_failure_rate"]) for r in rs),
+                             statistics.mean(float(r["eval100_failure_rate"]) for r in rs)),
+                         "failures by cause (of %d episodes)" % episodes: ", ".join(
+                             "%s %d" % (label, causes[k]) for k, label in CAUSES if causes[k]) or "none",
+                         "thesis failure rate": THESIS_FAILURE.get((legs, m), "-")})
+    head_table = table(head, list(head[0].keys())) if head else "(no runs)"
+    for readme, a, b, body in ((root / "README.md", "<!-- AUTO-TABLES -->", "<!-- /AUTO-TABLES -->", text),
+                               (root.parent / "README.md", "<!-- HEADLINE -->", "<!-- /HEADLINE -->",
+                                head_table + "\n")):
+        if readme.exists():
+            s = readme.read_text()
+            if a in s and b in s:
+                s = s[:s.index(a) + len(a)] + "\n" + body + s[s.index(b):]
+                readme.write_text(s)
     print(text)
 
 

@@ -333,9 +333,14 @@ std::vector<std::string> differingKeys(const TrainConfig& a, const TrainConfig& 
 std::string configKeysMarkdown() {
   std::ostringstream s;
   s << "| key | default | values | meaning |\n|---|---|---|---|\n";
+  const auto cell = [](std::string text) {  // a '|' inside a cell would end it
+    for (std::size_t at = text.find('|'); at != std::string::npos; at = text.find('|', at + 2))
+      text.replace(at, 1, "\\|");
+    return text;
+  };
   for (const Key& k : keys())
-    s << "| `" << k.name << "` | `" << defaultText(k) << "` | " << describe(k) << " | " << k.doc
-      << " |\n";
+    s << "| `" << k.name << "` | `" << defaultText(k) << "` | " << cell(describe(k)) << " | "
+      << cell(k.doc) << " |\n";
   return s.str();
 }
 

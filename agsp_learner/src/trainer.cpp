@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "agsp_learner/env_adapter.h"
+#include "agsp_learner/recent_rate.h"
 #include "agsp_learner/evaluator.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/rollout.h"
@@ -126,7 +127,9 @@ struct EpisodeStats {
   // The env step this trainer first saw of the episode: an external episode joined after a gap or
   // a resume starts late, and its row counts only the steps whose rewards it summed.
   int first_step = 0;
-  std::int64_t updates = 0;  // fixed width: checkpoints store it as 8 bytes
+  // TD3 updates done (by every sim's steps) when the episode started: its metrics.csv
+  // updates_per_s is the learner's rate during the episode. Fixed width: 8 bytes in checkpoints.
+  std::int64_t updates = 0;
   double wall_start = 0;
 };
 
@@ -169,6 +172,7 @@ struct Trainer::State {
   long steps_at_start = 0;
   std::unique_ptr<std::ofstream> metrics_out;  // external steps' metrics.csv
   bool eval_causes = true;  // eval.csv has the failure-cause columns (false: an older run's)
+  RecentRate step_rate{60.0};  // the log's steps/s and ETA: the last minute, not since start
 
   State(const TrainConfig& c, const sim::AntEnvConfig& ec, AgentKind kind)
       : env_config(ec),
@@ -373,6 +377,7 @@ void Trainer::run() {
   const TrainConfig& c = config_;
   s.t0 = std::chrono::steady_clock::now();
   s.steps_at_start = s.env_steps;
+  s.step_rate.add(s.wall(), static_cast<double>(s.env_steps));
   const long stop_at = stop_after_ >= 0 ? s.env_steps + stop_after_ : c.steps;
   s.stop_at = stop_at;
   std::ofstream metrics(dir_ + "/metrics.csv", std::ios::app);
@@ -388,6 +393,7 @@ void Trainer::run() {
       s.running = true;
       s.ep = EpisodeStats{};
       s.ep.wall_start = s.wall();
+      s.ep.updates = s.td3.criticUpdates();
     }
     if (s.env_steps < c.warmup_steps) {
       for (auto& a : s.act) a = uniform(s.rng);
@@ -427,7 +433,6 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
       s.critic_loss_avg = std::isnan(s.critic_loss_avg) ? s.last_losses.critic
                                                         : 0.99 * s.critic_loss_avg + 0.01 * s.last_losses.critic;
     }
-    ep.updates += c.updates_per_step;
     if (s.predictor && s.predictor->learningStep() && log_) {
       const bool async = s.predictor->asynchronous();
       *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") "
@@ -449,19 +454,22 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
     char row[512];
     std::snprintf(row, sizeof(row), "%ld,%ld,%.6f,%d,%.6f,%.6f,%.6f,%.6f,%d,%.3f,%.1f\n", s.episode,
                   s.env_steps, ep.ret, next.step - ep.first_step, ep.forward, ep.healthy, ep.ctrl,
-                  ep.contact, r.terminated ? 1 : 0, wall, ep_wall > 0 ? ep.updates / ep_wall : 0.0);
+                  ep.contact, r.terminated ? 1 : 0, wall,
+                  ep_wall > 0 ? (s.td3.criticUpdates() - ep.updates) / ep_wall : 0.0);
     metrics << row;
     metrics.flush();
     s.last_return = ep.ret;
+    s.step_rate.add(wall, static_cast<double>(s.env_steps));
     if (log_) {
-      const double rate = (s.env_steps - s.steps_at_start) / std::max(1e-9, wall - s.wall_before);
-      const double eta = (c.steps - s.env_steps) / std::max(1e-9, rate);
+      const double rate = s.step_rate.rate();
+      char eta[32] = "   --";
+      if (rate > 0) std::snprintf(eta, sizeof(eta), "%5.1f", (c.steps - s.env_steps) / rate / 60.0);
       char line[256];
       std::snprintf(line, sizeof(line),
                     "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d  %-17s  %6.0f "
-                    "steps/s  ETA %5.1f min\n",
+                    "steps/s  ETA %s min\n",
                     s.episode, s.env_steps, c.steps, ep.ret, next.step - ep.first_step,
-                    r.terminated ? sim::endCauseName(r.cause) : "", rate, eta / 60.0);
+                    r.terminated ? sim::endCauseName(r.cause) : "", rate, eta);
       *log_ << line << std::flush;
     }
     ++s.episode;
@@ -475,7 +483,10 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
                       const sim::AntState& next, const double* next_dv, const sim::StepResult& r) {
   State& s = *s_;
   if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
-  if (!s.metrics_out) s.metrics_out = std::make_unique<std::ofstream>(dir_ + "/metrics.csv", std::ios::app);
+  if (!s.metrics_out) {
+    s.metrics_out = std::make_unique<std::ofstream>(dir_ + "/metrics.csv", std::ios::app);
+    s.step_rate.add(s.wall(), static_cast<double>(s.env_steps));
+  }
   ExternalEnv& x = s.external[env_id];
   if (s.predictor && !x.feed)
     x.feed = std::make_unique<predictor::TokenFeed>(s.agent().view(), config_.agsp_seq_len);
@@ -488,6 +499,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
     x.ep = EpisodeStats{};
     x.ep.first_step = state.step;
     x.ep.wall_start = s.wall();
+    x.ep.updates = s.td3.criticUpdates();
     x.running = true;
     if (x.feed) {
       toRobotState(state, &s.robot);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -240,4 +241,18 @@ TEST(TrainConfig, TheTrainingCeilingEndsTrainingEpisodesOnly) {
   EXPECT_EQ(evalWithoutTime(ea[1]), evalWithoutTime(eb[1]));
   c.train_healthy_z_max = 0.1;
   EXPECT_THROW(agsp::learner::validate(c), std::invalid_argument);
+}
+
+// The README's configuration table is the key table's own output (agsp_train --config-keys):
+// a key added, removed or changed without the documentation fails here.
+TEST(TrainConfig, TheReadmeTableIsTheKeyTables) {
+  std::ifstream in(std::string(AGSP_REPO_DIR) + "/README.md");
+  ASSERT_TRUE(in.good());
+  std::string readme((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string a = "<!-- CONFIG-KEYS", b = "<!-- /CONFIG-KEYS -->";
+  ASSERT_NE(readme.find(a), std::string::npos);
+  ASSERT_NE(readme.find(b), std::string::npos);
+  const auto start = readme.find('\n', readme.find(a)) + 1;
+  EXPECT_EQ(readme.substr(start, readme.find(b) - start), agsp::learner::configKeysMarkdown())
+      << "update README.md with: agsp_train --config-keys";
 }

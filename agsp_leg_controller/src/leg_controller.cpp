@@ -55,6 +55,14 @@ LegController::LegController(const Options& o) : options_(o), rng_(o.seed) {
   if (!bad.empty()) throw std::invalid_argument("LegController: limits." + bad + " is out of range");
 }
 
+void LegController::startEpisode(std::uint32_t episode) {
+  // splitmix64 of the two: neighbouring episodes get unrelated streams.
+  std::uint64_t z = options_.seed * 0x9E3779B97F4A7C15ULL + episode + 0x632BE59BD9B4E019ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  rng_.seed(z ^ (z >> 31));
+}
+
 void LegController::setPolicy(std::shared_ptr<const LoadedPolicy> p) { std::atomic_store(&policy_, std::move(p)); }
 
 std::shared_ptr<const LoadedPolicy> LegController::policy() const { return std::atomic_load(&policy_); }

@@ -317,3 +317,30 @@ TEST(BackgroundLoader, LoadsOffThreadAndTheNewestRequestWins) {
 }
 
 }  // namespace
+
+// The exploration stream is the episode's: the same episode explores alike (reproducible), the
+// next one differently (a resumed training does not repeat its first episodes' noise).
+TEST(LegController, EachEpisodeHasItsOwnExplorationStream) {
+  LegController::Options o;
+  o.leg = 1;
+  o.training = true;
+  o.seed = 3001;
+  LegController a(o), b(o);
+  RobotState s;
+  s.z = 0.55;
+  s.hip_angle = s.knee_angle = s.hip_velocity = s.knee_velocity = std::vector<double>(4, 0.0);
+  const auto draws = [&s](LegController& c, std::uint32_t episode) {
+    c.startEpisode(episode);
+    std::vector<double> out;
+    for (int k = 0; k < 5; ++k) {
+      const auto cmd = c.compute(s, nullptr);
+      out.push_back(cmd.hip);
+      out.push_back(cmd.knee);
+    }
+    return out;
+  };
+  const auto a16 = draws(a, 16);
+  EXPECT_EQ(draws(b, 16), a16);
+  EXPECT_NE(draws(b, 17), a16);
+  EXPECT_NE(draws(a, 0), a16);
+}

@@ -338,7 +338,8 @@ void LockstepProtocol::reportEnd(EpisodeEnd end) {
 void LockstepProtocol::endEpisode(EpisodeEnd end, double now) {
   reportEnd(end);
   ++episode_;
-  if (config_.max_episodes > 0 && episode_ >= static_cast<std::uint32_t>(config_.max_episodes)) {
+  if (config_.max_episodes > 0 &&
+      episode_ - first_episode_ >= static_cast<std::uint32_t>(config_.max_episodes)) {
     stopped_ = true;
     shell_->report(LockstepEvent{LockstepEvent::Kind::kStopped});
     return;

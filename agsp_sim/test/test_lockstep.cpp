@@ -137,6 +137,29 @@ TEST(LockstepProtocol, WithALearnerLagItAlsoWaitsForTheLearner) {
   EXPECT_TRUE(p.started());
 }
 
+// A resumed training's sim continues the learner's episode count: its first episode is the
+// learner's next one (index and seed), not episode 0 again; max_episodes counts its own.
+TEST(LockstepProtocol, AResumedRunContinuesTheEpisodeCount) {
+  FakeShell sh(2);
+  sh.terminate_at = 1;
+  LockstepConfig c = config(2);
+  c.max_episodes = 2;
+  LockstepProtocol p(c, &sh);
+  p.setFirstEpisode(16);
+  p.tick(0.0, true, false);
+  ASSERT_TRUE(p.started());
+  EXPECT_EQ(p.current().episode, 16u);
+  p.setFirstEpisode(3);  // ignored once started
+  EXPECT_EQ(p.current().episode, 16u);
+  answerAll(p, 0.1);
+  EXPECT_FALSE(p.stopped());
+  EXPECT_EQ(p.current().episode, 17u);
+  answerAll(p, 0.2);
+  EXPECT_TRUE(p.stopped());  // two episodes of its own
+  EXPECT_EQ(sh.seeds, (std::vector<std::uint64_t>{agsp::sim::episodeSeed(11, 16),
+                                                   agsp::sim::episodeSeed(11, 17)}));
+}
+
 TEST(LockstepProtocol, StepsOnceEveryLegHasAnsweredWithClampedTorques) {
   FakeShell sh(4);
   LockstepProtocol p(config(), &sh);

@@ -12,9 +12,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 
 #include "agsp_predictor/dv_predictor.h"
+#include "agsp_learner/recent_rate.h"
 #include "agsp_learner/ros_step.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
@@ -79,12 +81,14 @@ class LearnerNode {
     ack_pub_ = nh_.advertise<agsp_msgs::TransitionAck>("learner/ack", 64);
     start_ = std::chrono::steady_clock::now();
     steps_at_start_ = trainer_->envSteps();
-    updates_at_start_ = trainer_->updates();
     ROS_INFO("learner: %s, %d legs, seed %lu, %ld/%ld env steps in %s (%s)", cfg.method.c_str(), cfg.legs,
              static_cast<unsigned long>(cfg.seed), trainer_->envSteps(), cfg.steps, run_dir_.c_str(),
              bag_.empty() ? "live transitions" : ("bag " + bag_).c_str());
     // A resumed learner past warm-up hands its policy to the controllers at once.
     if (trainer_->envSteps() >= warmup_) publishPolicy();
+    // Latched: the sims start once they see it (the checkpoint is loaded) and continue the
+    // episode count from it.
+    publishStatus();
   }
 
   int runBag() {
@@ -199,10 +203,14 @@ class LearnerNode {
     if (!trainer_->finished() && trainer_->envSteps() > steps_at_start_) {
       trainer_->checkpointNow();
       trainer_->exportNow();
+      // stdout too: on Ctrl-C rosout may already be gone when this is logged.
       ROS_INFO(
           "learner: stopped at %ld env steps: checkpoint written to %s (resume with the same "
           "run_dir)",
           trainer_->envSteps(), run_dir_.c_str());
+      std::cout << "[learner] stopped at " << trainer_->envSteps()
+                << " env steps: checkpoint written to " << run_dir_
+                << "/checkpoint.bin (relaunch with the same run_dir to resume)" << std::endl;
     }
   }
 
@@ -253,9 +261,13 @@ class LearnerNode {
     s.critic_loss = trainer_->criticLossAverage();
     s.actor_loss = trainer_->lastActorLoss();
     s.predictor_loss = trainer_->predictor() ? trainer_->predictor()->lastLoss() : std::nan("");
+    // Over the last minute (not since start: the fast warm-up would inflate them), counting
+    // every sim's steps and the updates they caused.
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    s.updates_per_s = wall > 0 ? (trainer_->updates() - updates_at_start_) / wall : 0.0;
-    s.env_steps_per_s = wall > 0 ? (trainer_->envSteps() - steps_at_start_) / wall : 0.0;
+    step_rate_.add(wall, static_cast<double>(trainer_->envSteps()));
+    update_rate_.add(wall, static_cast<double>(trainer_->updates()));
+    s.updates_per_s = update_rate_.rate();
+    s.env_steps_per_s = step_rate_.rate();
     s.policy_version = version_;
     status_pub_.publish(s);
   }
@@ -282,9 +294,9 @@ class LearnerNode {
   int legs_ = 4, policy_every_ = 1000, status_every_ = 1000;
   double wait_subscribers_ = 0.0;
   long warmup_ = 0, steps_at_start_ = 0;
-  std::int64_t updates_at_start_ = 0;
   std::uint32_t version_ = 0;
   std::chrono::steady_clock::time_point start_;
+  RecentRate step_rate_{60.0}, update_rate_{60.0};
   ros::Publisher status_pub_, policy_pub_, ack_pub_;
   ros::Subscriber sub_;
   ros::WallTimer timer_;

@@ -58,6 +58,10 @@ class LegController {
   std::shared_ptr<const LoadedPolicy> policy() const;
   /// \brief dv: the 3 predicted dV values (world frame) or null for zeros.
   Command compute(const RobotState& s, const double* dv);
+  /// \brief The exploration stream of episode `episode`: seeded from (seed, leg, episode), so a
+  /// resumed training, whose sims continue the episode count, explores anew instead of
+  /// repeating its first episodes' noise, and a run is reproducible episode by episode.
+  void startEpisode(std::uint32_t episode);
   const Options& options() const { return options_; }
 
  private:

@@ -237,6 +237,11 @@ class LegControllerNodelet : public nodelet::Nodelet {
     const agsp_msgs::AntState& s = *state;
     const auto t0 = std::chrono::steady_clock::now();
     fromMsg(s, &robot_);
+    if (!episode_started_ || s.episode != episode_) {
+      controller_->startEpisode(s.episode);
+      episode_ = s.episode;
+      episode_started_ = true;
+    }
     double dv[3] = {0, 0, 0};
     if (d && d->valid) {
       dv[0] = d->dv.x;
@@ -319,6 +324,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
   std::unique_ptr<Timing> timing_;
   agsp_msgs::PredictedDv::ConstPtr dv_;
   RobotState robot_;
+  std::uint32_t episode_ = 0;  // the episode whose exploration stream runs
+  bool episode_started_ = false;
   std::vector<double> latencies_;
   std::mutex load_mutex_;
   std::unique_ptr<BackgroundLoader> loader_;  // declared last: joined before the members it uses go

@@ -148,8 +148,15 @@ class LockstepProtocol {
   bool waitingForControllers() const { return !started_ || (config_.lockstep && !all_seen_); }
   /// \brief The state last published (valid once started()).
   const PublishedState& current() const { return current_; }
-  /// \brief Index of the running episode (episodes finished so far).
+  /// \brief Index of the running episode (episodes finished so far, from the first episode).
   std::uint32_t episode() const { return episode_; }
+  /// \brief Before the first state: the episodes start at index `first` (their seeds
+  /// episodeSeed(seed, e) with it), e.g. a resumed training's episode count, so a resumed run
+  /// meets new initial states instead of repeating its first episodes. max_episodes still counts
+  /// this run's own. Ignored once started.
+  void setFirstEpisode(std::uint32_t first) {
+    if (!started_) episode_ = first_episode_ = first;
+  }
   /// \brief The predicted dV the last step used (zeros before the first step of an episode).
   const std::array<double, 3>& lastStepPrediction() const { return current_.step_prediction; }
   const LockstepStats& stats() const { return stats_; }
@@ -178,7 +185,7 @@ class LockstepProtocol {
   bool all_seen_ = false;    // every leg has answered once
   bool final_wait_ = false;  // a truncated episode's last state awaits its prediction
   bool warned_step_ = false;
-  std::uint32_t episode_ = 0;
+  std::uint32_t episode_ = 0, first_episode_ = 0;
   long reset_ticks_ = 0;     // clock ticks of resets that followed a published state directly
   double last_stamp_ = 0.0;  // of the last published state (sim time starts at 1 s)
   double episode_return_ = 0.0;

@@ -39,6 +39,7 @@
     <param name="log_episodes" value="$(arg log_episodes)"/>
     <remap from="transitions" to="/transitions"/>
     <remap from="learner_ack" to="/learner/ack"/>
+    <remap from="learner_status" to="/learner/status"/>
   </node>
   <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_predictor/PredictorNodelet manager" output="screen" machine="$(arg machine)">
     <param name="legs" value="$(arg legs)"/>

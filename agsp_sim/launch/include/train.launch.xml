@@ -43,5 +43,5 @@
     <arg name="legs" value="$(arg legs)"/>
     <arg name="publish_description" value="false"/>
   </include>
-  <node if="$(arg record)" pkg="rosbag" type="record" name="record" args="-O $(arg run_dir_path)/train.bag /transitions /learner/status /learner/policy_update"/>
+  <node if="$(arg record)" pkg="agsp_sim" type="record_in_run_dir" name="record" args="$(arg run_dir_path) -O $(arg run_dir_path)/train.bag /transitions /learner/status /learner/policy_update"/>
 </launch>

@@ -4,6 +4,7 @@
 #include <agsp_msgs/PredictedDv.h>
 #include <agsp_msgs/Reset.h>
 #include <agsp_msgs/Transition.h>
+#include <agsp_msgs/TrainingStatus.h>
 #include <agsp_msgs/TransitionAck.h>
 #include <agsp_msgs/params.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
@@ -121,6 +122,10 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
                            ros::TransportHints().tcpNoDelay());
     ack_sub_ = nh.subscribe("learner_ack", 64, &SimNodelet::onAck, this,
                             ros::TransportHints().tcpNoDelay());
+    // The learner's latched status says it is ready (its checkpoint loaded, however long that
+    // took) and how many episodes it has learned from: a resumed run's sim goes on from there.
+    if (lc.learner_lag > 0)
+      status_sub_ = nh.subscribe("learner_status", 2, &SimNodelet::onLearnerStatus, this);
     reset_srv_ = nh.advertiseService("reset", &SimNodelet::onReset, this);
     diag_pub_ = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 4);
     hardware_id_ =
@@ -154,6 +159,17 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
     protocol_->prediction(d->episode, d->step, {d->dv.x, d->dv.y, d->dv.z}, now());
   }
 
+  void onLearnerStatus(const agsp_msgs::TrainingStatus::ConstPtr& s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!learner_ready_) {
+      learner_ready_ = true;
+      protocol_->setFirstEpisode(static_cast<std::uint32_t>(s->episodes));
+      if (s->episodes > 0)
+        NODELET_INFO("agsp sim: the learner has learned from %lu episodes: episodes continue from %lu",
+                     static_cast<unsigned long>(s->episodes), static_cast<unsigned long>(s->episodes));
+    }
+  }
+
   void onAck(const agsp_msgs::TransitionAck::ConstPtr& a) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (a->env_id != env_id_) return;
@@ -176,7 +192,8 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
 
   void onTimer(const ros::WallTimerEvent&) {
     std::lock_guard<std::mutex> lock(mutex_);
-    protocol_->tick(now(), command_sub_.getNumPublishers() > 0, ack_sub_.getNumPublishers() > 0);
+    protocol_->tick(now(), command_sub_.getNumPublishers() > 0,
+                    ack_sub_.getNumPublishers() > 0 && learner_ready_);
   }
 
   // --- LockstepShell: what the protocol asks for.
@@ -358,7 +375,8 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
   std::deque<geometry_msgs::Point> path_;
   sensor_msgs::JointState joint_msg_;
   ros::Publisher state_pub_, transition_pub_, joint_pub_, marker_pub_, clock_pub_, diag_pub_;
-  ros::Subscriber command_sub_, dv_sub_, ack_sub_;
+  ros::Subscriber command_sub_, dv_sub_, ack_sub_, status_sub_;
+  bool learner_ready_ = false;  // a latched learner status arrived (learner_lag > 0)
   ros::ServiceServer reset_srv_;
   ros::WallTimer timer_, diag_timer_;
   tf2_ros::TransformBroadcaster tf_;
