@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "agsp_learner/replay_buffer.h"
+#include "agsp_msgs/atomic_file.h"
 
 namespace agsp::learner {
 namespace {
@@ -476,20 +477,8 @@ void Td3::exportActor(const std::string& path) const {
   // reads a half-written file.
   std::ostringstream bytes;
   archive.save_to(bytes);
-  const std::string data = bytes.str(), tmp = path + ".tmp";
-  {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    o.write(data.data(), static_cast<std::streamsize>(data.size()));
-    o.close();
-    if (!o) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write " + path + " (disk full or not writable)");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path);
-  }
+  const std::string data = bytes.str();
+  agsp::files::writeFileAtomically(path, data);
 }
 
 bool Td3::finite() const {

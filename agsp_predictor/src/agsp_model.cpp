@@ -19,6 +19,7 @@
 
 #include "agsp_net.h"
 #include "agsp_predictor/sequence.h"
+#include "agsp_msgs/atomic_file.h"
 
 namespace agsp::predictor {
 namespace {
@@ -503,20 +504,8 @@ std::string AgspModel::exportToBytes() const {
 }
 
 void AgspModel::exportTo(const std::string& path) const {
-  const std::string bytes = exportToBytes(), tmp = path + ".tmp";
-  {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    o.close();
-    if (!o) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write " + path + " (disk full or not writable)");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path);
-  }
+  const std::string bytes = exportToBytes();
+  agsp::files::writeFileAtomically(path, bytes);
 }
 
 void AgspModel::importFrom(const std::string& path) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "agsp_leg_controller/file_checksum.h"
+#include "agsp_msgs/atomic_file.h"
 #include "agsp_predictor/agsp_model.h"
 #include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
@@ -56,23 +57,6 @@ constexpr float kZeros[3] = {0.0f, 0.0f, 0.0f};
 void checkFinite(const float* dv, const std::string& kind) {
   if (!std::isfinite(dv[0]) || !std::isfinite(dv[1]) || !std::isfinite(dv[2]))
     throw std::runtime_error("predictor (" + kind + ") produced a non-finite dV: its weights diverged");
-}
-
-void writeAtomicallyBinary(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    o.close();  // the last buffered bytes are written here
-    if (!o) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write " + path + " (disk full or not writable)");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path);
-  }
 }
 
 // The schedule, the running statistics and the checkpoint header that the learned predictors
@@ -250,7 +234,7 @@ class TransformerPredictor final : public Scheduled {
   }
   std::string exportFile() const override { return "predictor.pt"; }
   std::string exportTo(const std::string& dir) const override {
-    writeAtomicallyBinary(dir + "/predictor.pt", model_->exportToBytes());
+    agsp::files::writeFileAtomically(dir + "/predictor.pt", model_->exportToBytes());
     std::ostringstream j;
     j << exportFields(dir, "predictor.pt") << ", \"d_model\": " << cfg_.d_model
       << ", \"layers\": " << cfg_.layers << ", \"heads\": " << cfg_.heads
@@ -354,7 +338,7 @@ class KalmanDvPredictor final : public Scheduled {
   std::string exportTo(const std::string& dir) const override {
     std::ostringstream bytes;
     kalman_.save(bytes);
-    writeAtomicallyBinary(dir + "/kalman.bin", bytes.str());
+    agsp::files::writeFileAtomically(dir + "/kalman.bin", bytes.str());
     return exportFields(dir, "kalman.bin") + exportTail();
   }
   void loadWeights(const std::string& bytes) {

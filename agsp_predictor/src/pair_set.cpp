@@ -1,4 +1,5 @@
 #include "agsp_predictor/pair_set.h"
+#include "agsp_msgs/atomic_file.h"
 
 #include <cstdint>
 #include <cstdio>
@@ -110,20 +111,7 @@ void savePairSet(const PairSet& set, const std::string& path) {
   putVector(b, set.run_pred);
   putVector(b, set.episode_start);
   put(b, fnv1a(b.data(), b.size()));
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    o.write(b.data(), static_cast<std::streamsize>(b.size()));
-    o.close();
-    if (!o) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write " + path + " (disk full or not writable)");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path);
-  }
+  agsp::files::writeFileAtomically(path, b);
 }
 
 PairSet loadPairSet(const std::string& path) {
