@@ -17,7 +17,9 @@
 #include <mutex>
 
 #include "agsp_leg_controller/background_loader.h"
+#include "agsp_leg_controller/plausibility.h"
 #include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_leg_controller/ros/params.h"
 #include "agsp_leg_controller/ros/conversions.h"
 #include "agsp_predictor/dv_predictor.h"
 #include "agsp_predictor/token_feed.h"
@@ -44,6 +46,8 @@ class PredictorNodelet : public nodelet::Nodelet {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     namespace P = agsp::params;
     legs_ = P::require<int>(pnh, "legs", "an even integer >= 4", [](const int& v) { return v >= 4 && v % 2 == 0; });
+    // The leg controllers' limits (same parameters): an implausible state gets no prediction.
+    limits_ = leg_controller::readPlausibilityLimits(pnh);
     const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory of an agsp run");
     if (!policy.empty()) {
       std::string why;
@@ -129,6 +133,15 @@ class PredictorNodelet : public nodelet::Nodelet {
       running_ = false;
     }
     leg_controller::fromMsg(*m, &state_);
+    if (const auto bad = leg_controller::checkPlausible(state_, limits_)) {
+      // Not a state of this robot (a broken sensor): no prediction, and the next plausible
+      // state starts a new window rather than joining one across the fault.
+      NODELET_ERROR_THROTTLE(1.0, "predictor: implausible state (%s): no prediction",
+                             bad.describe(limits_).c_str());
+      running_ = false;
+      pub_.publish(out);
+      return;
+    }
     const bool continues = running_ && m->episode == episode_ && m->step == step_ + 1;
     if (!continues) {
       feed_->start(state_);
@@ -183,6 +196,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   };
 
   int legs_ = 8;
+  leg_controller::PlausibilityLimits limits_;
   std::mutex load_mutex_;
   std::shared_ptr<const Loaded> loaded_;  // std::atomic_load / store
   // The state path's own (one subscriber thread): the feed of the export it was built for.
