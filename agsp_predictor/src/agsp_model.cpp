@@ -368,16 +368,22 @@ void AgspModel::setNormalization(const RunningStats& tokens, const RunningStats&
 
 void AgspModel::predict(const float* windows, int rows, float* out) const {
   auto& m = *impl_;
-  if (rows == 1 && m.cfg.seq_len <= 64) {
-    std::lock_guard<std::mutex> lock(m.fast_mutex);
-    if (m.fast_stale) {
-      c10::InferenceMode guard;
-      m.fast.extract(*m.inference(), m.cfg, m.in_mean, m.in_std, m.out_mean, m.out_std);
-      m.fast_stale = false;
-    }
-    m.fast.run(windows, out);
+  if (m.cfg.seq_len > 64) {  // beyond the plain copy's fixed buffers: the reference forward
+    referencePredict(windows, rows, out);
     return;
   }
+  std::lock_guard<std::mutex> lock(m.fast_mutex);
+  if (m.fast_stale) {
+    c10::InferenceMode guard;
+    m.fast.extract(*m.inference(), m.cfg, m.in_mean, m.in_std, m.out_mean, m.out_std);
+    m.fast_stale = false;
+  }
+  const std::size_t window = static_cast<std::size_t>(m.cfg.seq_len) * m.cfg.token_dim;
+  for (int r = 0; r < rows; ++r) m.fast.run(windows + r * window, out + 3 * r);
+}
+
+void AgspModel::referencePredict(const float* windows, int rows, float* out) const {
+  auto& m = *impl_;
   c10::InferenceMode guard;
   Tensor p = (m.inference()->forward(m.normalize(windows, rows)) * m.out_std + m.out_mean)
                  .clamp(-m.cfg.bound, m.cfg.bound);

@@ -293,10 +293,10 @@ TEST(AgspModel, TrainsAndASavedModelContinuesExactly) {
   }
 }
 
-// Batch-1 predictions run a plain C++ copy of the network; they must equal the LibTorch forward
-// (used for rows > 1) for the thesis architecture, after training changes the weights and the
-// normalization, and after a load.
-TEST(AgspModel, BatchOneFastPathMatchesTheLibTorchForward) {
+// Predictions run a plain C++ copy of the network; they must equal the LibTorch module's forward
+// (referencePredict, the oracle) for the thesis architecture, row by row and batched, after
+// training changes the weights and the normalization, and after a load.
+TEST(AgspModel, ThePlainForwardMatchesTheLibTorchForward) {
   AgspConfig c;  // 8 layers, 8 heads, expansion 4, seq 5
   c.token_dim = 11;
   c.d_model = 32;
@@ -309,13 +309,16 @@ TEST(AgspModel, BatchOneFastPathMatchesTheLibTorchForward) {
   for (auto& v : windows) v = 2.0f * g(rng) + 0.5f;
   for (auto& v : targets) v = 0.3f * g(rng);
   auto compare = [&](const char* when) {
-    std::vector<float> batch(3 * c.batch);
-    m.predict(windows.data(), c.batch, batch.data());  // LibTorch path
+    std::vector<float> batch(3 * c.batch), plain(3 * c.batch);
+    m.referencePredict(windows.data(), c.batch, batch.data());  // the LibTorch module
+    m.predict(windows.data(), c.batch, plain.data());
     for (int r = 0; r < c.batch; ++r) {
       float one[3];
       m.predict(&windows[static_cast<std::size_t>(r) * w], 1, one);
-      for (int k = 0; k < 3; ++k)
+      for (int k = 0; k < 3; ++k) {
         EXPECT_NEAR(one[k], batch[r * 3 + k], 2e-5) << when << " row " << r;
+        EXPECT_EQ(one[k], plain[r * 3 + k]) << when << " row " << r;
+      }
     }
   };
   compare("fresh");

@@ -68,10 +68,14 @@ class AgspModel {
   void setNormalization(const RunningStats& tokens, const RunningStats& targets);
   /// \brief windows: rows x seq_len x token_dim -> rows x 3 predicted dV [m/s], in [-bound, bound].
   ///
-  /// rows == 1 (a control step) runs a plain C++ copy of the weights, refreshed after every
-  /// change (update, normalization, load); it equals the LibTorch forward used for rows > 1 to
-  /// float rounding (tested) at a fraction of its cost. Thread-safe.
+  /// Runs the suite's one inference forward: a plain C++ copy of the weights, refreshed after
+  /// every change (update, normalization, load), row by row (a control step is one row). It
+  /// equals the LibTorch module's forward (referencePredict) to float rounding (tested) at a
+  /// fraction of its cost. Thread-safe.
   void predict(const float* windows, int rows, float* out) const;
+  /// \brief The same through the LibTorch module (the network the rl objective differentiates):
+  /// the test oracle of predict(), not used to predict.
+  void referencePredict(const float* windows, int rows, float* out) const;
   /// \brief One update on a batch (rows x seq_len x token_dim windows, rows x 3 true dV).
   AgspLosses update(const float* windows, const float* targets, int rows);
   /// \brief `updates` updates on batches of config().batch rows drawn uniformly (std::mt19937_64
