@@ -48,6 +48,33 @@ const sim::StepResult& Rollout::step(const float* act) {
   return last_;
 }
 
+void Rollout::startExternal(const sim::AntState& s, const double* dv) {
+  if (feed_) {
+    toRobotState(s, &robot_);
+    feed_->start(robot_);
+  }
+  observeExternal(s, dv);
+}
+
+void Rollout::stepExternal(const float* act, const sim::AntState& next, const double* next_dv,
+                           bool non_finite) {
+  if (non_finite) return;
+  if (feed_) {
+    agent_.toEnv(act, env_action_.data());
+    agent_.view().envToLegActions(env_action_.data(), leg_actions_.data());
+    toRobotState(next, &robot_);
+    feed_->advance(leg_actions_.data(), robot_);
+  }
+  observeExternal(next, next_dv);
+}
+
+void Rollout::observeExternal(const sim::AntState& s, const double* dv) {
+  static constexpr double kZeros[3] = {0, 0, 0};
+  const double* seen = dv ? dv : (feed_ ? kZeros : nullptr);
+  if (seen) std::copy_n(seen, 3, dv_);
+  agent_.observe(s, seen, obs_.data());
+}
+
 void Rollout::refresh() { predictAndObserve(); }
 
 void Rollout::restoreObservation(const std::vector<float>& obs, const double* dv) {

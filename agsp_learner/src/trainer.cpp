@@ -135,7 +135,7 @@ struct EpisodeStats {
 
 // An external sim's current episode: its token window and sums.
 struct ExternalEnv {
-  std::unique_ptr<predictor::TokenFeed> feed;
+  std::unique_ptr<Rollout> rollout;  // its window and observations (its env is not stepped)
   EpisodeStats ep;
   bool running = false;
   std::uint32_t episode = 0;
@@ -152,7 +152,6 @@ struct Trainer::State {
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
   std::vector<double> env_action;
-  leg_controller::RobotState robot;  // external steps' state for the token feed
   // Progress
   // Fixed width: the checkpoint stores both as 8 bytes whatever `long` is on the machine.
   std::int64_t env_steps = 0, episode = 0;
@@ -488,8 +487,10 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
     s.step_rate.add(s.wall(), static_cast<double>(s.env_steps));
   }
   ExternalEnv& x = s.external[env_id];
-  if (s.predictor && !x.feed)
-    x.feed = std::make_unique<predictor::TokenFeed>(s.agent().view(), config_.agsp_seq_len);
+  if (!x.rollout)
+    x.rollout = std::make_unique<Rollout>(s.env_config, s.agent().kind(), s.predictor.get(),
+                                          config_.agsp_seq_len);
+  Rollout& ro = *x.rollout;
   // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
   if (!x.running || state.step != x.next_step || state.step == 0) {
     if (x.running && log_) {
@@ -501,30 +502,21 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
     x.ep.wall_start = s.wall();
     x.ep.updates = s.td3.criticUpdates();
     x.running = true;
-    if (x.feed) {
-      toRobotState(state, &s.robot);
-      x.feed->start(s.robot);
-      s.predictor->observeToken(x.feed->currentToken());
-    }
+    ro.startExternal(state, dv);
+    if (ro.feed()) s.predictor->observeToken(ro.feed()->currentToken());
   }
-  s.agent().observe(state, dv, s.obs.data());
+  ro.observeExternal(state, dv);  // what the modules saw at this state
+  std::copy(ro.observation().begin(), ro.observation().end(), s.obs.begin());
   s.agent().fromEnv(env_action, s.act.data());
   for (float& a : s.act) a = std::clamp(a, -1.0f, 1.0f);
   x.next_step = next.step;
-  if (r.non_finite) {
-    // A diverged step's next state is no sample of the dynamics (see run()).
-    s.next_obs = s.obs;
-  } else {
-    if (x.feed) {
-      toRobotState(next, &s.robot);
-      x.feed->advance(s.act.data(), s.robot);  // modules: row i is leg i's (hip, knee)
-      s.predictor->addPair(x.feed->lastWindow().data(), x.feed->lastTarget());
-      s.predictor->observeToken(x.feed->currentToken());
-    }
-    // The modules' own prediction of the next state (zeros when they had none).
-    static constexpr double kZeros[3] = {0, 0, 0};
-    s.agent().observe(next, next_dv ? next_dv : (x.feed ? kZeros : nullptr), s.next_obs.data());
+  ro.stepExternal(s.act.data(), next, next_dv, r.non_finite);
+  if (ro.feed() && !r.non_finite) {
+    s.predictor->addPair(ro.feed()->lastWindow().data(), ro.feed()->lastTarget());
+    s.predictor->observeToken(ro.feed()->currentToken());
   }
+  // A diverged step's next state is no sample of the dynamics: its own observation (see run()).
+  std::copy(ro.observation().begin(), ro.observation().end(), s.next_obs.begin());
   finishStep(next, r, x.ep, *s.metrics_out);
   if (r.terminated || r.truncated) x.running = false;
 }

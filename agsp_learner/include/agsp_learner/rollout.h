@@ -43,6 +43,18 @@ class Rollout {
   /// \brief The token window (null without a predictor): after a step, its finished pair.
   const predictor::TokenFeed* feed() const { return feed_.get(); }
   predictor::TokenFeed* feed() { return feed_.get(); }
+  /// \brief Steps simulated elsewhere (the ROS learner's transitions), through the same window
+  /// and observation code: the episode starts at `s`, observed with the prediction `dv` the
+  /// modules saw (world frame; null: zeros, or no slots for the centralized agent).
+  void startExternal(const sim::AntState& s, const double* dv);
+  /// \brief The external step from the current state: `act` (rows() x actDim(), in [-1, 1])
+  /// was applied and the robot is at `next`, seen with the modules' prediction `next_dv`. A
+  /// diverged step keeps the observation and feeds nothing to the window, as step() does.
+  void stepExternal(const float* act, const sim::AntState& next, const double* next_dv,
+                    bool non_finite);
+  /// \brief The observation of an external state with the prediction the modules saw there
+  /// (a transition carries both; the learner trusts them over its own window).
+  void observeExternal(const sim::AntState& s, const double* dv);
   /// \brief Recomputes the current prediction and observation (after the predictor changed,
   /// e.g. loaded from a checkpoint).
   void refresh();
