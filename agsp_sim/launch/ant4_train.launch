@@ -6,7 +6,7 @@
   <arg name="seed" default="0" doc="run seed"/>
   <arg name="steps" default="300000" doc="env steps to train (all sims together)"/>
   <arg name="run_dir" default="$(dirname)/../../runs/ros_ant4_$(arg method)_seed$(arg seed)" doc="run directory (agsp_train layout)"/>
-  <arg name="config" default="$(find agsp_learner)/config/joint_critic.yaml" doc="YAML file of agsp_train keys ('' = defaults)"/>
+  <arg name="config" default="$(find agsp_learner)/config/default.yaml" doc="YAML file of agsp_train keys ('' = defaults)"/>
   <arg name="rviz" default="false" doc="show the training ant in rviz (needs a display)"/>
   <arg name="record" default="false" doc="rosbag-record /transitions, /learner/status, /learner/policy_update into run_dir/train.bag"/>
   <arg name="num_envs" default="1" doc="number of sims feeding the one learner"/>

@@ -7,7 +7,7 @@
   <arg name="seed" default="0" doc="learner seed"/>
   <arg name="steps" default="500000" doc="stop after this many transitions (the bag may end first)"/>
   <arg name="run_dir" default="$(dirname)/../../runs/bag_ant$(arg legs)_$(arg method)_seed$(arg seed)" doc="run directory (agsp_train layout)"/>
-  <arg name="config" default="$(find agsp_learner)/config/joint_critic.yaml" doc="YAML file of agsp_train keys"/>
+  <arg name="config" default="$(find agsp_learner)/config/default.yaml" doc="YAML file of agsp_train keys"/>
   <arg name="resume" default="true" doc="continue from run_dir/checkpoint.bin if there is one"/>
   <!-- Everything in one group: listing the arguments (roslaunch's ros-args option) then does not
        evaluate the paths below, which need a bag. -->
