@@ -57,10 +57,17 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
     early += step.terminated ? 1 : 0;
     failures += (step.terminated || ret < success_threshold) ? 1 : 0;
     switch (step.cause) {
-      case sim::EndCause::kBelowRange: ++r.below_range; break;
-      case sim::EndCause::kAboveRange: ++r.above_range; break;
-      case sim::EndCause::kNonFinite: ++r.non_finite; break;
-      default: r.low_return += ret < success_threshold ? 1 : 0;
+      case sim::EndCause::kBelowRange:
+        ++r.below_range;
+        break;
+      case sim::EndCause::kAboveRange:
+        ++r.above_range;
+        break;
+      case sim::EndCause::kNonFinite:
+        ++r.non_finite;
+        break;
+      default:
+        r.low_return += ret < success_threshold ? 1 : 0;
     }
   }
   r.episodes = episodes;

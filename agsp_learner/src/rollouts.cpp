@@ -25,8 +25,7 @@ predictor::PairSet collectPairs(leg_controller::PolicyRuntime& policy, const Pai
   predictor::PredictorConfig zero;
   zero.kind = "zero";
   zero.seq_len = rollout.seq_len;
-  const auto none =
-      predictor::makePredictor(zero, predictor::TokenFeed::tokenDimFor(info.legs));
+  const auto none = predictor::makePredictor(zero, predictor::TokenFeed::tokenDimFor(info.legs));
   const predictor::DvPredictor* p = run_predictor ? run_predictor : none.get();
   const int seq_len = p->windowSize() / p->tokenDim();
   Rollout r(cfg, agentKindOf(info.method), p, seq_len);

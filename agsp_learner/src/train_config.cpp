@@ -25,9 +25,9 @@ struct Key {
                double TrainConfig::*, bool TrainConfig::*, std::string TrainConfig::*,
                std::vector<int> TrainConfig::*>
       member;
-  double min = 0, max = 0;             // numbers (and list elements): the inclusive range
-  std::vector<std::string> choices;    // strings: the allowed values
-  bool min_open = false;               // (min, max] instead of [min, max]
+  double min = 0, max = 0;           // numbers (and list elements): the inclusive range
+  std::vector<std::string> choices;  // strings: the allowed values
+  bool min_open = false;             // (min, max] instead of [min, max]
   std::string doc;
 };
 
@@ -35,6 +35,8 @@ constexpr double kBig = 1e12;
 
 const std::vector<Key>& keys() {
   using C = TrainConfig;
+  // One key per row: the table reads as the documentation it generates.
+  // clang-format off
   static const std::vector<Key> k = {
       {"legs", &C::legs, 4, 64, {}, false, "leg count (even): 4 as in gym Ant-v2, 8, ..."},
       {"method", &C::method, 0, 0, {"baseline", "agsp", "centralized"}, false,
@@ -107,16 +109,20 @@ const std::vector<Key>& keys() {
       {"kalman_ridge", &C::kalman_ridge, 0, kBig, {}, true,
        "Kalman baseline: prior precision on standardized features"},
   };
+  // clang-format on
   return k;
 }
 
 // Keys of features that left the suite: accepted at the value that meant "off" (old run
 // directories write them), refused otherwise by name.
 const std::map<std::string, std::string>& removedKeys() {
-  static const std::map<std::string, std::string> r = {
-      {"mirror", "false"},        {"agsp_loss", "mse"},          {"agsp_foot_force", "false"},
-      {"agsp_provisional_action", "false"}, {"agsp_provisional_passes", "1"},
-      {"agsp_autograd", "false"}, {"actor_preact_l2", "0"}};
+  static const std::map<std::string, std::string> r = {{"mirror", "false"},
+                                                       {"agsp_loss", "mse"},
+                                                       {"agsp_foot_force", "false"},
+                                                       {"agsp_provisional_action", "false"},
+                                                       {"agsp_provisional_passes", "1"},
+                                                       {"agsp_autograd", "false"},
+                                                       {"actor_preact_l2", "0"}};
   return r;
 }
 
@@ -191,7 +197,8 @@ void readKey(const Key& k, const YAML::Node& n, TrainConfig* c) {
             if (!n.IsSequence()) bad(k, "a value that is not a list");
             T out;
             for (const auto& e : n) {
-              if (!e.IsScalar() || !std::regex_match(e.Scalar(), std::regex("[+-]?(0|[1-9][0-9]{0,8})")))
+              if (!e.IsScalar() ||
+                  !std::regex_match(e.Scalar(), std::regex("[+-]?(0|[1-9][0-9]{0,8})")))
                 bad(k, "'" + (e.IsScalar() ? e.Scalar() : std::string("?")) + "'");
               out.push_back(e.as<int>());
             }
@@ -248,12 +255,13 @@ void applyNode(const YAML::Node& root, const std::string& path, TrainConfig* c) 
     const auto removed = removedKeys().find(key);
     if (removed != removedKeys().end()) {
       const std::string v = kv.second.IsScalar() ? kv.second.Scalar() : "?";
-      const bool off = v == removed->second || (removed->second == "0" && std::stod("0" + v) == 0.0);
+      const bool off =
+          v == removed->second || (removed->second == "0" && std::stod("0" + v) == 0.0);
       if (!off)
         throw std::invalid_argument("config file '" + path + "': key '" + key +
                                     "' belongs to a feature that left the suite (see "
-                                    "docs/experiments.md); only '" + removed->second +
-                                    "' (off) is accepted, got '" + v + "'");
+                                    "docs/experiments.md); only '" +
+                                    removed->second + "' (off) is accepted, got '" + v + "'");
       continue;
     }
     const auto it = by_name.find(key);
@@ -275,7 +283,8 @@ void validate(const TrainConfig& c) {
                                 std::to_string(c.agsp_heads) + "), got " +
                                 std::to_string(c.agsp_d_model));
   if (c.predictor_async && c.predictor != "agsp")
-    throw std::invalid_argument("config key 'predictor_async' must be false unless predictor is agsp");
+    throw std::invalid_argument(
+        "config key 'predictor_async' must be false unless predictor is agsp");
   // A replay buffer of transitions larger than the machine's memory dies inside the allocator:
   // refuse it here, naming the key (obs and next obs, action, reward, flag; float32).
   const double obs = 11.0 + 4.0 * c.legs + 3.0, act = 2.0 * c.legs;
@@ -323,7 +332,12 @@ std::vector<std::string> differingKeys(const TrainConfig& a, const TrainConfig& 
     YAML::Emitter ea, eb;
     ea << YAML::Flow;
     eb << YAML::Flow;
-    std::visit([&](auto m) { ea << a.*m; eb << b.*m; }, k.member);
+    std::visit(
+        [&](auto m) {
+          ea << a.*m;
+          eb << b.*m;
+        },
+        k.member);
     if (std::string(ea.c_str()) != eb.c_str())
       out.push_back(k.name + " (" + ea.c_str() + " vs " + eb.c_str() + ")");
   }

@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "agsp_learner/env_adapter.h"
-#include "agsp_learner/recent_rate.h"
 #include "agsp_learner/evaluator.h"
+#include "agsp_learner/recent_rate.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/rollout.h"
 #include "agsp_learner/td3.h"
@@ -42,18 +42,24 @@ constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
 // current prediction.
 constexpr std::uint32_t kCheckpointVersion = 5;
-const char* kMetricsHeader = "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_s\n";
+const char* kMetricsHeader =
+    "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_"
+    "s\n";
 const char* kPredictionHeader =
-    "env_steps,steps,normalized_error,within_30,r2_x,r2_y,r2_z,mae_x,mae_y,mae_z,zero_normalized_error,"
-    "zero_within_30,zero_r2_mean,last_normalized_error,last_within_30,last_r2_mean,predictor_updates\n";
+    "env_steps,steps,normalized_error,within_30,r2_x,r2_y,r2_z,mae_x,mae_y,mae_z,zero_normalized_"
+    "error,"
+    "zero_within_30,zero_r2_mean,last_normalized_error,last_within_30,last_r2_mean,predictor_"
+    "updates\n";
 const char* kEvalHeader =
     "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
-    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,wall_s,"
+    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,"
+    "wall_s,"
     "torso_below_range,torso_above_range,non_finite,low_return\n";
 // Runs started before the failure causes were counted: their rows keep this layout on resume.
 const char* kEvalHeaderWithoutCauses =
     "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
-    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,wall_s\n";
+    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,"
+    "wall_s\n";
 
 std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000ULL; }
 
@@ -102,7 +108,8 @@ void commitFile(std::ofstream& out, const std::string& tmp, const std::string& p
     // A partial temporary file (a checkpoint can be hundreds of MB) would keep the disk full.
     std::error_code ignored;
     fs::remove(tmp, ignored);
-    throw std::runtime_error("cannot write " + path + " (disk full or not writable); the previous " +
+    throw std::runtime_error("cannot write " + path +
+                             " (disk full or not writable); the previous " +
                              fs::path(path).filename().string() + " is intact");
   }
   fsyncPath(tmp);
@@ -166,19 +173,18 @@ struct Trainer::State {
   double best_eval_return = -std::numeric_limits<double>::infinity();  // of best/
   long stop_at = -1;
   std::int64_t input_cursor = -1;  // -1: never set
-  double wall_before = 0;  // wall time of earlier sittings
+  double wall_before = 0;          // wall time of earlier sittings
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   long steps_at_start = 0;
   std::unique_ptr<std::ofstream> metrics_out;  // external steps' metrics.csv
-  bool eval_causes = true;  // eval.csv has the failure-cause columns (false: an older run's)
+  bool eval_causes = true;     // eval.csv has the failure-cause columns (false: an older run's)
   RecentRate step_rate{60.0};  // the log's steps/s and ETA: the last minute, not since start
 
   State(const TrainConfig& c, const sim::AntEnvConfig& ec, AgentKind kind)
       : env_config(ec),
         predictor(c.method == "agsp"
-                      ? predictor::makePredictor(
-                            predictorConfig(c),
-                            predictor::TokenFeed::tokenDimFor(c.legs))
+                      ? predictor::makePredictor(predictorConfig(c),
+                                                 predictor::TokenFeed::tokenDimFor(c.legs))
                       : nullptr),
         rollout(trainingEnv(ec, c), kind, predictor.get(), c.agsp_seq_len),
         td3(td3Config(c, rollout.agent())),
@@ -226,7 +232,8 @@ struct Trainer::State {
   }
 
   double wall() const {
-    return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return wall_before +
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 };
 
@@ -295,12 +302,14 @@ TrainConfig loadRunConfig(const std::string& run_dir) {
   return c;
 }
 
-Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool resume, std::ostream* log)
+Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool resume,
+                 std::ostream* log)
     : config_(config), dir_(run_dir), log_(log) {
   validate(config_);
   const std::string ckpt = dir_ + "/checkpoint.bin";
   if (!resume && (fs::exists(ckpt) || fs::exists(dir_ + "/metrics.csv"))) {
-    throw std::runtime_error("run directory '" + dir_ + "' already holds a run; pass --resume or choose another --out");
+    throw std::runtime_error("run directory '" + dir_ +
+                             "' already holds a run; pass --resume or choose another --out");
   }
   if (resume && !fs::exists(ckpt)) refuseResumeOverRun();
   fs::create_directories(dir_);
@@ -318,7 +327,8 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
       if (f.path().extension() == ".tmp") {
         std::error_code ignored;
         fs::remove(f.path(), ignored);
-        if (log_) *log_ << "[agsp_train] removed " << f.path().string() << " (an interrupted write)\n";
+        if (log_)
+          *log_ << "[agsp_train] removed " << f.path().string() << " (an interrupted write)\n";
       }
     }
   }
@@ -332,10 +342,12 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
       throw std::runtime_error(ckpt + " is corrupt: " + e.what());
     }
   } else {
-    if (resume && log_) *log_ << "[agsp_train] no checkpoint in " << dir_ << ": starting a new run\n";
+    if (resume && log_)
+      *log_ << "[agsp_train] no checkpoint in " << dir_ << ": starting a new run\n";
     std::ofstream(dir_ + "/metrics.csv", std::ios::trunc) << kMetricsHeader;
     std::ofstream(dir_ + "/eval.csv", std::ios::trunc) << kEvalHeader;
-    if (s_->predictor) std::ofstream(dir_ + "/prediction.csv", std::ios::trunc) << kPredictionHeader;
+    if (s_->predictor)
+      std::ofstream(dir_ + "/prediction.csv", std::ios::trunc) << kPredictionHeader;
   }
   writeAtomically(dir_ + "/config.yaml", toYaml(config_));
 }
@@ -398,7 +410,8 @@ void Trainer::run() {
       for (auto& a : s.act) a = uniform(s.rng);
     } else {
       s.td3.act(s.obs.data(), rows, s.act.data());
-      for (auto& a : s.act) a = std::clamp(a + static_cast<float>(c.exploration_noise) * normal(s.rng), -1.0f, 1.0f);
+      for (auto& a : s.act)
+        a = std::clamp(a + static_cast<float>(c.exploration_noise) * normal(s.rng), -1.0f, 1.0f);
     }
     const sim::StepResult r = s.rollout.step(s.act.data());
     if (s.predictor && !r.non_finite) s.feedPredictor(true);
@@ -416,7 +429,8 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
   const TrainConfig& c = config_;
   const int rows = s.rollout.rows();
   // Truncation bootstraps, termination does not.
-  s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward), s.next_obs.data(), r.terminated);
+  s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward),
+                   s.next_obs.data(), r.terminated);
   s.obs.swap(s.next_obs);
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
@@ -426,11 +440,13 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
         throw std::runtime_error(
             "the critic loss is not finite at env step " + std::to_string(s.env_steps) +
             ": learning diverged (check critic_lr, actor_lr and the rewards); the last "
-            "checkpoint and policy in " + dir_ + " are the last finite ones");
+            "checkpoint and policy in " +
+            dir_ + " are the last finite ones");
       if (s.last_losses.actor_updated) s.last_actor_loss = s.last_losses.actor;
       // ~100-update moving average: one minibatch's loss is too noisy to watch.
-      s.critic_loss_avg = std::isnan(s.critic_loss_avg) ? s.last_losses.critic
-                                                        : 0.99 * s.critic_loss_avg + 0.01 * s.last_losses.critic;
+      s.critic_loss_avg = std::isnan(s.critic_loss_avg)
+                              ? s.last_losses.critic
+                              : 0.99 * s.critic_loss_avg + 0.01 * s.last_losses.critic;
     }
     if (s.predictor && s.predictor->learningStep() && log_) {
       const bool async = s.predictor->asynchronous();
@@ -475,13 +491,18 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
     s.running = false;
   }
   if (s.env_steps % c.eval_interval == 0 || s.env_steps == c.steps) evaluateAndExport();
-  if (s.env_steps % c.checkpoint_interval == 0 || s.env_steps == c.steps || s.env_steps == s.stop_at) checkpoint();
+  if (s.env_steps % c.checkpoint_interval == 0 || s.env_steps == c.steps ||
+      s.env_steps == s.stop_at)
+    checkpoint();
 }
 
-void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, const double* env_action,
-                      const sim::AntState& next, const double* next_dv, const sim::StepResult& r) {
+void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
+                      const double* env_action, const sim::AntState& next, const double* next_dv,
+                      const sim::StepResult& r) {
   State& s = *s_;
-  if (finished()) throw std::logic_error("Trainer::addStep: the run already has its " + std::to_string(config_.steps) + " steps");
+  if (finished())
+    throw std::logic_error("Trainer::addStep: the run already has its " +
+                           std::to_string(config_.steps) + " steps");
   if (!s.metrics_out) {
     s.metrics_out = std::make_unique<std::ofstream>(dir_ + "/metrics.csv", std::ios::app);
     s.step_rate.add(s.wall(), static_cast<double>(s.env_steps));
@@ -494,8 +515,8 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv, 
   // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
   if (!x.running || state.step != x.next_step || state.step == 0) {
     if (x.running && log_) {
-      *log_ << "[agsp_learner] env " << env_id << ": expected step " << x.next_step << ", got " << state.step
-            << ": counting a new episode from here\n";
+      *log_ << "[agsp_learner] env " << env_id << ": expected step " << x.next_step << ", got "
+            << state.step << ": counting a new episode from here\n";
     }
     x.ep = EpisodeStats{};
     x.ep.first_step = state.step;
@@ -544,10 +565,11 @@ void Trainer::evaluateAndExport() {
       s.env_config, kind, [&td3](const float* o, int rows, float* out) { td3.act(o, rows, out); },
       config_.eval_episodes, evalSeed(config_.seed), config_.success_threshold, s.predictor.get());
   char row[512];
-  std::snprintf(row, sizeof(row), "%ld,%d,%.6f,%.6f,%.6f,%.6f,%.2f,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f",
-                s.env_steps, e.episodes, e.mean_return, e.std_return, e.min_return, e.max_return, e.mean_length,
-                e.failure_rate, e.early_termination_rate, e.mean_forward_velocity, e.mean_forward, e.mean_healthy,
-                e.mean_ctrl, e.mean_contact, s.wall());
+  std::snprintf(row, sizeof(row),
+                "%ld,%d,%.6f,%.6f,%.6f,%.6f,%.2f,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f",
+                s.env_steps, e.episodes, e.mean_return, e.std_return, e.min_return, e.max_return,
+                e.mean_length, e.failure_rate, e.early_termination_rate, e.mean_forward_velocity,
+                e.mean_forward, e.mean_healthy, e.mean_ctrl, e.mean_contact, s.wall());
   {
     std::ofstream eval(dir_ + "/eval.csv", std::ios::app);
     eval << row;
@@ -579,9 +601,10 @@ void Trainer::evaluateAndExport() {
     std::ofstream(dir_ + "/prediction.csv", std::ios::app) << row;
   }
   if (log_) {
-    *log_ << "[agsp_train] eval at " << s.env_steps << " steps: mean return " << std::fixed << std::setprecision(1)
-          << e.mean_return << " +- " << e.std_return << ", failure rate " << e.failure_rate << ", forward velocity "
-          << std::setprecision(3) << e.mean_forward_velocity << " m/s\n"
+    *log_ << "[agsp_train] eval at " << s.env_steps << " steps: mean return " << std::fixed
+          << std::setprecision(1) << e.mean_return << " +- " << e.std_return << ", failure rate "
+          << e.failure_rate << ", forward velocity " << std::setprecision(3)
+          << e.mean_forward_velocity << " m/s\n"
           << std::defaultfloat << std::flush;
   }
   exportPolicy(dir_);
@@ -642,7 +665,8 @@ void Trainer::requireFiniteWeights(const char* what) const {
     throw std::runtime_error(std::string("refusing to ") + what + " at env step " +
                              std::to_string(s_->env_steps) +
                              ": the TD3 weights are not finite (learning diverged); the last "
-                             "checkpoint and policy in " + dir_ + " are the last finite ones");
+                             "checkpoint and policy in " +
+                             dir_ + " are the last finite ones");
 }
 
 void Trainer::checkpoint() {
@@ -719,7 +743,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   getPod(in, version);
   if (in && magic == __builtin_bswap32(kCheckpointMagic))
     throw std::runtime_error(path + " was written on a machine of the other byte order");
-  if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is not an agsp_train checkpoint");
+  if (!in || magic != kCheckpointMagic)
+    throw std::runtime_error(path + " is not an agsp_train checkpoint");
   if (version < 1 || version > kCheckpointVersion)
     throw std::runtime_error(path + ": unsupported checkpoint version");
   if (version >= 4) {  // before any field is trusted
@@ -754,7 +779,9 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   getPod(in, running);
   s.running = running != 0;
   double ep_wall_offset = 0;
-  for (double* v : {&s.ep.ret, &s.ep.forward, &s.ep.healthy, &s.ep.ctrl, &s.ep.contact, &ep_wall_offset}) getPod(in, *v);
+  for (double* v :
+       {&s.ep.ret, &s.ep.forward, &s.ep.healthy, &s.ep.ctrl, &s.ep.contact, &ep_wall_offset})
+    getPod(in, *v);
   getPod(in, s.ep.updates);
   getPod(in, s.wall_before);
   s.ep.wall_start = s.wall_before + ep_wall_offset;
@@ -769,7 +796,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   s.replay.load(in);
   std::uint8_t has_predictor = 0;
   if (version >= 2) getPod(in, has_predictor);
-  if ((has_predictor != 0) != (s.predictor != nullptr)) throw std::runtime_error(path + ": predictor state mismatch");
+  if ((has_predictor != 0) != (s.predictor != nullptr))
+    throw std::runtime_error(path + ": predictor state mismatch");
   if (s.predictor) {
     s.predictor->load(in);
     s.rollout.feed()->load(in);
@@ -789,7 +817,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   if (version >= 5)
     for (double& v : dv) getPod(in, v);
   getPod(in, magic);
-  if (!in || magic != kCheckpointMagic) throw std::runtime_error(path + " is truncated (no trailer)");
+  if (!in || magic != kCheckpointMagic)
+    throw std::runtime_error(path + " is truncated (no trailer)");
   if (s.running) {
     s.env().restore(std::vector<char>(snap.begin(), snap.end()));
     if (version >= 3) {
@@ -818,7 +847,8 @@ void Trainer::loadCheckpoint(const std::string& path) {
   // Every file is checked before any is cut: a refused resume leaves them all as they were.
   for (const auto& [file, size] : files) {
     if (!fs::exists(dir_ + file) || fs::file_size(dir_ + file) < size) {
-      throw std::runtime_error(dir_ + file + " is shorter than at the checkpoint; cannot resume consistently");
+      throw std::runtime_error(dir_ + file +
+                               " is shorter than at the checkpoint; cannot resume consistently");
     }
   }
   // The best evaluation so far (what best/ holds) follows from the eval.csv rows the
@@ -845,7 +875,9 @@ void Trainer::loadCheckpoint(const std::string& path) {
   }
   for (const auto& [file, size] : files) fs::resize_file(dir_ + file, size);
   s.t0 = std::chrono::steady_clock::now();
-  if (log_) *log_ << "[agsp_train] resumed " << dir_ << " at " << s.env_steps << " env steps (episode " << s.episode << ")\n";
+  if (log_)
+    *log_ << "[agsp_train] resumed " << dir_ << " at " << s.env_steps << " env steps (episode "
+          << s.episode << ")\n";
 }
 
 }  // namespace agsp::learner

@@ -37,7 +37,8 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     // The checkpoint at 500 falls inside a training started at 400 (the first schedule point).
     if (m == "async") c.predictor_async = true;
     if (m == "local") c.critic = "local";
-    const std::string a = freshDir(std::string("full_") + method), b = freshDir(std::string("resumed_") + method);
+    const std::string a = freshDir(std::string("full_") + method),
+                      b = freshDir(std::string("resumed_") + method);
     Trainer full(c, a, false, nullptr);
     full.run();
     {
@@ -52,13 +53,15 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     EXPECT_EQ(resumed.envSteps(), stop);
     resumed.run();
     EXPECT_EQ(resumed.envSteps(), 1200);
-    for (auto net : {Td3::Net::kActor, Td3::Net::kCritic, Td3::Net::kActorTarget, Td3::Net::kCriticTarget}) {
+    for (auto net :
+         {Td3::Net::kActor, Td3::Net::kCritic, Td3::Net::kActorTarget, Td3::Net::kCriticTarget}) {
       EXPECT_EQ(full.td3().parameters(net), resumed.td3().parameters(net)) << method;
     }
     const auto ma = lines(a + "/metrics.csv"), mb = lines(b + "/metrics.csv");
     ASSERT_EQ(ma.size(), mb.size()) << method;
     ASSERT_GT(ma.size(), 5u);
-    for (std::size_t i = 1; i < ma.size(); ++i) EXPECT_EQ(withoutTimes(ma[i], 2), withoutTimes(mb[i], 2)) << i;
+    for (std::size_t i = 1; i < ma.size(); ++i)
+      EXPECT_EQ(withoutTimes(ma[i], 2), withoutTimes(mb[i], 2)) << i;
     if (c.method == "agsp") {
       const auto pa = lines(a + "/prediction.csv"), pb = lines(b + "/prediction.csv");
       ASSERT_EQ(pa.size(), 4u) << method;
@@ -67,7 +70,8 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     const auto ea = lines(a + "/eval.csv"), eb = lines(b + "/eval.csv");
     ASSERT_EQ(ea.size(), 4u);  // header + evaluations at 400, 800, 1200
     ASSERT_EQ(ea.size(), eb.size());
-    for (std::size_t i = 1; i < ea.size(); ++i) EXPECT_EQ(evalWithoutTime(ea[i]), evalWithoutTime(eb[i]));
+    for (std::size_t i = 1; i < ea.size(); ++i)
+      EXPECT_EQ(evalWithoutTime(ea[i]), evalWithoutTime(eb[i]));
     // best/ holds the policy of the best evaluation, also across the resume.
     std::string best_steps;
     double best = -1e300;
@@ -85,8 +89,10 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     const auto ja = lines(a + "/best/policy.json"), jb = lines(b + "/best/policy.json");
     EXPECT_EQ(ja, jb) << method;
     bool found = false;
-    for (const auto& l : ja) found = found || l.find("\"env_steps\": " + best_steps + ",") != std::string::npos;
-    EXPECT_TRUE(found) << method << ": best/ is not the policy of the best evaluation (" << best_steps << ")";
+    for (const auto& l : ja)
+      found = found || l.find("\"env_steps\": " + best_steps + ",") != std::string::npos;
+    EXPECT_TRUE(found) << method << ": best/ is not the policy of the best evaluation ("
+                       << best_steps << ")";
     EXPECT_NO_THROW(agsp::leg_controller::PolicyRuntime(a + "/best")) << method;
   }
 }
@@ -109,7 +115,6 @@ TEST(Trainer, RefusesAnExistingRunAndAMismatchedResume) {
   bad.predictor = "oracle";
   EXPECT_THROW(Trainer(bad, freshDir("oracle"), false, nullptr), std::invalid_argument);
 }
-
 
 TEST(Trainer, OneTrainerPerRunDirectory) {
   TrainConfig c = small();
@@ -237,7 +242,6 @@ TEST(Trainer, ARefusedResumeLeavesTheRunsFilesAsTheyWere) {
   EXPECT_TRUE(fileBytes(d + "/eval.csv") == evals);
   EXPECT_TRUE(fileBytes(d + "/checkpoint.bin") == checkpoint);
 }
-
 
 // --resume on a directory that holds a finished run but no checkpoint.bin (every committed
 // result) must not start afresh over it: refused, every file as it was. A run killed before its

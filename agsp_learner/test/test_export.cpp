@@ -58,7 +58,6 @@ TEST(EvalSetup, ARunIsEvaluatedInItsOwnEnvironment) {
   EXPECT_FALSE(e.config.has_value());
 }
 
-
 // An export writes policy.pt, then the predictor, then policy.json: a process killed in between
 // leaves weights that are not the ones policy.json (and the other file) were written with. Each
 // file's checksum in policy.json refuses such a pair by name; exports without it still load.
@@ -120,12 +119,12 @@ TEST(Trainer, AnExportsFilesMustBeTheOnesItsPolicyJsonWasWrittenWith) {
   EXPECT_NE(testing::internal::GetCapturedStderr().find("no checksum"), std::string::npos);
 }
 
-
 TEST(PolicyRuntime, RejectsMissingAndMismatchedFiles) {
   EXPECT_THROW(agsp::leg_controller::PolicyRuntime("/nonexistent/run"), std::runtime_error);
   const std::string d = freshDir("badpolicy");
   fs::create_directories(d);
-  std::ofstream(d + "/policy.json") << "{\"format\": \"agsp_policy\", \"version\": 1, \"method\": \"baseline\"}";
+  std::ofstream(d + "/policy.json")
+      << "{\"format\": \"agsp_policy\", \"version\": 1, \"method\": \"baseline\"}";
   try {
     agsp::leg_controller::PolicyRuntime p(d);
     FAIL();
@@ -149,7 +148,6 @@ TEST(PolicyRuntime, RejectsMissingAndMismatchedFiles) {
   std::ofstream(run + "/policy.json", std::ios::trunc) << json;
   EXPECT_THROW(agsp::leg_controller::PolicyRuntime p(run), std::runtime_error);
 }
-
 
 // agsp_eval's path (loadRunConfig + loadRunPredictor + evaluate) on an exported agsp run: its
 // predictor fills the dV slots and is scored; a config that does not match the export (another
@@ -220,7 +218,8 @@ TEST(Export, FailuresAreCountedByCause) {
   const std::string text = log.str();
   int named = 0;
   for (const char* cause : {"torso_below_range", "torso_above_range", "non_finite"})
-    for (auto at = text.find(cause); at != std::string::npos; at = text.find(cause, at + 1)) ++named;
+    for (auto at = text.find(cause); at != std::string::npos; at = text.find(cause, at + 1))
+      ++named;
   EXPECT_EQ(named, terminated) << text;
 }
 

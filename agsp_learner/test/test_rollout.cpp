@@ -52,10 +52,11 @@ TEST(TokenFeed, IsCausal) {
   EXPECT_EQ(feed.lastWindow(), before);  // the training input ends at step t, not t+1
   for (int k = 0; k < 3; ++k) {
     EXPECT_FLOAT_EQ(feed.lastTargetWorld()[k], static_cast<float>(v1[k]));  // v0 = 0
-    EXPECT_FLOAT_EQ(feed.lastTarget()[k], feed.lastTargetWorld()[k]);      // yaw 0 at step t
+    EXPECT_FLOAT_EQ(feed.lastTarget()[k], feed.lastTargetWorld()[k]);       // yaw 0 at step t
   }
   // The next token is step t+1's state in its heading frame (a rotation: norms are kept) ...
-  EXPECT_NEAR(std::hypot(feed.window()[last + 5], feed.window()[last + 6]), std::hypot(v1[0], v1[1]), 1e-5);
+  EXPECT_NEAR(std::hypot(feed.window()[last + 5], feed.window()[last + 6]),
+              std::hypot(v1[0], v1[1]), 1e-5);
   EXPECT_FLOAT_EQ(feed.window()[last + 7], static_cast<float>(v1[2]));
   EXPECT_FLOAT_EQ(feed.window()[last + 27], 0.5f);    // ... with the actions of step t
   EXPECT_FLOAT_EQ(feed.window()[3 * td + 27], 0.0f);  // the first token had no previous action
@@ -76,13 +77,15 @@ TEST(TokenFeed, TokensAreHeadingInvariant) {
   a.start(robotOf(s));
   const double yaw = 1.1, c = std::cos(yaw / 2), sn = std::sin(yaw / 2);
   const auto q = s.quaternion;  // q_z(yaw) (x) q
-  s.quaternion = {c * q[0] - sn * q[3], c * q[1] - sn * q[2], c * q[2] + sn * q[1], c * q[3] + sn * q[0]};
+  s.quaternion = {c * q[0] - sn * q[3], c * q[1] - sn * q[2], c * q[2] + sn * q[1],
+                  c * q[3] + sn * q[0]};
   const auto v = s.linear_velocity;
-  s.linear_velocity = {std::cos(yaw) * v[0] - std::sin(yaw) * v[1], std::sin(yaw) * v[0] + std::cos(yaw) * v[1], v[2]};
+  s.linear_velocity = {std::cos(yaw) * v[0] - std::sin(yaw) * v[1],
+                       std::sin(yaw) * v[0] + std::cos(yaw) * v[1], v[2]};
   b.start(robotOf(s));
-  for (std::size_t i = 0; i < a.window().size(); ++i) EXPECT_NEAR(a.window()[i], b.window()[i], 1e-5) << i;
+  for (std::size_t i = 0; i < a.window().size(); ++i)
+    EXPECT_NEAR(a.window()[i], b.window()[i], 1e-5) << i;
 }
-
 
 namespace {
 

@@ -13,12 +13,12 @@
 #include <string>
 #include <vector>
 
-#include "agsp_msgs/cli_args.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/file_checksum.h"
 #include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_msgs/cli_args.h"
 #include "agsp_sim/ant_env.h"
 #include "test_util.h"
 
@@ -183,8 +183,8 @@ TEST(TrainConfig, TheKeyTableDocumentsEveryKeyAndNamesDifferences) {
 TEST(CliArgs, NumbersAreCheckedWhole) {
   const char* argv[] = {"tool", "--lr", "3e-4", "--noise", "0.1x",  "--ema", "-0.5",
                         "--n",  "12",   "--m",  "1.5",     "--big", "1e999"};
-  const agsp::cli::Args a(13, const_cast<char**>(argv),
-                                   {"lr", "noise", "ema", "n", "m", "big"}, {});
+  const agsp::cli::Args a(13, const_cast<char**>(argv), {"lr", "noise", "ema", "n", "m", "big"},
+                          {});
   EXPECT_DOUBLE_EQ(a.real("lr", 0), 3e-4);
   EXPECT_EQ(a.integer("n", 0), 12);
   const auto refused = [&](const std::function<void()>& f, const std::string& why) {
@@ -207,7 +207,6 @@ TEST(CliArgs, NumbersAreCheckedWhole) {
   refused([&] { b.integer("legs", 4); }, "--legs expects an integer >= 4 and <= 2147483647");
   EXPECT_EQ(b.integer("steps", 1, 10000000000L), 9999999999L);
 }
-
 
 // train_healthy_z_max: training episodes end at the margin below the task's ceiling (the same
 // seed's first episode ends no later, and some end where the task's range would go on), while

@@ -19,7 +19,6 @@ namespace fs = std::filesystem;
 using agsp::learner::TrainConfig;
 using agsp::learner::Trainer;
 
-
 inline std::string freshDir(const std::string& name) {
   const std::string d = testing::TempDir() + "agsp_trainer_" + name;
   fs::remove_all(d);
@@ -74,7 +73,6 @@ inline std::string withoutTimes(std::string line, int drop_from_end) {
   for (int i = 0; i < drop_from_end; ++i) line = line.substr(0, line.find_last_of(','));
   return line;
 }
-
 
 // An eval.csv row without its wall_s column (the 15th), which legitimately differs.
 inline std::string evalWithoutTime(const std::string& line) {

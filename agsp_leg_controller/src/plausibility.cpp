@@ -1,5 +1,7 @@
 #include "agsp_leg_controller/plausibility.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -98,7 +100,11 @@ StampVerdict checkStamp(double stamp, double now, bool now_is_sim_time, const St
     return StampVerdict::kNotComparable;
   const double age = now - stamp;
   if (!(age <= l.max_age)) return StampVerdict::kTooOld;  // NaN too
-  if (!(-age <= l.max_lead)) return StampVerdict::kInFuture;
+  // On sim time a state may overtake its /clock (the sim stamps a state with the time it has
+  // just stepped to; /clock reaches the node on another connection, later under load): a lead
+  // within the age window is that lag, not a fault.
+  const double lead = now_is_sim_time ? std::max(l.max_lead, l.max_age) : l.max_lead;
+  if (!(-age <= lead)) return StampVerdict::kInFuture;
   return StampVerdict::kOk;
 }
 

@@ -357,6 +357,8 @@ TEST(StampCheck, HoldsTheStampAgainstTheNodesClock) {
   // Sim time (/use_sim_time): the same rules on the /clock's time base.
   EXPECT_EQ(checkStamp(101.0, 101.0, true, l), StampVerdict::kOk);
   EXPECT_EQ(checkStamp(101.05, 101.0, true, l), StampVerdict::kOk);  // overtook its /clock
+  EXPECT_EQ(checkStamp(101.3, 101.0, true, l), StampVerdict::kOk);   // a /clock lagging under load
+  EXPECT_EQ(checkStamp(101.6, 101.0, true, l), StampVerdict::kInFuture);  // beyond the age window
   EXPECT_EQ(checkStamp(100.0, 101.0, true, l), StampVerdict::kTooOld);
   EXPECT_EQ(checkStamp(kT0, 101.0, true, l), StampVerdict::kInFuture);
   EXPECT_EQ(checkStamp(1.0, 0.0, true, l), StampVerdict::kNotComparable);  // no /clock yet

@@ -46,10 +46,10 @@ int main(int argc, char** argv) {
       "usage: agsp_predictor_study --train F.pairs --test G.pairs [--updates 2000] [--seed S] "
       "[--d-model 32] [--lr 1e-3] [--batch 256] [--objectives supervised,rl] [--ema D]";
   try {
-    agsp::cli::Args args(argc, argv,
-                         {"train", "test", "updates", "seed", "d-model", "lr", "batch",
-                          "objectives", "ema"},
-                         {"help"});
+    agsp::cli::Args args(
+        argc, argv,
+        {"train", "test", "updates", "seed", "d-model", "lr", "batch", "objectives", "ema"},
+        {"help"});
     if (args.has("help") || !args.has("train") || !args.has("test")) {
       std::cout << usage << "\n";
       return args.has("help") ? 0 : 2;
@@ -59,7 +59,8 @@ int main(int argc, char** argv) {
     const long seed = args.has("seed") ? args.integer("seed", 0) : 0;
     const int d_model = args.has("d-model") ? static_cast<int>(args.integer("d-model", 8)) : 32;
     const double lr = args.has("lr") ? args.real("lr", 0) : 1e-3;
-    if (!(lr > 0) || !std::isfinite(lr)) throw std::invalid_argument("--lr must be a positive number");
+    if (!(lr > 0) || !std::isfinite(lr))
+      throw std::invalid_argument("--lr must be a positive number");
     const int batch = args.has("batch") ? static_cast<int>(args.integer("batch", 1)) : 256;
     const double ema = args.has("ema") ? args.real("ema", 0) : 0.0;
     if (!(ema >= 0 && ema < 1)) throw std::invalid_argument("--ema must be a number in [0, 1)");
@@ -79,28 +80,33 @@ int main(int argc, char** argv) {
     const PairSet train = agsp::predictor::loadPairSet(args.str("train"));
     const PairSet test = agsp::predictor::loadPairSet(args.str("test"));
     if (train.token_dim != test.token_dim || train.seq_len != test.seq_len)
-      throw std::invalid_argument("--train and --test hold windows of other sizes (legs or seq_len)");
+      throw std::invalid_argument(
+          "--train and --test hold windows of other sizes (legs or seq_len)");
     if (train.rows() < 10 || train.episode_start.empty() || test.rows() < 1)
-      throw std::invalid_argument("--train needs at least 10 pairs of one episode, --test one pair");
+      throw std::invalid_argument(
+          "--train needs at least 10 pairs of one episode, --test one pair");
     const int td = train.token_dim, seq = train.seq_len, ws = seq * td;
 
     agsp::predictor::RunningStats tokens(td), targets(3);
     for (int i = 0; i < train.rows(); ++i) {
-      tokens.add(&train.windows[static_cast<std::size_t>(i) * ws + (seq - 1) * td]);  // each step's own token once
+      tokens.add(&train.windows[static_cast<std::size_t>(i) * ws +
+                                (seq - 1) * td]);  // each step's own token once
       targets.add(&train.targets[i * 3]);
     }
     // Naive and classical predictors. The Kalman baseline's prior is chosen on a validation
     // split of the training episodes (the last 20%), then refit on all of them.
     const int episodes = static_cast<int>(train.episode_start.size());
     const int val_start =
-        episodes > 1 ? train.episode_start[static_cast<std::size_t>(episodes - std::max(1, episodes / 5))]
-                     : train.rows() * 4 / 5;
+        episodes > 1
+            ? train.episode_start[static_cast<std::size_t>(episodes - std::max(1, episodes / 5))]
+            : train.rows() * 4 / 5;
     const double ridges[] = {1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0};
     double best_ridge = ridges[0], best_r2 = -1e300;
     std::string validation;
     for (double ridge : ridges) {
       agsp::predictor::KalmanPredictor k(ws, 1.0, ridge);
-      for (int i = 0; i < val_start; ++i) k.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
+      for (int i = 0; i < val_start; ++i)
+        k.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
       k.fit();
       PredictionMetrics v;
       for (int i = val_start; i < train.rows(); ++i) {
@@ -110,13 +116,15 @@ int main(int argc, char** argv) {
         v.add(w, &train.world[i * 3]);
       }
       char buf[96];
-      std::snprintf(buf, sizeof(buf), "%s{\"ridge\": %g, \"r2_mean\": %.4f}", validation.empty() ? "" : ", ", ridge, v.meanR2());
+      std::snprintf(buf, sizeof(buf), "%s{\"ridge\": %g, \"r2_mean\": %.4f}",
+                    validation.empty() ? "" : ", ", ridge, v.meanR2());
       validation += buf;
       if (v.meanR2() > best_r2) best_r2 = v.meanR2(), best_ridge = ridge;
     }
     PredictionMetrics zero, last, kalman, kalman_train, run_metrics;
     agsp::predictor::KalmanPredictor rls(ws, 1.0, best_ridge);
-    for (int i = 0; i < train.rows(); ++i) rls.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
+    for (int i = 0; i < train.rows(); ++i)
+      rls.update(&train.windows[static_cast<std::size_t>(i) * ws], &train.targets[i * 3]);
     rls.fit();
     for (int i = 0; i < train.rows(); ++i) {  // in-sample fit, to tell over-fitting from no signal
       float k[3], kw[3];
@@ -127,7 +135,9 @@ int main(int argc, char** argv) {
     const bool has_run = !test.run_pred.empty();
     std::vector<float> prev(3, 0.0f);
     for (int i = 0; i < test.rows(); ++i) {
-      if (std::find(test.episode_start.begin(), test.episode_start.end(), i) != test.episode_start.end()) prev.assign(3, 0.0f);
+      if (std::find(test.episode_start.begin(), test.episode_start.end(), i) !=
+          test.episode_start.end())
+        prev.assign(3, 0.0f);
       const float z[3] = {0, 0, 0};
       float k[3], kw[3];
       rls.predict(&test.windows[static_cast<std::size_t>(i) * ws], k);
@@ -177,7 +187,8 @@ int main(int argc, char** argv) {
         for (int k = 0; k < 3; ++k) mean[k] += p[i * 3 + k] / test.rows();
       }
       for (int i = 0; i < test.rows(); ++i) {
-        for (int k = 0; k < 3; ++k) spread += (p[i * 3 + k] - mean[k]) * (p[i * 3 + k] - mean[k]) / test.rows();
+        for (int k = 0; k < 3; ++k)
+          spread += (p[i * 3 + k] - mean[k]) * (p[i * 3 + k] - mean[k]) / test.rows();
       }
       std::printf("    {\"prediction_std\": %.5f},\n", std::sqrt(spread / 3));
       std::vector<float> pt(static_cast<std::size_t>(train.rows()) * 3);

@@ -31,7 +31,8 @@ void validate(const PredictorConfig& c) {
   };
   if (c.kind != "agsp" && c.kind != "kalman" && c.kind != "zero" && c.kind != "last")
     fail("predictor", "agsp|kalman|zero|last", "'" + c.kind + "'");
-  if (c.seq_len < 1 || c.seq_len > 64) fail("agsp_seq_len", "in [1, 64]", std::to_string(c.seq_len));
+  if (c.seq_len < 1 || c.seq_len > 64)
+    fail("agsp_seq_len", "in [1, 64]", std::to_string(c.seq_len));
   if (c.objective != "supervised" && c.objective != "rl")
     fail("agsp_objective", "supervised|rl", "'" + c.objective + "'");
   if (c.interval < 1) fail("predictor_interval", ">= 1", std::to_string(c.interval));
@@ -41,7 +42,8 @@ void validate(const PredictorConfig& c) {
     fail("kalman_forgetting", "in (0, 1]", std::to_string(c.kalman_forgetting));
   if (!(c.kalman_ridge > 0.0 && std::isfinite(c.kalman_ridge)))
     fail("kalman_ridge", "a finite number > 0", std::to_string(c.kalman_ridge));
-  if (c.async && c.kind != "agsp") fail("predictor_async", "false unless predictor is agsp", "true");
+  if (c.async && c.kind != "agsp")
+    fail("predictor_async", "false unless predictor is agsp", "true");
 }
 
 bool isFileNameInRun(const std::string& name) {
@@ -56,7 +58,8 @@ constexpr float kZeros[3] = {0.0f, 0.0f, 0.0f};
 // rather than write NaN into every module's observation (and the replay buffer).
 void checkFinite(const float* dv, const std::string& kind) {
   if (!std::isfinite(dv[0]) || !std::isfinite(dv[1]) || !std::isfinite(dv[2]))
-    throw std::runtime_error("predictor (" + kind + ") produced a non-finite dV: its weights diverged");
+    throw std::runtime_error("predictor (" + kind +
+                             ") produced a non-finite dV: its weights diverged");
 }
 
 // The schedule, the running statistics and the checkpoint header that the learned predictors
@@ -376,9 +379,9 @@ class NaiveDvPredictor final : public DvPredictor {
   }
   std::string exportFile() const override { return ""; }
   std::string exportTo(const std::string&) const override {
-    return "{\"kind\": \"" + kind_ + "\", \"ready\": true, \"token_dim\": " +
-           std::to_string(token_dim_) + ", \"seq_len\": " + std::to_string(window_ / token_dim_) +
-           "}";
+    return "{\"kind\": \"" + kind_ +
+           "\", \"ready\": true, \"token_dim\": " + std::to_string(token_dim_) +
+           ", \"seq_len\": " + std::to_string(window_ / token_dim_) + "}";
   }
 
  private:
@@ -464,8 +467,9 @@ ExportedPredictor loadExportedPredictor(const std::string& run_dir) {
                                "), which the suite no longer builds (docs/experiments.md)");
   }
   if (p["ensemble"])
-    throw std::runtime_error(json + ": the predictor is an output ensemble, which the suite no "
-                                    "longer loads (docs/experiments.md)");
+    throw std::runtime_error(json +
+                             ": the predictor is an output ensemble, which the suite no "
+                             "longer loads (docs/experiments.md)");
   ExportedPredictor e;
   PredictorConfig& c = e.config;
   c.kind = field<std::string>(p, "kind", "agsp", json);

@@ -1,5 +1,4 @@
 #include "agsp_predictor/pair_set.h"
-#include "agsp_msgs/atomic_file.h"
 
 #include <cstdint>
 #include <cstdio>
@@ -7,6 +6,8 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+
+#include "agsp_msgs/atomic_file.h"
 
 namespace agsp::predictor {
 

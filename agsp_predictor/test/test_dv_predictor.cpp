@@ -61,8 +61,8 @@ std::string freshDir(const std::string& name) {
 
 // A policy.json holding `predictor` as its "predictor" entry.
 void writePolicyJson(const std::string& dir, const std::string& predictor) {
-  std::ofstream(dir + "/policy.json") << "{\"format\": \"agsp_policy\", \"predictor\": " << predictor
-                                      << "}\n";
+  std::ofstream(dir + "/policy.json")
+      << "{\"format\": \"agsp_policy\", \"predictor\": " << predictor << "}\n";
 }
 
 std::string loadError(const std::string& dir) {
@@ -99,7 +99,7 @@ TEST(DvPredictor, AsyncTrainingEqualsSyncOneIntervalLater) {
   ASSERT_TRUE(interval(*async, c.interval));  // starts the training in the background
   EXPECT_FALSE(async->ready());
   EXPECT_EQ(async->updates(), 0);
-  feed(*async, std::mt19937(2), 3.0f);  // other pairs and statistics while it trains
+  feed(*async, std::mt19937(2), 3.0f);        // other pairs and statistics while it trains
   ASSERT_TRUE(interval(*async, c.interval));  // hands it over, starts the next one
   ASSERT_TRUE(async->ready());
   EXPECT_EQ(async->updates(), c.updates);

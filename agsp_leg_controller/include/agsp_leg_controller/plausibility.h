@@ -60,7 +60,9 @@ enum class StampVerdict {
 /// `now` of 0 means no /clock has arrived yet; a wall-clock `now` with a stamp before
 /// kEarliestWallStamp means the stamp comes from a simulated clock the node does not follow
 /// (/use_sim_time false while a simulator stamps with its own time): both are kNotComparable,
-/// and the caller decides (skip, or reject when the check is forced on).
+/// and the caller decides (skip, or reject when the check is forced on). On sim time a state
+/// may lead its /clock by up to max(max_lead, max_age): the clock's messages lag the states'
+/// under load, which is no fault of the state.
 StampVerdict checkStamp(double stamp, double now, bool now_is_sim_time, const StampLimits& l);
 
 /// \brief 2001-09-09 (1e9 s after the epoch): no wall clock of a running robot is earlier, and

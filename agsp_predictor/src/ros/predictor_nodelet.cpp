@@ -6,21 +6,21 @@
 #include <agsp_msgs/params.h>
 #include <agsp_msgs/validate.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 
 #include <atomic>
 #include <cmath>
-#include <memory>
-#include <vector>
 #include <fstream>
+#include <memory>
 #include <mutex>
+#include <pluginlib/class_list_macros.hpp>
+#include <vector>
 
 #include "agsp_leg_controller/background_loader.h"
 #include "agsp_leg_controller/plausibility.h"
 #include "agsp_leg_controller/policy_runtime.h"
-#include "agsp_leg_controller/ros/params.h"
 #include "agsp_leg_controller/ros/conversions.h"
+#include "agsp_leg_controller/ros/params.h"
 #include "agsp_predictor/dv_predictor.h"
 #include "agsp_predictor/token_feed.h"
 
@@ -45,22 +45,27 @@ class PredictorNodelet : public nodelet::Nodelet {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     namespace P = agsp::params;
-    legs_ = P::require<int>(pnh, "legs", "an even integer >= 4", [](const int& v) { return v >= 4 && v % 2 == 0; });
+    legs_ = P::require<int>(pnh, "legs", "an even integer >= 4",
+                            [](const int& v) { return v >= 4 && v % 2 == 0; });
     // The leg controllers' limits (same parameters): an implausible state gets no prediction.
     limits_ = leg_controller::readPlausibilityLimits(pnh);
-    const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory of an agsp run");
+    const std::string policy =
+        P::get<std::string>(pnh, "policy", "", "a run directory of an agsp run");
     if (!policy.empty()) {
       std::string why;
       if (!load(policy, &why)) throw std::runtime_error("~policy: " + why);
     }
     pub_ = nh.advertise<agsp_msgs::PredictedDv>("predicted_dv", 4);
-    sub_ = nh.subscribe("state", 4, &PredictorNodelet::onState, this, ros::TransportHints().tcpNoDelay());
+    sub_ = nh.subscribe("state", 4, &PredictorNodelet::onState, this,
+                        ros::TransportHints().tcpNoDelay());
     loader_ = std::make_unique<leg_controller::BackgroundLoader>([this](const std::string& dir) {
       std::string why;
       if (!load(dir, &why)) NODELET_ERROR("predictor: policy update refused: %s", why.c_str());
     });
-    update_sub_ = getMTNodeHandle().subscribe("policy_update", 2, &PredictorNodelet::onPolicyUpdate, this);
-    load_srv_ = getMTPrivateNodeHandle().advertiseService("load_policy", &PredictorNodelet::onLoadPolicy, this);
+    update_sub_ =
+        getMTNodeHandle().subscribe("policy_update", 2, &PredictorNodelet::onPolicyUpdate, this);
+    load_srv_ = getMTPrivateNodeHandle().advertiseService("load_policy",
+                                                          &PredictorNodelet::onLoadPolicy, this);
     actions_.assign(2 * legs_, 0.0f);
   }
 
@@ -69,8 +74,11 @@ class PredictorNodelet : public nodelet::Nodelet {
     std::lock_guard<std::mutex> serial(load_mutex_);
     try {
       const leg_controller::PolicyInfo info = leg_controller::readPolicyInfo(dir);
-      if (info.method != "agsp") throw std::runtime_error(dir + " is a '" + info.method + "' run: no predictor");
-      if (info.legs != legs_) throw std::runtime_error(dir + " has " + std::to_string(info.legs) + " legs, ~legs is " + std::to_string(legs_));
+      if (info.method != "agsp")
+        throw std::runtime_error(dir + " is a '" + info.method + "' run: no predictor");
+      if (info.legs != legs_)
+        throw std::runtime_error(dir + " has " + std::to_string(info.legs) + " legs, ~legs is " +
+                                 std::to_string(legs_));
       std::vector<leg_controller::LegGeometry> legs(info.legs);
       for (int i = 0; i < info.legs; ++i) {
         legs[i].angle_rad = info.leg_angles_deg[i] * M_PI / 180.0;
@@ -79,9 +87,9 @@ class PredictorNodelet : public nodelet::Nodelet {
       auto view = std::make_shared<const leg_controller::ModuleView>(legs);
       ExportedPredictor e = loadExportedPredictor(dir);
       if (e.token_dim != TokenFeed::tokenDimFor(legs_))
-        throw std::runtime_error(dir + ": the predictor reads tokens of " + std::to_string(e.token_dim) +
-                                 " values, " + std::to_string(legs_) + " legs make " +
-                                 std::to_string(TokenFeed::tokenDimFor(legs_)));
+        throw std::runtime_error(dir + ": the predictor reads tokens of " +
+                                 std::to_string(e.token_dim) + " values, " + std::to_string(legs_) +
+                                 " legs make " + std::to_string(TokenFeed::tokenDimFor(legs_)));
       std::shared_ptr<const Loaded> l(new Loaded{view, std::move(e.predictor), e.config.seq_len});
       std::atomic_store(&loaded_, l);
       return true;
@@ -179,7 +187,9 @@ class PredictorNodelet : public nodelet::Nodelet {
     pub_.publish(out);
   }
 
-  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) { loader_->request(u->policy_dir); }
+  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) {
+    loader_->request(u->policy_dir);
+  }
 
   bool onLoadPolicy(agsp_msgs::LoadPolicy::Request& req, agsp_msgs::LoadPolicy::Response& res) {
     std::string why;
