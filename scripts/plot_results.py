@@ -99,22 +99,40 @@ def prediction_curves(groups, legs, out):
 
 
 def failure_bars(groups, out):
+    """Failure rate per cell, stacked by cause (agsp_eval's "failures"), the seeds as dots and
+    the thesis's rate as a red line."""
+    causes = (("torso_above_range", "torso above 1.0", "C3"), ("torso_below_range", "torso below 0.2", "C1"),
+              ("non_finite", "non-finite", "C4"), ("low_return", "low return (< 1500)", "C7"))
     cells = [(k, [json.load(open(d / "eval_100.json")) for d in v if (d / "eval_100.json").exists()])
              for k, v in sorted(groups.items())]
     cells = [(k, e) for k, e in cells if e]
     fig, ax = plt.subplots(figsize=(max(5, 1.1 * len(cells)), 4))
+    labelled = set()
     for i, ((legs, method), evals) in enumerate(cells):
+        episodes = sum(e["episodes"] for e in evals)
+        bottom = 0.0
+        for key, label, color in causes:
+            n = sum(e.get("failures", {}).get(key, 0) for e in evals)
+            if n:
+                ax.bar(i, n / episodes, bottom=bottom, color=color,
+                       label=None if label in labelled else label)
+                labelled.add(label)
+                bottom += n / episodes
+        if not any("failures" in e for e in evals):  # an evaluation without the causes
+            ax.bar(i, sum(e["failure_rate"] for e in evals) / len(evals), color="C0")
         rates = [e["failure_rate"] for e in evals]
-        ax.bar(i, sum(rates) / len(rates), color="C%d" % (legs // 4))
         ax.plot([i] * len(rates), rates, "k.", ms=5)
         ref = THESIS_FAILURE.get((legs, method))
         if ref is not None:
-            ax.plot([i - 0.4, i + 0.4], [ref, ref], "r-", lw=2)
+            ax.plot([i - 0.4, i + 0.4], [ref, ref], "r-", lw=2,
+                    label=None if "thesis" in labelled else "thesis")
+            labelled.add("thesis")
     ax.set_xticks(range(len(cells)))
     ax.set_xticklabels(["ant%d\n%s" % k for k, _ in cells], fontsize=8)
-    ax.set_ylabel("failure rate (100 episodes)")
+    ax.set_ylabel("failure rate (100 episodes per seed)")
     ax.set_ylim(0, 1.05)
-    ax.set_title("failure rate: bars mean over seeds, dots seeds, red: thesis")
+    ax.set_title("failure rate by cause (bars: all seeds' episodes; dots: seeds; red: thesis)", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
