@@ -56,7 +56,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_replay_buffer test/test_replay_buffer.cpp)
   target_link_libraries(test_replay_buffer GTest::gtest_main agsp_learner_core)
   catkin_add_gtest(test_td3 test/test_td3.cpp)
-  target_link_libraries(test_td3 GTest::gtest_main agsp_learner_core ${TORCH_LIBRARIES})
+  target_link_libraries(test_td3 GTest::gtest_main agsp_learner_core)
   # The trainer's tests by subject (test_util.h: a small, fast config and file helpers).
   foreach(t test_train_config test_checkpoint test_export test_predictor_in_training
       test_trainer_external test_rollout test_learning test_progress)

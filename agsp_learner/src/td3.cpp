@@ -74,27 +74,15 @@ struct MlpPass {
   std::vector<Tensor> act, dz;  // per layer [G, B, d_k+1]: output, gradient before activation
   Tensor din;                   // [G, B, d_0]: gradient with respect to the input
   Tensor input;                 // [G, B, d_0] view of the (shared) input
-  // layer_norm: every hidden layer's pre-activation is normalized over its units (no gain or
-  // bias) before the ReLU; `normed` keeps it and `rstd` 1 / its standard deviation per row.
-  bool layer_norm = false;
-  std::vector<Tensor> normed, rstd, scratch;
 
-  MlpPass(int groups, int batch, const std::vector<std::int64_t>& d, bool ln = false)
-      : layer_norm(ln) {
+  MlpPass(int groups, int batch, const std::vector<std::int64_t>& d) {
     for (std::size_t k = 0; k + 1 < d.size(); ++k) {
       act.push_back(torch::zeros({groups, batch, d[k + 1]}));
       dz.push_back(torch::zeros({groups, batch, d[k + 1]}));
-      if (ln && k + 2 < d.size()) {
-        normed.push_back(torch::zeros({groups, batch, d[k + 1]}));
-        rstd.push_back(torch::zeros({groups, batch, 1}));
-        scratch.push_back(torch::zeros({groups, batch, 1}));
-      }
     }
     din = torch::zeros({groups, batch, d[0]});
   }
 };
-
-constexpr double kLayerNormEps = 1e-5;  // as torch.nn.LayerNorm
 
 enum class OutAct { kLinear, kTanh };
 
@@ -106,17 +94,7 @@ const Tensor& mlpForward(const std::vector<Tensor>& w, const std::vector<Tensor>
   for (std::size_t k = 0; k < layers; ++k) {
     torch::baddbmm_out(pass.act[k], b[k], k ? pass.act[k - 1] : pass.input, w[k]);
     if (k + 1 < layers) {
-      if (pass.layer_norm) {
-        Tensor& n = pass.normed[k];
-        torch::mean_out(pass.scratch[k], pass.act[k], {2}, true);
-        torch::sub_out(n, pass.act[k], pass.scratch[k]);
-        torch::mean_out(pass.rstd[k], n * n, {2}, true);
-        pass.rstd[k].add_(kLayerNormEps).rsqrt_();
-        n.mul_(pass.rstd[k]);
-        torch::relu_out(pass.act[k], n);
-      } else {
-        pass.act[k].relu_();
-      }
+      pass.act[k].relu_();
     } else if (out == OutAct::kTanh) {
       pass.act[k].tanh_();
     }
@@ -146,14 +124,6 @@ void mlpBackward(const std::vector<Tensor>& w, const Tensor& dout, OutAct out, M
       Tensor& d = pass.dz[k - 1];
       torch::bmm_out(d, pass.dz[k], w[k].transpose(1, 2));
       at::threshold_backward_out(d, d, pass.act[k - 1], 0.0);  // ReLU
-      if (pass.layer_norm) {
-        // Through n = (z - mean z) * rstd: dz = rstd * (dn - mean(dn) - n * mean(dn * n)).
-        const Tensor& n = pass.normed[k - 1];
-        Tensor& m = pass.scratch[k - 1];
-        const Tensor dn_n = torch::mean(d * n, {2}, true);
-        torch::mean_out(m, d, {2}, true);
-        d.sub_(m).sub_(n * dn_n).mul_(pass.rstd[k - 1]);
-      }
     } else if (input_grad) {
       torch::bmm_out(pass.din, pass.dz[0], w[0].transpose(1, 2));
     }
@@ -194,10 +164,10 @@ struct Td3::Impl {
         adims(dims(c.obs_dim, c.hidden, c.act_dim)),
         cdims(dims(c.obs_dim + c.act_dim * c.joint_legs, c.hidden, 1)),
         target_actor_pass(1, c.batch * c.joint_legs, adims),
-        target_critic_pass(2, c.batch, cdims, c.critic_layer_norm),
-        critic_pass(2, c.batch, cdims, c.critic_layer_norm),
+        target_critic_pass(2, c.batch, cdims),
+        critic_pass(2, c.batch, cdims),
         actor_pass(1, c.batch, adims),
-        q1_pass(1, c.batch, cdims, c.critic_layer_norm) {
+        q1_pass(1, c.batch, cdims) {
     actor.build(1, adims);
     critic.build(2, cdims);
     q1_w = firstGroup(critic.w);
@@ -249,18 +219,11 @@ struct Td3::Impl {
     }
     return h;
   }
-  static Tensor twinForward(const std::vector<Tensor>& w, const std::vector<Tensor>& b, const Tensor& x,
-                            bool layer_norm) {
+  static Tensor twinForward(const std::vector<Tensor>& w, const std::vector<Tensor>& b, const Tensor& x) {
     Tensor h = x.unsqueeze(0).expand({2, x.size(0), x.size(1)});
     for (std::size_t k = 0; k < w.size(); ++k) {
       h = torch::baddbmm(b[k], h, w[k]);
-      if (k + 1 < w.size()) {
-        if (layer_norm) {
-          const Tensor c = h - h.mean({2}, true);
-          h = c * (c.pow(2).mean({2}, true) + kLayerNormEps).rsqrt();
-        }
-        h = torch::relu(h);
-      }
+      if (k + 1 < w.size()) h = torch::relu(h);
     }
     return h;
   }
@@ -390,7 +353,7 @@ std::vector<float> Td3::criticValues(const float* obs, const float* act, int row
   Tensor x = torch::cat({torch::from_blob(const_cast<float*>(obs), {rows, m.cfg.obs_dim}),
                          torch::from_blob(const_cast<float*>(act), {rows, m.cfg.act_dim * m.joint})},
                         1);
-  Tensor q = Impl::twinForward(m.critic.w, m.critic.b, x, m.cfg.critic_layer_norm).squeeze(2).t().contiguous();  // [rows, 2]
+  Tensor q = Impl::twinForward(m.critic.w, m.critic.b, x).squeeze(2).t().contiguous();  // [rows, 2]
   return std::vector<float>(q.data_ptr<float>(), q.data_ptr<float>() + 2 * rows);
 }
 

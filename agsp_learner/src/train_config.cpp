@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <functional>
 #include <iomanip>
 #include <limits>
@@ -47,9 +48,6 @@ const std::vector<Key>& keys() {
        "thesis: 0.5 sum(a^2) for 4 legs (gym), / N above; sum: always gym's; per_leg: / N"},
       {"max_episode_steps", &C::max_episode_steps, 1, 100000, {}, false,
        "truncation (not a terminal for bootstrapping)"},
-      {"train_healthy_z_max", &C::train_healthy_z_max, 0.3, 1.0, {}, false,
-       "training episodes end when the torso rises above this (a margin below the task's 1.0; "
-       "evaluations always use the task's range)"},
       {"hidden", &C::hidden, 1, 4096, {}, false, "hidden layer sizes of actor and critics"},
       {"actor_lr", &C::actor_lr, 0, 1, {}, true, "actor Adam step size (thesis 1e-3)"},
       {"critic_lr", &C::critic_lr, 0, 1, {}, true, "critic Adam step size (thesis 2e-3)"},
@@ -71,8 +69,6 @@ const std::vector<Key>& keys() {
       {"critic", &C::critic, 0, 0, {"joint", "local"}, false,
        "module critic: joint sees the other legs' actions of the step (default; walks), local is "
        "the thesis's Q(o_i, a_i) (stayed standing on ant4, docs/experiments.md)"},
-      {"critic_layer_norm", &C::critic_layer_norm, 0, 0, {}, false,
-       "LayerNorm (no gain or bias) before every ReLU of the critics; the actor is unchanged"},
       {"eval_interval", &C::eval_interval, 1, 1e10, {}, false,
        "env steps between deterministic evaluations (and exports)"},
       {"eval_episodes", &C::eval_episodes, 0, 10000, {}, false, "episodes per evaluation"},
@@ -122,7 +118,9 @@ const std::map<std::string, std::string>& removedKeys() {
                                                        {"agsp_provisional_action", "false"},
                                                        {"agsp_provisional_passes", "1"},
                                                        {"agsp_autograd", "false"},
-                                                       {"actor_preact_l2", "0"}};
+                                                       {"actor_preact_l2", "0"},
+                                                       {"train_healthy_z_max", "1"},
+                                                       {"critic_layer_norm", "false"}};
   return r;
 }
 
@@ -255,8 +253,12 @@ void applyNode(const YAML::Node& root, const std::string& path, TrainConfig* c) 
     const auto removed = removedKeys().find(key);
     if (removed != removedKeys().end()) {
       const std::string v = kv.second.IsScalar() ? kv.second.Scalar() : "?";
-      const bool off =
-          v == removed->second || (removed->second == "0" && std::stod("0" + v) == 0.0);
+      // "off" as written, or the same number (0.0, 1.0).
+      char* end = nullptr;
+      const double number = std::strtod(v.c_str(), &end);
+      const bool numeric = !v.empty() && end == v.c_str() + v.size();
+      const bool off = v == removed->second ||
+                       (numeric && number == std::strtod(removed->second.c_str(), nullptr));
       if (!off)
         throw std::invalid_argument("config file '" + path + "': key '" + key +
                                     "' belongs to a feature that left the suite (see "

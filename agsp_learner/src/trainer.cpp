@@ -186,7 +186,7 @@ struct Trainer::State {
                       ? predictor::makePredictor(predictorConfig(c),
                                                  predictor::TokenFeed::tokenDimFor(c.legs))
                       : nullptr),
-        rollout(trainingEnv(ec, c), kind, predictor.get(), c.agsp_seq_len),
+        rollout(ec, kind, predictor.get(), c.agsp_seq_len),
         td3(td3Config(c, rollout.agent())),
         replay(c.replay_capacity / rollout.rows() * rollout.rows(), rollout.agent().obsDim(),
                rollout.agent().actDim()),
@@ -195,12 +195,6 @@ struct Trainer::State {
         next_obs(obs.size()),
         act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()),
         env_action(rollout.env().actionDim()) {}
-
-  // The training episodes' env: the task's, with the training-time ceiling.
-  static sim::AntEnvConfig trainingEnv(sim::AntEnvConfig e, const TrainConfig& c) {
-    e.healthy_z_max = std::min(e.healthy_z_max, c.train_healthy_z_max);
-    return e;
-  }
 
   AgentInterface& agent() { return rollout.agent(); }
   sim::AntEnv& env() { return rollout.env(); }
@@ -225,7 +219,6 @@ struct Trainer::State {
     t.policy_noise = c.policy_noise;
     t.noise_clip = c.noise_clip;
     t.policy_delay = c.policy_delay;
-    t.critic_layer_norm = c.critic_layer_norm;
     t.seed = c.seed;
     t.joint_legs = (c.critic == "joint" && a.kind() == AgentKind::kModules) ? a.rows() : 1;
     return t;

@@ -102,12 +102,14 @@ TEST(TrainConfig, RemovedFeaturesAreRefusedByName) {
   const std::string f = testing::TempDir() + "agsp_cfg_removed.yaml";
   std::ofstream(f) << "mirror: false\nagsp_loss: mse\nagsp_foot_force: false\n"
                       "agsp_provisional_action: false\nagsp_provisional_passes: 1\n"
-                      "agsp_autograd: false\nactor_preact_l2: 0\n";
+                      "agsp_autograd: false\nactor_preact_l2: 0\ntrain_healthy_z_max: 1.0\n"
+                      "critic_layer_norm: false\n";
   TrainConfig c;
   EXPECT_NO_THROW(agsp::learner::applyYamlFile(f, &c));
   for (const char* text : {"mirror: true\n", "agsp_loss: normalized\n", "agsp_foot_force: true\n",
                            "agsp_provisional_action: true\n", "agsp_provisional_passes: 2\n",
-                           "agsp_autograd: true\n", "actor_preact_l2: 0.01\n"}) {
+                           "agsp_autograd: true\n", "actor_preact_l2: 0.01\n",
+                           "train_healthy_z_max: 0.9\n", "critic_layer_norm: true\n"}) {
     std::ofstream(f) << text;
     try {
       agsp::learner::applyYamlFile(f, &c);
@@ -206,40 +208,6 @@ TEST(CliArgs, NumbersAreCheckedWhole) {
   const agsp::cli::Args b(5, const_cast<char**>(big), {"legs", "steps"}, {});
   refused([&] { b.integer("legs", 4); }, "--legs expects an integer >= 4 and <= 2147483647");
   EXPECT_EQ(b.integer("steps", 1, 10000000000L), 9999999999L);
-}
-
-// train_healthy_z_max: training episodes end at the margin below the task's ceiling (the same
-// seed's first episode ends no later, and some end where the task's range would go on), while
-// evaluations keep the task's range.
-TEST(TrainConfig, TheTrainingCeilingEndsTrainingEpisodesOnly) {
-  TrainConfig c = small();
-  c.steps = 400;
-  c.warmup_steps = 400;  // random actions throughout: the same actions for both runs until an end
-  const std::string plain = freshDir("ceiling_plain"), margin = freshDir("ceiling_margin");
-  Trainer(c, plain, false, nullptr).run();
-  c.train_healthy_z_max = 0.8;
-  std::ostringstream log;
-  Trainer(c, margin, false, &log).run();
-  const auto a = lines(plain + "/metrics.csv"), b = lines(margin + "/metrics.csv");
-  ASSERT_GE(a.size(), 2u);
-  ASSERT_GE(b.size(), 2u);
-  const auto length = [](const std::string& row) {
-    std::stringstream in(row);
-    std::string f;
-    for (int i = 0; i < 4; ++i) std::getline(in, f, ',');
-    return std::stoi(f);
-  };
-  EXPECT_LE(length(b[1]), length(a[1]));
-  EXPECT_GT(b.size(), a.size()) << "the lower ceiling ended no more episodes";
-  EXPECT_NE(log.str().find("torso_above_range"), std::string::npos);
-  // The evaluation at 400 ran in the task's range: episodes of the same (untrained) policy
-  // scored alike whatever the training ceiling.
-  const auto ea = lines(plain + "/eval.csv"), eb = lines(margin + "/eval.csv");
-  ASSERT_EQ(ea.size(), 2u);
-  ASSERT_EQ(eb.size(), 2u);
-  EXPECT_EQ(evalWithoutTime(ea[1]), evalWithoutTime(eb[1]));
-  c.train_healthy_z_max = 0.1;
-  EXPECT_THROW(agsp::learner::validate(c), std::invalid_argument);
 }
 
 // The README's configuration table is the key table's own output (agsp_train --config-keys):

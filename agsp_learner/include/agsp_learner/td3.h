@@ -35,9 +35,6 @@ struct Td3Config {
   /// target uses the target actor on every leg's next observation, and the actor step varies
   /// only the own action (a centralized critic for decentralized actors; needs sampleJoint).
   int joint_legs = 1;
-  /// Critics normalize every hidden layer's pre-activation over its units (LayerNorm without
-  /// gain or bias) before the ReLU; the actor (what the controllers run) is unchanged.
-  bool critic_layer_norm = false;
 };
 
 /// \brief Losses of one update.

@@ -22,9 +22,6 @@ struct TrainConfig {
   // Env
   std::string ctrl_cost_mode = "thesis";  ///< thesis | sum | per_leg
   int max_episode_steps = 1000;
-  /// Training episodes end when the torso rises above this height (evaluations always use the
-  /// task's healthy range [0.2, 1.0]): a safety margin below the task's ceiling.
-  double train_healthy_z_max = 1.0;
   // TD3 (thesis / Fujimoto et al. 2018): defaults are Td3Config's, defined once there
   std::vector<int> hidden = Td3Config().hidden;
   double actor_lr = Td3Config().actor_lr;
@@ -43,7 +40,6 @@ struct TrainConfig {
   /// the step (centralized critic, decentralized actors); "local" = Q(o_i, a_i) as in the
   /// thesis. Ignored by the centralized method.
   std::string critic = "joint";
-  bool critic_layer_norm = false;   ///< LayerNorm in the critics' hidden layers (Td3Config)
   // Schedule
   long eval_interval = 10000;       ///< env steps between deterministic evaluations
   int eval_episodes = 5;
