@@ -29,6 +29,7 @@
 #include "agsp_learner/rollout.h"
 #include "agsp_learner/td3.h"
 #include "agsp_leg_controller/file_checksum.h"
+#include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_predictor/dv_predictor.h"
 #include "agsp_predictor/token_feed.h"
 
@@ -102,16 +103,19 @@ void fsyncPath(const std::string& path, bool directory = false) {
 
 // Closes (the last buffered bytes are written only then), syncs and renames over `path`: a failed
 // write leaves the previous file in place, never a truncated one.
+// A failed write: its partial temporary file (a checkpoint can be hundreds of MB) would keep
+// the disk full, so it goes; the previous file stays.
+[[noreturn]] void writeFailed(std::ofstream& out, const std::string& tmp, const std::string& path) {
+  out.close();
+  std::error_code ignored;
+  fs::remove(tmp, ignored);
+  throw std::runtime_error("cannot write " + path + " (disk full or not writable); the previous " +
+                           fs::path(path).filename().string() + " is intact");
+}
+
 void commitFile(std::ofstream& out, const std::string& tmp, const std::string& path) {
   out.close();
-  if (!out) {
-    // A partial temporary file (a checkpoint can be hundreds of MB) would keep the disk full.
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw std::runtime_error("cannot write " + path +
-                             " (disk full or not writable); the previous " +
-                             fs::path(path).filename().string() + " is intact");
-  }
+  if (!out) writeFailed(out, tmp, path);
   fsyncPath(tmp);
   fs::rename(tmp, path);
   const std::string dir = fs::path(path).parent_path().string();
@@ -158,7 +162,6 @@ struct Trainer::State {
   ReplayBuffer replay;
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
-  std::vector<double> env_action;
   // Progress
   // Fixed width: the checkpoint stores both as 8 bytes whatever `long` is on the machine.
   std::int64_t env_steps = 0, episode = 0;
@@ -193,15 +196,13 @@ struct Trainer::State {
         rng(c.seed),
         obs(rollout.observation().size()),
         next_obs(obs.size()),
-        act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()),
-        env_action(rollout.env().actionDim()) {}
+        act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()) {}
 
   AgentInterface& agent() { return rollout.agent(); }
   sim::AntEnv& env() { return rollout.env(); }
 
-  // The rollout's newest token and finished pair into the predictor (after a reset or a step).
-  void feedPredictor(bool pair) {
-    const predictor::TokenFeed& f = *rollout.feed();
+  // A window's newest token and finished pair into the predictor (after a reset or a step).
+  void feedPredictor(const predictor::TokenFeed& f, bool pair) {
     if (pair) predictor->addPair(f.lastWindow().data(), f.lastTarget());
     predictor->observeToken(f.currentToken());
   }
@@ -351,14 +352,15 @@ void Trainer::refuseResumeOverRun() const {
   // A run with no checkpoint that got past its first checkpoint interval is a finished or
   // exported run (every committed result): starting afresh would overwrite it. One killed
   // before its first checkpoint restarts (nothing of it could be resumed).
-  const std::string json = dir_ + "/policy.json";
-  if (!fs::exists(json)) return;
+  if (!fs::exists(dir_ + "/policy.json")) return;
+  // A sidecar that cannot be read cannot tell how far the run got: refused too.
   long exported = 0;
-  {
-    std::ifstream in(json);
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const auto at = text.find("\"env_steps\":");
-    if (at != std::string::npos) exported = std::strtol(text.c_str() + at + 12, nullptr, 10);
+  try {
+    exported = leg_controller::readPolicyInfo(dir_).env_steps;
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("run directory '" + dir_ +
+                             "' holds a policy.json but no checkpoint.bin (" + e.what() +
+                             "); --resume would overwrite it. Choose another --out");
   }
   if (exported >= config_.checkpoint_interval)
     throw std::runtime_error("run directory '" + dir_ + "' holds a run exported at " +
@@ -392,7 +394,7 @@ void Trainer::run() {
   while (s.env_steps < c.steps && s.env_steps < stop_at) {
     if (!s.running) {
       s.rollout.reset(sim::episodeSeed(c.seed, s.episode));
-      if (s.predictor) s.feedPredictor(false);
+      if (s.predictor) s.feedPredictor(*s.rollout.feed(), false);
       std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.obs.begin());
       s.running = true;
       s.ep = EpisodeStats{};
@@ -407,7 +409,7 @@ void Trainer::run() {
         a = std::clamp(a + static_cast<float>(c.exploration_noise) * normal(s.rng), -1.0f, 1.0f);
     }
     const sim::StepResult r = s.rollout.step(s.act.data());
-    if (s.predictor && !r.non_finite) s.feedPredictor(true);
+    if (s.predictor && !r.non_finite) s.feedPredictor(*s.rollout.feed(), true);
     // A diverged step keeps the rollout's observation: the terminal transition stores its own
     // observation as the next one (never bootstrapped, but NaN * 0 would still poison the
     // critic).
@@ -517,7 +519,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
     x.ep.updates = s.td3.criticUpdates();
     x.running = true;
     ro.startExternal(state, dv);
-    if (ro.feed()) s.predictor->observeToken(ro.feed()->currentToken());
+    if (ro.feed()) s.feedPredictor(*ro.feed(), false);
   }
   ro.observeExternal(state, dv);  // what the modules saw at this state
   std::copy(ro.observation().begin(), ro.observation().end(), s.obs.begin());
@@ -525,10 +527,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
   for (float& a : s.act) a = std::clamp(a, -1.0f, 1.0f);
   x.next_step = next.step;
   ro.stepExternal(s.act.data(), next, next_dv, r.non_finite);
-  if (ro.feed() && !r.non_finite) {
-    s.predictor->addPair(ro.feed()->lastWindow().data(), ro.feed()->lastTarget());
-    s.predictor->observeToken(ro.feed()->currentToken());
-  }
+  if (ro.feed() && !r.non_finite) s.feedPredictor(*ro.feed(), true);
   // A diverged step's next state is no sample of the dynamics: its own observation (see run()).
   std::copy(ro.observation().begin(), ro.observation().end(), s.next_obs.begin());
   finishStep(next, r, x.ep, *s.metrics_out);
@@ -713,13 +712,7 @@ void Trainer::checkpoint() {
   for (int k = 0; k < 3; ++k) putPod(o, dv[k]);
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
-  if (!o) {
-    o.close();
-    std::error_code ignored;
-    fs::remove(tmp, ignored);  // a partial checkpoint would keep the disk full
-    throw std::runtime_error("cannot write " + path +
-                             " (disk full or not writable); the previous checkpoint is intact");
-  }
+  if (!o) writeFailed(o, tmp, path);
   // Version 4's checksum (leg_controller::fileChecksum, FNV-1a): a byte damaged after writing
   // (disk, copy) is refused instead of resuming with, e.g., a changed replay buffer.
   putPod(o, leg_controller::fileChecksum(tmp, static_cast<std::uint64_t>(o.tellp())));

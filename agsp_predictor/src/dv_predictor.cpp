@@ -82,6 +82,8 @@ class Scheduled : public DvPredictor {
   void observeToken(const float* token) override { tokens_.add(token); }
 
   void setReady(bool ready) { ready_ = ready; }
+  /// The predicting state from an export's file bytes (`name` for messages).
+  virtual void loadWeights(const std::string& bytes, const std::string& name) = 0;
 
  protected:
   bool schedulePoint() { return ++learning_steps_ % cfg_.interval == 0; }
@@ -245,7 +247,7 @@ class TransformerPredictor final : public Scheduled {
       << "\", \"updates\": " << updates() << exportTail();
     return j.str();
   }
-  void importFromBytes(const std::string& bytes, const std::string& name) {
+  void loadWeights(const std::string& bytes, const std::string& name) override {
     model_->importFromBytes(bytes, name);
   }
 
@@ -306,10 +308,7 @@ class TransformerPredictor final : public Scheduled {
 class KalmanDvPredictor final : public Scheduled {
  public:
   KalmanDvPredictor(const PredictorConfig& c, int token_dim)
-      : Scheduled(c, token_dim),
-        // A one-row pair buffer as the transformer's: the checkpoint layout is shared.
-        pairs_(1, c.seq_len, token_dim),
-        kalman_(window_, c.kalman_forgetting, c.kalman_ridge) {}
+      : Scheduled(c, token_dim), kalman_(window_, c.kalman_forgetting, c.kalman_ridge) {}
 
   void predict(const float* window, float* dv) const override {
     if (!ready_) {
@@ -344,13 +343,12 @@ class KalmanDvPredictor final : public Scheduled {
     agsp::files::writeFileAtomically(dir + "/kalman.bin", bytes.str());
     return exportFields(dir, "kalman.bin") + exportTail();
   }
-  void loadWeights(const std::string& bytes) {
+  void loadWeights(const std::string& bytes, const std::string&) override {
     std::istringstream in(bytes);
     kalman_.load(in);
   }
 
  private:
-  SequenceBuffer pairs_;
   KalmanPredictor kalman_;
 };
 
@@ -502,11 +500,7 @@ ExportedPredictor loadExportedPredictor(const std::string& run_dir) {
       std::cerr << "WARNING: " << json << " records no checksum for " << file
                 << ": a damaged or replaced file would load unnoticed (re-export the run)\n";
     }
-    if (auto* t = dynamic_cast<TransformerPredictor*>(scheduled)) {
-      t->importFromBytes(bytes, file);
-    } else {
-      static_cast<KalmanDvPredictor*>(scheduled)->loadWeights(bytes);
-    }
+    scheduled->loadWeights(bytes, file);
     scheduled->setReady(field<bool>(p, "ready", false, json));
   }
   return e;

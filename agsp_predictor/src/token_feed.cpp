@@ -12,7 +12,7 @@ namespace agsp::predictor {
 
 TokenFeed::TokenFeed(const leg_controller::ModuleView& view, int seq_len)
     : view_(view),
-      token_dim_(view.centralizedObsDim() + view.envActionDim()),
+      token_dim_(tokenDimFor(view.legs())),
       history_(seq_len, token_dim_),
       token_(token_dim_),
       last_window_(static_cast<std::size_t>(seq_len) * token_dim_) {}

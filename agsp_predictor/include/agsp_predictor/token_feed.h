@@ -31,7 +31,11 @@ class TokenFeed {
   int seqLen() const { return history_.seqLen(); }
   int windowSize() const { return history_.seqLen() * token_dim_; }
   /// \brief Values per token for `legs` legs: 11 + 4N body and joints + 2N actions.
-  static int tokenDimFor(int legs) { return leg_controller::ModuleView::kBodyDim + 6 * legs; }
+  static int tokenDimFor(int legs) {
+    using leg_controller::ModuleView;
+    return ModuleView::kBodyDim +
+           (ModuleView::kJointDimPerLeg + ModuleView::kActionDimPerLeg) * legs;
+  }
   /// \brief Starts an episode at state s.
   void start(const leg_controller::RobotState& s);
   /// \brief After a step: leg_actions (N x 2, normalized) were applied and the robot is at
