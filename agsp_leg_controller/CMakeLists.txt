@@ -18,14 +18,16 @@ catkin_package(
   CATKIN_DEPENDS agsp_msgs)
 
 # ROS-free core: module view (observation layout, action mapping), plausibility limits, the
-# state aggregator's rules. No ROS library on any core link line (checked with ldd).
-add_library(agsp_leg_controller_core src/module_view.cpp src/plausibility.cpp src/state_aggregator.cpp)
+# state aggregator's rules, the suite's file checksum. No ROS library on any core link line
+# (checked with ldd).
+add_library(agsp_leg_controller_core src/module_view.cpp src/plausibility.cpp src/state_aggregator.cpp
+  src/file_checksum.cpp)
 target_include_directories(agsp_leg_controller_core PUBLIC include)
 
 # ROS-free core: the exported actor's runtime (LibTorch stays inside the .cpp).
-add_library(agsp_policy_runtime src/policy_runtime.cpp src/file_checksum.cpp)
+add_library(agsp_policy_runtime src/policy_runtime.cpp)
 target_include_directories(agsp_policy_runtime PUBLIC include)
-target_link_libraries(agsp_policy_runtime PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
+target_link_libraries(agsp_policy_runtime PUBLIC agsp_leg_controller_core PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
 
 # ROS-free core: one leg's control law (policy swap, exploration, rejection of bad input).
 add_library(agsp_leg_control src/leg_controller.cpp)

@@ -11,4 +11,5 @@
   <depend>geometry_msgs</depend>
   <depend>roscpp</depend>
   <exec_depend>message_runtime</exec_depend>
+  <test_depend>rosunit</test_depend>
 </package>

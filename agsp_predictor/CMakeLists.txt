@@ -34,7 +34,7 @@ add_library(agsp_predictor_model src/agsp_model.cpp src/agsp_net.cpp src/agsp_fi
   src/dv_predictor.cpp)
 target_include_directories(agsp_predictor_model PUBLIC include)
 target_link_libraries(agsp_predictor_model PUBLIC agsp_predictor_core
-  PRIVATE agsp_policy_runtime ${TORCH_LIBRARIES} yaml-cpp)
+  PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
 
 # The predictor study: trains and scores predictors on recorded pair sets (agsp_rollouts).
 add_executable(agsp_predictor_study src/agsp_predictor_study_main.cpp)

@@ -30,6 +30,7 @@
 #include "agsp_learner/td3.h"
 #include "agsp_leg_controller/file_checksum.h"
 #include "agsp_leg_controller/policy_runtime.h"
+#include "agsp_msgs/atomic_file.h"
 #include "agsp_predictor/dv_predictor.h"
 #include "agsp_predictor/token_feed.h"
 
@@ -93,18 +94,8 @@ std::string getString(std::istream& i) {
   return s;
 }
 
-// fsync of a file (or, with O_DIRECTORY, of the directory entry a rename just changed).
-void fsyncPath(const std::string& path, bool directory = false) {
-  const int fd = ::open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
-  const bool ok = fd >= 0 && ::fsync(fd) == 0;
-  if (fd >= 0) ::close(fd);
-  if (!ok) throw std::runtime_error("cannot sync " + path + " to disk");
-}
-
-// Closes (the last buffered bytes are written only then), syncs and renames over `path`: a failed
-// write leaves the previous file in place, never a truncated one.
-// A failed write: its partial temporary file (a checkpoint can be hundreds of MB) would keep
-// the disk full, so it goes; the previous file stays.
+// A failed write of a streamed file: its partial temporary (a checkpoint can be hundreds of MB)
+// would keep the disk full, so it goes; the previous file stays.
 [[noreturn]] void writeFailed(std::ofstream& out, const std::string& tmp, const std::string& path) {
   out.close();
   std::error_code ignored;
@@ -113,13 +104,12 @@ void fsyncPath(const std::string& path, bool directory = false) {
                            fs::path(path).filename().string() + " is intact");
 }
 
+// A checkpoint is streamed, not built in memory: closes the stream (its last buffered bytes are
+// written only then) and commits it like every other file (files::commitTemporary).
 void commitFile(std::ofstream& out, const std::string& tmp, const std::string& path) {
   out.close();
   if (!out) writeFailed(out, tmp, path);
-  fsyncPath(tmp);
-  fs::rename(tmp, path);
-  const std::string dir = fs::path(path).parent_path().string();
-  fsyncPath(dir.empty() ? "." : dir, true);
+  files::commitTemporary(tmp, path);
 }
 
 std::string jsonList(const std::vector<double>& v) {
@@ -231,13 +221,6 @@ struct Trainer::State {
   }
 };
 
-void writeAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp, std::ios::trunc);
-  out << text;
-  commitFile(out, tmp, path);
-}
-
 sim::AntEnvConfig envConfig(const TrainConfig& c) {
   sim::AntEnvConfig e;
   e.model.legs = c.legs;
@@ -343,7 +326,7 @@ Trainer::Trainer(const TrainConfig& config, const std::string& run_dir, bool res
     if (s_->predictor)
       std::ofstream(dir_ + "/prediction.csv", std::ios::trunc) << kPredictionHeader;
   }
-  writeAtomically(dir_ + "/config.yaml", toYaml(config_));
+  files::writeFileAtomically(dir_ + "/config.yaml", toYaml(config_));
 }
 
 Trainer::~Trainer() = default;
@@ -609,7 +592,7 @@ void Trainer::evaluateAndExport() {
     s.best_eval_return = mean_return;
     fs::create_directories(dir_ + "/best");
     exportPolicy(dir_ + "/best");
-    writeAtomically(dir_ + "/best/config.yaml", toYaml(config_));
+    files::writeFileAtomically(dir_ + "/best/config.yaml", toYaml(config_));
   }
 }
 
@@ -644,12 +627,10 @@ void Trainer::exportPolicy(const std::string& dir) {
     << ",\n  \"seed\": " << config_.seed;
   if (s.predictor) j << ",\n  \"predictor\": " << s.predictor->exportTo(dir);
   j << "\n}\n";
-  // policy.json is the commit point: the weights it names reach the disk (data and renames)
-  // before it does, so after a power loss it never points at an empty or older file.
-  fsyncPath(dir + "/policy.pt");
-  if (s.predictor) fsyncPath(dir + "/" + s.predictor->exportFile());
-  fsyncPath(dir, true);
-  writeAtomically(dir + "/policy.json", j.str());
+  // policy.json is the commit point: the weights it names were synced (data and rename) by
+  // their own atomic writes before it, so after a power loss it never points at an empty or
+  // older file.
+  files::writeFileAtomically(dir + "/policy.json", j.str());
 }
 
 void Trainer::requireFiniteWeights(const char* what) const {
@@ -689,7 +670,7 @@ void Trainer::checkpoint() {
   // power loss leaves CSVs shorter than their checkpoint, which resume refuses).
   std::vector<std::string> written = {"/metrics.csv", "/eval.csv"};
   if (s.predictor) written.push_back("/prediction.csv");
-  for (const auto& f : written) fsyncPath(dir_ + f);
+  for (const auto& f : written) files::syncPath(dir_ + f);
   putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/metrics.csv")));
   putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
   s.td3.save(o);

@@ -47,8 +47,10 @@ std::string checksumHex(std::uint64_t checksum) {
   return s;
 }
 
+std::uint64_t bytesChecksum(const char* data, std::size_t n) { return fnv1a(kFnvOffset, data, n); }
+
 std::uint64_t bytesChecksum(const std::string& bytes) {
-  return fnv1a(kFnvOffset, bytes.data(), bytes.size());
+  return bytesChecksum(bytes.data(), bytes.size());
 }
 
 std::string readWholeFile(const std::string& path, const std::string& what) {

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "agsp_leg_controller/file_checksum.h"
 #include "agsp_msgs/atomic_file.h"
 
 namespace agsp::predictor {
@@ -14,17 +15,9 @@ namespace agsp::predictor {
 namespace {
 
 constexpr std::uint32_t kMagic = 0x41475053;  // "AGPS"
-constexpr std::uint32_t kVersion = 1;
-
-// FNV-1a over bytes (the same hash as the suite's file checksums).
-std::uint64_t fnv1a(const char* p, std::size_t n) {
-  std::uint64_t h = 14695981039346656037ULL;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(p[i]);
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+// Version 2: the trailing checksum is the suite's (leg_controller::bytesChecksum); version 1
+// used another FNV-1a basis and is refused by its version.
+constexpr std::uint32_t kVersion = 2;
 
 template <typename T>
 void put(std::string& out, const T& v) {
@@ -111,7 +104,7 @@ void savePairSet(const PairSet& set, const std::string& path) {
   putVector(b, set.yaw_cs);
   putVector(b, set.run_pred);
   putVector(b, set.episode_start);
-  put(b, fnv1a(b.data(), b.size()));
+  put(b, leg_controller::bytesChecksum(b));
   agsp::files::writeFileAtomically(path, b);
 }
 
@@ -127,9 +120,12 @@ PairSet loadPairSet(const std::string& path) {
   std::memcpy(&stored, bytes.data() + bytes.size() - sizeof(stored), sizeof(stored));
   Reader r(bytes, path);
   if (r.get<std::uint32_t>() != kMagic) throw std::runtime_error(path + " is not a pair set");
-  if (r.get<std::uint32_t>() != kVersion)
-    throw std::runtime_error(path + ": unsupported pair set version");
-  if (stored != fnv1a(bytes.data(), bytes.size() - sizeof(stored)))
+  const auto version = r.get<std::uint32_t>();
+  if (version != kVersion)
+    throw std::runtime_error(path + ": pair set version " + std::to_string(version) +
+                             " is not supported (this build reads version " +
+                             std::to_string(kVersion) + "; record it again with agsp_rollouts)");
+  if (stored != leg_controller::bytesChecksum(bytes.data(), bytes.size() - sizeof(stored)))
     throw std::runtime_error(path + " is damaged (checksum mismatch)");
   PairSet s;
   s.legs = r.get<std::int32_t>();

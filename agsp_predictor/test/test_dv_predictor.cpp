@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -262,6 +263,22 @@ TEST(PairSet, RoundTripsAndRefusesDamage) {
     std::ostringstream o;
     o << in.rdbuf();
     bytes = o.str();
+  }
+  // The trailer is the suite's one file checksum (the one exports and checkpoints carry).
+  std::uint64_t trailer = 0;
+  std::memcpy(&trailer, bytes.data() + bytes.size() - sizeof(trailer), sizeof(trailer));
+  EXPECT_EQ(trailer, agsp::leg_controller::bytesChecksum(bytes.substr(0, bytes.size() - 8)));
+  // Another version (version 1 had another checksum basis) is refused by its version.
+  std::string older = bytes;
+  const std::uint32_t v1 = 1;
+  std::memcpy(older.data() + 4, &v1, sizeof(v1));
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << older;
+  try {
+    agsp::predictor::loadPairSet(path);
+    ADD_FAILURE() << "a version-1 pair set was loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("version 1 is not supported"), std::string::npos)
+        << e.what();
   }
   std::string damaged = bytes;
   damaged[40] ^= 0x10;

@@ -74,12 +74,13 @@ class Trainer {
   std::int64_t inputCursor() const;
 
   long episodes() const;
-  double lastReturn() const;        ///< NaN before the first finished episode
-  double lastEvalReturn() const;    ///< NaN before the first evaluation
-  double lastCriticLoss() const;    ///< NaN before the first update
-  double criticLossAverage() const; ///< moving average (weight 0.01 per update); NaN before the first
-  double lastActorLoss() const;     ///< NaN before the first actor update
-  std::int64_t updates() const;     ///< TD3 critic updates so far
+  double lastReturn() const;      ///< NaN before the first finished episode
+  double lastEvalReturn() const;  ///< NaN before the first evaluation
+  double lastCriticLoss() const;  ///< NaN before the first update
+  /// Moving average of the critic loss (weight 0.01 per update); NaN before the first update.
+  double criticLossAverage() const;
+  double lastActorLoss() const;  ///< NaN before the first actor update
+  std::int64_t updates() const;  ///< TD3 critic updates so far
 
   long envSteps() const;
   const Td3& td3() const;
@@ -88,7 +89,6 @@ class Trainer {
   /// \brief The dV predictor of an agsp run, null otherwise.
   const predictor::DvPredictor* predictor() const;
   const TrainConfig& config() const { return config_; }
-
 
  private:
   struct State;
@@ -117,10 +117,6 @@ class Trainer {
   } lock_;
   std::unique_ptr<State> s_;
 };
-
-/// \brief Writes a small text file atomically (temporary file, fsync, rename): a failed write
-/// leaves the previous file in place, never a truncated one. Throws std::runtime_error.
-void writeAtomically(const std::string& path, const std::string& text);
 
 using predictor::isFileNameInRun;
 

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -18,6 +19,9 @@ std::string checksumHex(std::uint64_t checksum);
 
 /// \brief FNV-1a (64 bit) of bytes in memory (equal to fileChecksum of a file holding them).
 std::uint64_t bytesChecksum(const std::string& bytes);
+
+/// \brief bytesChecksum of the first `n` bytes at `data` (a prefix, without a copy).
+std::uint64_t bytesChecksum(const char* data, std::size_t n);
 
 /// \brief A whole file's bytes. Throws std::runtime_error naming `what` and `path` if it does not
 /// exist or cannot be read.
