@@ -23,14 +23,21 @@ ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim)
 
 void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float reward,
                            const float* next_obs, bool terminal) {
+  addRowsBootstrapped(rows, obs, act, reward, next_obs, terminal ? 0.0f : 1.0f);
+}
+
+void ReplayBuffer::addRowsBootstrapped(int rows, const float* obs, const float* act, float reward,
+                                       const float* next_obs, float bootstrap) {
   for (int r = 0; r < rows; ++r) {
     const std::int64_t i = next_;
-    std::memcpy(&obs_[i * obs_dim_], obs + static_cast<std::size_t>(r) * obs_dim_, obs_dim_ * sizeof(float));
+    std::memcpy(&obs_[i * obs_dim_], obs + static_cast<std::size_t>(r) * obs_dim_,
+                obs_dim_ * sizeof(float));
     std::memcpy(&next_obs_[i * obs_dim_], next_obs + static_cast<std::size_t>(r) * obs_dim_,
                 obs_dim_ * sizeof(float));
-    std::memcpy(&act_[i * act_dim_], act + static_cast<std::size_t>(r) * act_dim_, act_dim_ * sizeof(float));
+    std::memcpy(&act_[i * act_dim_], act + static_cast<std::size_t>(r) * act_dim_,
+                act_dim_ * sizeof(float));
     reward_[i] = reward;
-    not_done_[i] = terminal ? 0.0f : 1.0f;
+    not_done_[i] = bootstrap;
     next_ = (next_ + 1) % capacity_;
     size_ = std::min(size_ + 1, capacity_);
   }
@@ -42,19 +49,23 @@ void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* ac
   std::uniform_int_distribution<std::int64_t> pick(0, size_ - 1);
   for (int b = 0; b < batch; ++b) {
     const std::int64_t i = pick(rng);
-    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_], obs_dim_ * sizeof(float));
+    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_],
+                obs_dim_ * sizeof(float));
     std::memcpy(next_obs + static_cast<std::size_t>(b) * obs_dim_, &next_obs_[i * obs_dim_],
                 obs_dim_ * sizeof(float));
-    std::memcpy(act + static_cast<std::size_t>(b) * act_dim_, &act_[i * act_dim_], act_dim_ * sizeof(float));
+    std::memcpy(act + static_cast<std::size_t>(b) * act_dim_, &act_[i * act_dim_],
+                act_dim_ * sizeof(float));
     reward[b] = reward_[i];
     not_done[b] = not_done_[i];
   }
 }
 
-void ReplayBuffer::sampleJoint(int batch, int legs, std::mt19937_64& rng, float* obs, float* joint_act, float* reward,
-                               float* next_obs_all, float* not_done) const {
+void ReplayBuffer::sampleJoint(int batch, int legs, std::mt19937_64& rng, float* obs,
+                               float* joint_act, float* reward, float* next_obs_all,
+                               float* not_done) const {
   if (size_ < legs || size_ % legs != 0 || capacity_ % legs != 0) {
-    throw std::logic_error("ReplayBuffer::sampleJoint needs whole steps of " + std::to_string(legs) + " rows");
+    throw std::logic_error("ReplayBuffer::sampleJoint needs whole steps of " +
+                           std::to_string(legs) + " rows");
   }
   std::uniform_int_distribution<std::int64_t> pick_step(0, size_ / legs - 1);
   std::uniform_int_distribution<int> pick_leg(0, legs - 1);
@@ -62,13 +73,14 @@ void ReplayBuffer::sampleJoint(int batch, int legs, std::mt19937_64& rng, float*
     const std::int64_t base = pick_step(rng) * legs;
     const int leg = pick_leg(rng);
     const std::int64_t i = base + leg;
-    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_], obs_dim_ * sizeof(float));
+    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_],
+                obs_dim_ * sizeof(float));
     for (int k = 0; k < legs; ++k) {
       const std::int64_t j = base + (leg + k) % legs;
-      std::memcpy(joint_act + (static_cast<std::size_t>(b) * legs + k) * act_dim_, &act_[j * act_dim_],
-                  act_dim_ * sizeof(float));
-      std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * legs + k) * obs_dim_, &next_obs_[j * obs_dim_],
-                  obs_dim_ * sizeof(float));
+      std::memcpy(joint_act + (static_cast<std::size_t>(b) * legs + k) * act_dim_,
+                  &act_[j * act_dim_], act_dim_ * sizeof(float));
+      std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * legs + k) * obs_dim_,
+                  &next_obs_[j * obs_dim_], obs_dim_ * sizeof(float));
     }
     reward[b] = reward_[i];
     not_done[b] = not_done_[i];
@@ -79,7 +91,8 @@ namespace {
 constexpr std::uint32_t kMagic = 0x41475252;  // "AGRR"
 
 void writeFloats(std::ostream& out, const std::vector<float>& v, std::int64_t count) {
-  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(count * sizeof(float)));
+  out.write(reinterpret_cast<const char*>(v.data()),
+            static_cast<std::streamsize>(count * sizeof(float)));
 }
 
 void readFloats(std::istream& in, std::vector<float>& v, std::int64_t count) {
@@ -101,10 +114,13 @@ void ReplayBuffer::save(std::ostream& out) const {
 void ReplayBuffer::load(std::istream& in) {
   std::int64_t head[5];
   in.read(reinterpret_cast<char*>(head), sizeof(head));
-  if (!in || head[0] != kMagic) throw std::runtime_error("replay buffer data is corrupt (bad header)");
-  if (head[1] != capacity_ || head[2] != obs_dim_ || head[3] != act_dim_ || head[4] < 0 || head[4] > capacity_) {
-    throw std::runtime_error("replay buffer data has other dimensions (capacity " + std::to_string(head[1]) +
-                             ", obs " + std::to_string(head[2]) + ", act " + std::to_string(head[3]) + ")");
+  if (!in || head[0] != kMagic)
+    throw std::runtime_error("replay buffer data is corrupt (bad header)");
+  if (head[1] != capacity_ || head[2] != obs_dim_ || head[3] != act_dim_ || head[4] < 0 ||
+      head[4] > capacity_) {
+    throw std::runtime_error("replay buffer data has other dimensions (capacity " +
+                             std::to_string(head[1]) + ", obs " + std::to_string(head[2]) +
+                             ", act " + std::to_string(head[3]) + ")");
   }
   size_ = head[4];
   in.read(reinterpret_cast<char*>(&next_), sizeof(next_));

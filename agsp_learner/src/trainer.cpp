@@ -24,6 +24,7 @@
 
 #include "agsp_learner/env_adapter.h"
 #include "agsp_learner/evaluator.h"
+#include "agsp_learner/n_step.h"
 #include "agsp_learner/recent_rate.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/rollout.h"
@@ -43,7 +44,7 @@ constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
 // current prediction.
-constexpr std::uint32_t kCheckpointVersion = 5;
+constexpr std::uint32_t kCheckpointVersion = 6;
 const char* kMetricsHeader =
     "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_"
     "s\n";
@@ -136,7 +137,8 @@ struct EpisodeStats {
 
 // An external sim's current episode: its token window and sums.
 struct ExternalEnv {
-  std::unique_ptr<Rollout> rollout;  // its window and observations (its env is not stepped)
+  std::unique_ptr<Rollout> rollout;   // its window and observations (its env is not stepped)
+  std::unique_ptr<NStepQueue> queue;  // its steps not yet in the buffer (n_step > 1)
   EpisodeStats ep;
   bool running = false;
   std::uint32_t episode = 0;
@@ -150,6 +152,7 @@ struct Trainer::State {
   Rollout rollout;
   Td3 td3;
   ReplayBuffer replay;
+  NStepQueue queue;  // run()'s steps not yet in the buffer (n_step > 1)
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
   // Progress
@@ -183,6 +186,7 @@ struct Trainer::State {
         td3(td3Config(c, rollout.agent())),
         replay(c.replay_capacity / rollout.rows() * rollout.rows(), rollout.agent().obsDim(),
                rollout.agent().actDim()),
+        queue(newQueue(c)),
         rng(c.seed),
         obs(rollout.observation().size()),
         next_obs(obs.size()),
@@ -190,6 +194,9 @@ struct Trainer::State {
 
   AgentInterface& agent() { return rollout.agent(); }
   sim::AntEnv& env() { return rollout.env(); }
+  NStepQueue newQueue(const TrainConfig& c) const {
+    return NStepQueue(c.n_step, c.gamma, rollout.rows(), replay.obsDim(), replay.actDim());
+  }
 
   // A window's newest token and finished pair into the predictor (after a reset or a step).
   void feedPredictor(const predictor::TokenFeed& f, bool pair) {
@@ -397,18 +404,19 @@ void Trainer::run() {
     // observation as the next one (never bootstrapped, but NaN * 0 would still poison the
     // critic).
     std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.next_obs.begin());
-    finishStep(s.env().state(), r, s.ep, metrics);
+    finishStep(s.env().state(), r, s.ep, s.queue, metrics);
   }
 }
 
 void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, EpisodeStats& ep,
-                         std::ostream& metrics) {
+                         NStepQueue& queue, std::ostream& metrics) {
   State& s = *s_;
   const TrainConfig& c = config_;
-  const int rows = s.rollout.rows();
-  // Truncation bootstraps, termination does not.
-  s.replay.addRows(rows, s.obs.data(), s.act.data(), static_cast<float>(r.reward),
-                   s.next_obs.data(), r.terminated);
+  // Truncation bootstraps, termination does not; the penalty makes leaving the healthy range
+  // cost more than the discounted future it ends (the learner only: every return is the env's).
+  const double learned_reward = r.terminated ? r.reward - c.termination_penalty : r.reward;
+  queue.push(s.obs.data(), s.act.data(), learned_reward, s.next_obs.data(), r.terminated,
+             r.truncated, s.replay);
   s.obs.swap(s.next_obs);
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
@@ -489,6 +497,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
   if (!x.rollout)
     x.rollout = std::make_unique<Rollout>(s.env_config, s.agent().kind(), s.predictor.get(),
                                           config_.agsp_seq_len);
+  if (!x.queue) x.queue = std::make_unique<NStepQueue>(s.newQueue(config_));
   Rollout& ro = *x.rollout;
   // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
   if (!x.running || state.step != x.next_step || state.step == 0) {
@@ -501,6 +510,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
     x.ep.wall_start = s.wall();
     x.ep.updates = s.td3.criticUpdates();
     x.running = true;
+    x.queue->flush(s.replay);  // a broken-off episode's steps: truncated where it broke off
     ro.startExternal(state, dv);
     if (ro.feed()) s.feedPredictor(*ro.feed(), false);
   }
@@ -513,7 +523,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
   if (ro.feed() && !r.non_finite) s.feedPredictor(*ro.feed(), true);
   // A diverged step's next state is no sample of the dynamics: its own observation (see run()).
   std::copy(ro.observation().begin(), ro.observation().end(), s.next_obs.begin());
-  finishStep(next, r, x.ep, *s.metrics_out);
+  finishStep(next, r, x.ep, *x.queue, *s.metrics_out);
   if (r.terminated || r.truncated) x.running = false;
 }
 
@@ -691,6 +701,15 @@ void Trainer::checkpoint() {
   static constexpr double kNoPrediction[3] = {0, 0, 0};
   const double* dv = s.rollout.prediction() ? s.rollout.prediction() : kNoPrediction;
   for (int k = 0; k < 3; ++k) putPod(o, dv[k]);
+  // Version 6: the steps not yet in the buffer (n_step > 1), run()'s and each external env's
+  // (those are flushed as truncated when their stream resumes: its episode starts anew).
+  s.queue.save(o);
+  putPod(o, static_cast<std::uint32_t>(s.external.size()));
+  for (const auto& [id, x] : s.external) {
+    putPod(o, static_cast<std::int32_t>(id));
+    putPod(o, static_cast<std::uint8_t>(x.queue ? 1 : 0));
+    if (x.queue) x.queue->save(o);
+  }
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) writeFailed(o, tmp, path);
@@ -783,6 +802,24 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   double dv[3] = {0, 0, 0};
   if (version >= 5)
     for (double& v : dv) getPod(in, v);
+  if (version >= 6) {
+    s.queue.load(in);
+    std::uint32_t externals = 0;
+    getPod(in, externals);
+    for (std::uint32_t k = 0; in && k < externals; ++k) {
+      std::int32_t id = 0;
+      std::uint8_t has_queue = 0;
+      getPod(in, id);
+      getPod(in, has_queue);
+      if (!in || s.external.count(id))
+        throw std::runtime_error(path + ": external env list is corrupt");
+      ExternalEnv& x = s.external[id];
+      if (has_queue) {
+        x.queue = std::make_unique<NStepQueue>(s.newQueue(config));
+        x.queue->load(in);
+      }
+    }
+  }
   getPod(in, magic);
   if (!in || magic != kCheckpointMagic)
     throw std::runtime_error(path + " is truncated (no trailer)");

@@ -31,12 +31,14 @@ struct ExternalRun {
   agsp::sim::AntEnv env;
   std::mt19937_64 rng{11};
   std::vector<double> a;
-  explicit ExternalRun(const TrainConfig& c) : env([&] {
-      agsp::sim::AntEnvConfig e;
-      e.model.legs = c.legs;
-      e.max_steps = c.max_episode_steps;
-      return e;
-    }()), a(env.actionDim()) {}
+  explicit ExternalRun(const TrainConfig& c)
+      : env([&] {
+          agsp::sim::AntEnvConfig e;
+          e.model.legs = c.legs;
+          e.max_steps = c.max_episode_steps;
+          return e;
+        }()),
+        a(env.actionDim()) {}
   // One random step fed to the trainer; returns the reward.
   double step(Trainer* t, int env_id = 0) {
     if (env.done() || env.state().step == 0) env.reset(rng());
@@ -182,7 +184,6 @@ TEST(TrainerExternal, AGapStartsANewEpisodeAndResumeContinues) {
   EXPECT_GT(resumed.predictor()->updates(), 0);
 }
 
-
 // Diverged learning (here rewards so large that the critic's loss overflows) stops the run at
 // once with an error naming the cause; the last checkpoint, written while everything was
 // finite, stays as it was and resumes.
@@ -219,4 +220,50 @@ TEST(TrainerExternal, DivergedLearningStopsAndKeepsTheLastCheckpoint) {
   Trainer resumed(c, dir, true, nullptr);
   EXPECT_EQ(resumed.envSteps(), 300);
   EXPECT_TRUE(resumed.td3().finite());
+}
+
+// The termination penalty lowers a terminating step's reward in the buffer and nowhere else:
+// the episode's return in metrics.csv is the sum of the env's rewards.
+TEST(TrainerExternal, TheTerminationPenaltyIsInTheBufferOnly) {
+  TrainConfig c = small();
+  c.termination_penalty = 50;
+  const std::string dir = freshDir("termination_penalty");
+  Trainer t(c, dir, false, nullptr);
+  ExternalRun run(c);
+  run.env.reset(5);
+  const int legs = c.legs;
+  std::vector<double> fed;
+  double first_return = 0;
+  for (int k = 0; k < 30; ++k) {
+    const agsp::sim::AntState before = run.env.state();
+    for (double& v : run.a) v = 0.1;
+    agsp::sim::StepResult r = run.env.step(run.a);
+    ASSERT_FALSE(r.terminated);
+    if (k == 9) {  // this step ends the episode, as a bound above the range would
+      r.terminated = true;
+      r.cause = agsp::sim::EndCause::kAboveRange;
+    }
+    const double dv[3] = {0, 0, 0};
+    t.addStep(0, before, dv, run.a.data(), run.env.state(), dv, r);
+    fed.push_back(r.reward);
+    if (k <= 9) first_return += r.reward;
+    if (k == 9) run.env.reset(6);
+  }
+  const auto& b = t.replay();
+  ASSERT_EQ(b.size(), 30 * legs);
+  for (int k = 0; k < 30; ++k) {
+    const float expected = static_cast<float>(k == 9 ? fed[k] - 50.0 : fed[k]);
+    for (int l = 0; l < legs; ++l) {
+      EXPECT_EQ(b.reward(k * legs + l), expected) << k;
+      EXPECT_EQ(b.notDone(k * legs + l), k == 9 ? 0.0f : 1.0f) << k;
+    }
+  }
+  const auto rows = lines(dir + "/metrics.csv");
+  ASSERT_GE(rows.size(), 2u);
+  std::stringstream first(rows[1]);
+  std::string ep, steps, ret;
+  std::getline(first, ep, ',');
+  std::getline(first, steps, ',');
+  std::getline(first, ret, ',');
+  EXPECT_NEAR(std::stod(ret), first_return, 1e-5);
 }

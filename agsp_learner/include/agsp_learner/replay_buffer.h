@@ -7,7 +7,11 @@
 
 namespace agsp::learner {
 
-/// \brief Preallocated ring buffer of transitions (o, a, r, o', terminal), float32.
+/// \brief Preallocated ring buffer of transitions (o, a, r, o', bootstrap weight), float32.
+///
+/// The weight multiplies the discounted target value of o' (TD3's target is r + gamma * w * Q'):
+/// 1 for a 1-step transition, 0 when it ended in a termination, gamma^(n-1) for an n-step one
+/// (NStepQueue). sample() writes it as `not_done`.
 ///
 /// A-CTDE pools every module's transition of every step here: addRows() takes the N per-leg
 /// rows of one env step at once. Sampling is uniform over the stored rows, with replacement.
@@ -20,18 +24,21 @@ class ReplayBuffer {
   /// All rows share the step's reward and terminal flag (the shared A-CTDE reward).
   void addRows(int rows, const float* obs, const float* act, float reward, const float* next_obs,
                bool terminal);
+  /// \brief addRows with an explicit bootstrap weight in [0, 1] (see the class comment).
+  void addRowsBootstrapped(int rows, const float* obs, const float* act, float reward,
+                           const float* next_obs, float bootstrap);
 
   /// \brief Writes `batch` uniformly drawn rows into the preallocated output arrays.
-  void sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward, float* next_obs,
-              float* not_done) const;
+  void sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward,
+              float* next_obs, float* not_done) const;
 
   /// \brief For a critic that sees all legs: rows are stored `legs` per env step (addRows with
   /// rows == legs, capacity a multiple of legs). Draws a step and a leg uniformly and writes the
   /// leg's obs, the step's actions in the leg's order (own first, then i+1, ... mod legs:
   /// batch x legs*act_dim), reward, not_done, and every leg's next obs in the same order
   /// (batch*legs x obs_dim).
-  void sampleJoint(int batch, int legs, std::mt19937_64& rng, float* obs, float* joint_act, float* reward,
-                   float* next_obs_all, float* not_done) const;
+  void sampleJoint(int batch, int legs, std::mt19937_64& rng, float* obs, float* joint_act,
+                   float* reward, float* next_obs_all, float* not_done) const;
 
   std::int64_t size() const { return size_; }
   std::int64_t capacity() const { return capacity_; }

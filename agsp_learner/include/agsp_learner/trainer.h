@@ -15,6 +15,7 @@ namespace agsp::learner {
 class Td3;
 class ReplayBuffer;
 struct EpisodeStats;
+class NStepQueue;
 
 }  // namespace agsp::learner
 namespace agsp::predictor {
@@ -100,7 +101,7 @@ class Trainer {
   static CheckpointSizes readState(const std::string& path, const TrainConfig& config, State& s);
   void checkpoint();
   void finishStep(const sim::AntState& next, const sim::StepResult& r, EpisodeStats& ep,
-                  std::ostream& metrics);
+                  NStepQueue& queue, std::ostream& metrics);
   void refuseResumeOverRun() const;
   void requireFiniteWeights(const char* what) const;
   void loadCheckpoint(const std::string& path);
