@@ -119,7 +119,8 @@ def main(root):
     agsp = [r for r in rows if "pred_within_30" in r]
     pred = table(agsp, ["run", "pred_within_30", "pred_within_30_l2", "pred_normalized_error",
                         "pred_r2_mean", "zero_r2_mean", "last_r2_mean"])
-    agg = []
+    # One pass over the cells (legs x method) feeds both the per-cell table and the headline.
+    agg, head = [], []
     for legs in sorted({r["legs"] for r in rows}):
         for m in METHODS:
             rs = [r for r in rows if r["legs"] == legs and r["method"] == m and "eval100_mean_return" in r]
@@ -128,13 +129,24 @@ def main(root):
             mr = [float(r["eval100_mean_return"]) for r in rs]
             fr = [float(r["eval100_failure_rate"]) for r in rs]
             walk = sum(1 for r in rs if r["first_success_steps"] != "")
+            thesis = THESIS_FAILURE.get((legs, m), "-")
             agg.append({"legs": legs, "method": m, "seeds": len(rs),
                         "mean return (mean of seeds)": "%.0f" % statistics.mean(mr),
                         "per seed": ", ".join("%.0f" % x for x in mr),
                         "failure rate (mean)": "%.2f" % statistics.mean(fr),
                         "per seed ": ", ".join("%.2f" % x for x in fr),
-                        "thesis failure rate": THESIS_FAILURE.get((legs, m), "-"),
+                        "thesis failure rate": thesis,
                         "seeds with an evaluation >= 1500": "%d of %d" % (walk, len(rs))})
+            # The top-level README's headline: failures by cause beside the thesis's rates.
+            causes = {k: sum(int(r.get("eval100_" + k, 0)) for r in rs) for k, _ in CAUSES}
+            episodes = sum(int(r["eval100_episodes"]) for r in rs)
+            head.append({"legs": legs, "method": m,
+                         "mean return per seed": ", ".join("%.0f" % x for x in mr),
+                         "failure rate per seed (mean)": "%s (%.2f)" % (
+                             ", ".join("%.2f" % x for x in fr), statistics.mean(fr)),
+                         "failures by cause (of %d episodes)" % episodes: ", ".join(
+                             "%s %d" % (label, causes[k]) for k, label in CAUSES if causes[k]) or "none",
+                         "thesis failure rate": thesis})
     agg_table = table(agg, list(agg[0].keys())) if agg else "(no runs)"
     text = ("### Per cell (100-episode evaluations of the final policies)\n\n" + agg_table +
             "\n\n### Per run (agsp_eval --episodes 100 --seed 0; failure: the episode ended early or "
@@ -144,24 +156,6 @@ def main(root):
             "\n### AGSP's predictions inside the 100-episode evaluations (within 30%: L1 reading, "
             "within_30_l2: Euclidean; R^2 mean over x, y, z; zero / last: naive predictors on the same "
             "steps)\n\n" + pred + "\n")
-    # The headline table of the top-level README: the per-cell failures by cause beside the
-    # thesis's rates.
-    head = []
-    for legs in sorted({r["legs"] for r in rows}):
-        for m in METHODS:
-            rs = [r for r in rows if r["legs"] == legs and r["method"] == m and "eval100_mean_return" in r]
-            if not rs:
-                continue
-            causes = {k: sum(int(r.get("eval100_" + k, 0)) for r in rs) for k, _ in CAUSES}
-            episodes = sum(int(r["eval100_episodes"]) for r in rs)
-            head.append({"legs": legs, "method": m,
-                         "mean return per seed": ", ".join("%.0f" % float(r["eval100_mean_return"]) for r in rs),
-                         "failure rate per seed (mean)": "%s (%.2f)" % (
-                             ", ".join("%.2f" % float(r["eval100_failure_rate"]) for r in rs),
-                             statistics.mean(float(r["eval100_failure_rate"]) for r in rs)),
-                         "failures by cause (of %d episodes)" % episodes: ", ".join(
-                             "%s %d" % (label, causes[k]) for k, label in CAUSES if causes[k]) or "none",
-                         "thesis failure rate": THESIS_FAILURE.get((legs, m), "-")})
     head_table = table(head, list(head[0].keys())) if head else "(no runs)"
     for readme, a, b, body in ((root / "README.md", "<!-- AUTO-TABLES -->", "<!-- /AUTO-TABLES -->", text),
                                (root.parent / "README.md", "<!-- HEADLINE -->", "<!-- /HEADLINE -->",
