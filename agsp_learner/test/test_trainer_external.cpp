@@ -10,6 +10,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agsp_learner/evaluator.h"
@@ -52,6 +53,18 @@ struct ExternalRun {
   }
 };
 
+// Episode `row` of a run's metrics.csv (1 = the first): its length and return.
+std::pair<long, double> episodeLengthAndReturn(const std::string& dir, std::size_t row) {
+  const auto rows = lines(dir + "/metrics.csv");
+  if (rows.size() <= row) return {-1, 0.0};
+  std::stringstream in(rows[row]);
+  std::string ep, steps, ret;
+  std::getline(in, ep, ',');
+  std::getline(in, steps, ',');
+  std::getline(in, ret, ',');
+  return {std::stol(steps), std::stod(ret)};
+}
+
 }  // namespace
 
 TEST(TrainerExternal, LearnsFromFedStepsAndCountsEpisodes) {
@@ -72,16 +85,11 @@ TEST(TrainerExternal, LearnsFromFedStepsAndCountsEpisodes) {
   EXPECT_EQ(t.envSteps(), 400);
   EXPECT_GT(t.updates(), 0);
   EXPECT_TRUE(std::isfinite(t.lastCriticLoss()));
-  const auto rows = lines(dir + "/metrics.csv");
-  ASSERT_GE(rows.size(), 2u);
   // First episode: 100 steps unless it fell earlier; its return is the sum of the fed rewards.
-  std::stringstream first(rows[1]);
-  std::string ep, steps, ret;
-  std::getline(first, ep, ',');
-  std::getline(first, steps, ',');
-  std::getline(first, ret, ',');
-  if (std::stol(steps) == 100) {
-    EXPECT_NEAR(std::stod(ret), first_return, 1e-4);
+  const auto [length, ret] = episodeLengthAndReturn(dir, 1);
+  ASSERT_GT(length, 0);
+  if (length == 100) {
+    EXPECT_NEAR(ret, first_return, 1e-4);
   }
   EXPECT_TRUE(fs::exists(dir + "/policy.json"));  // exported at the last step
   EXPECT_TRUE(fs::exists(dir + "/checkpoint.bin"));
@@ -258,12 +266,7 @@ TEST(TrainerExternal, TheTerminationPenaltyIsInTheBufferOnly) {
       EXPECT_EQ(b.notDone(k * legs + l), k == 9 ? 0.0f : 1.0f) << k;
     }
   }
-  const auto rows = lines(dir + "/metrics.csv");
-  ASSERT_GE(rows.size(), 2u);
-  std::stringstream first(rows[1]);
-  std::string ep, steps, ret;
-  std::getline(first, ep, ',');
-  std::getline(first, steps, ',');
-  std::getline(first, ret, ',');
-  EXPECT_NEAR(std::stod(ret), first_return, 1e-5);
+  const auto [length, ret] = episodeLengthAndReturn(dir, 1);
+  EXPECT_EQ(length, 10);
+  EXPECT_NEAR(ret, first_return, 1e-5);
 }
