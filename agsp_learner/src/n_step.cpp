@@ -1,5 +1,6 @@
 #include "agsp_learner/n_step.h"
 
+#include <algorithm>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
@@ -11,6 +12,9 @@ NStepQueue::NStepQueue(int n, double gamma, int rows, int obs_dim, int act_dim)
     : n_(n), rows_(rows), obs_dim_(obs_dim), act_dim_(act_dim), gamma_(gamma) {
   if (n < 1 || rows < 1 || obs_dim < 1 || act_dim < 1)
     throw std::invalid_argument("NStepQueue: n, rows and dimensions must be positive");
+  obs_.assign(static_cast<std::size_t>(n) * rows * obs_dim, 0.0f);
+  act_.assign(static_cast<std::size_t>(n) * rows * act_dim, 0.0f);
+  reward_.assign(static_cast<std::size_t>(n), 0.0);
   last_next_obs_.assign(static_cast<std::size_t>(rows) * obs_dim, 0.0f);
 }
 
@@ -18,34 +22,37 @@ void NStepQueue::emitOldest(bool terminal, ReplayBuffer& out) {
   // Summed in double from the newest end, cast once: with n = 1 the stored reward is exactly
   // the 1-step float(r).
   double ret = 0.0;
-  for (auto it = steps_.rbegin(); it != steps_.rend(); ++it) ret = it->reward + gamma_ * ret;
+  for (int k = count_ - 1; k >= 0; --k) ret = reward_[slot(k)] + gamma_ * ret;
   double weight = 0.0;
   if (!terminal) {
     weight = 1.0;
-    for (std::size_t k = 1; k < steps_.size(); ++k) weight *= gamma_;
+    for (int k = 1; k < count_; ++k) weight *= gamma_;
   }
-  const Step& s = steps_.front();
-  out.addRowsBootstrapped(rows_, s.obs.data(), s.act.data(), static_cast<float>(ret),
-                          last_next_obs_.data(), static_cast<float>(weight));
-  steps_.pop_front();
+  out.addRowsBootstrapped(rows_, obsAt(0), actAt(0), static_cast<float>(ret), last_next_obs_.data(),
+                          static_cast<float>(weight));
+  head_ = (head_ + 1) % n_;
+  --count_;
 }
 
 void NStepQueue::push(const float* obs, const float* act, double reward, const float* next_obs,
                       bool terminal, bool truncated, ReplayBuffer& out) {
   const std::size_t no = static_cast<std::size_t>(rows_) * obs_dim_;
   const std::size_t na = static_cast<std::size_t>(rows_) * act_dim_;
-  steps_.push_back(
-      Step{std::vector<float>(obs, obs + no), std::vector<float>(act, act + na), reward});
-  last_next_obs_.assign(next_obs, next_obs + no);
+  const std::size_t s = slot(count_);  // count_ < n_: a full queue emitted its oldest already
+  std::copy(obs, obs + no, obs_.begin() + s * no);
+  std::copy(act, act + na, act_.begin() + s * na);
+  reward_[s] = reward;
+  ++count_;
+  std::copy(next_obs, next_obs + no, last_next_obs_.begin());
   if (terminal || truncated) {
-    while (!steps_.empty()) emitOldest(terminal, out);
-  } else if (pending() == n_) {
+    while (count_ > 0) emitOldest(terminal, out);
+  } else if (count_ == n_) {
     emitOldest(false, out);
   }
 }
 
 void NStepQueue::flush(ReplayBuffer& out) {
-  while (!steps_.empty()) emitOldest(false, out);
+  while (count_ > 0) emitOldest(false, out);
 }
 
 namespace {
@@ -59,24 +66,23 @@ template <typename T>
 void get(std::istream& i, T& v) {
   i.read(reinterpret_cast<char*>(&v), sizeof(T));
 }
-void putFloats(std::ostream& o, const std::vector<float>& v) {
-  o.write(reinterpret_cast<const char*>(v.data()),
-          static_cast<std::streamsize>(v.size() * sizeof(float)));
+void putFloats(std::ostream& o, const float* v, std::size_t n) {
+  o.write(reinterpret_cast<const char*>(v), static_cast<std::streamsize>(n * sizeof(float)));
 }
-void getFloats(std::istream& i, std::vector<float>& v) {
-  i.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(float)));
+void getFloats(std::istream& i, float* v, std::size_t n) {
+  i.read(reinterpret_cast<char*>(v), static_cast<std::streamsize>(n * sizeof(float)));
 }
 }  // namespace
 
 void NStepQueue::save(std::ostream& out) const {
   put(out, kMagic);
-  const std::int32_t head[5] = {n_, rows_, obs_dim_, act_dim_, pending()};
+  const std::int32_t head[5] = {n_, rows_, obs_dim_, act_dim_, count_};
   out.write(reinterpret_cast<const char*>(head), sizeof(head));
-  putFloats(out, last_next_obs_);
-  for (const Step& s : steps_) {
-    putFloats(out, s.obs);
-    putFloats(out, s.act);
-    put(out, s.reward);
+  putFloats(out, last_next_obs_.data(), last_next_obs_.size());
+  for (int k = 0; k < count_; ++k) {  // oldest first
+    putFloats(out, obsAt(k), static_cast<std::size_t>(rows_) * obs_dim_);
+    putFloats(out, actAt(k), static_cast<std::size_t>(rows_) * act_dim_);
+    put(out, reward_[slot(k)]);
   }
 }
 
@@ -90,17 +96,20 @@ void NStepQueue::load(std::istream& in) {
       head[4] < 0 || head[4] >= n_)
     throw std::runtime_error("n-step queue data has another shape (n " + std::to_string(head[0]) +
                              ", " + std::to_string(head[4]) + " pending steps)");
-  getFloats(in, last_next_obs_);
-  steps_.clear();
-  for (int k = 0; k < head[4]; ++k) {
-    Step s{std::vector<float>(static_cast<std::size_t>(rows_) * obs_dim_),
-           std::vector<float>(static_cast<std::size_t>(rows_) * act_dim_), 0.0};
-    getFloats(in, s.obs);
-    getFloats(in, s.act);
-    get(in, s.reward);
-    steps_.push_back(std::move(s));
+  getFloats(in, last_next_obs_.data(), last_next_obs_.size());
+  head_ = 0;  // loaded oldest first into slots 0..count-1
+  count_ = head[4];
+  const std::size_t no = static_cast<std::size_t>(rows_) * obs_dim_;
+  const std::size_t na = static_cast<std::size_t>(rows_) * act_dim_;
+  for (int k = 0; k < count_; ++k) {
+    getFloats(in, &obs_[k * no], no);
+    getFloats(in, &act_[k * na], na);
+    get(in, reward_[k]);
   }
-  if (!in) throw std::runtime_error("n-step queue data is truncated");
+  if (!in) {
+    count_ = 0;
+    throw std::runtime_error("n-step queue data is truncated");
+  }
 }
 
 }  // namespace agsp::learner

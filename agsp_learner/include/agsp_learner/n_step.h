@@ -1,7 +1,7 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <iosfwd>
 #include <vector>
 
@@ -29,7 +29,7 @@ class NStepQueue {
   /// broke off); the queue is empty afterwards.
   void flush(ReplayBuffer& out);
 
-  int pending() const { return static_cast<int>(steps_.size()); }
+  int pending() const { return count_; }
 
   /// \brief The pending steps (for an exact resume); load throws std::runtime_error on a dump of
   /// another shape.
@@ -37,16 +37,18 @@ class NStepQueue {
   void load(std::istream& in);
 
  private:
-  struct Step {
-    std::vector<float> obs, act;
-    double reward;
-  };
+  // Pending step k (0 = oldest) lives in ring slot (head_ + k) % n: preallocated, so a step
+  // allocates nothing.
+  const float* obsAt(int k) const { return &obs_[slot(k) * rows_ * obs_dim_]; }
+  const float* actAt(int k) const { return &act_[slot(k) * rows_ * act_dim_]; }
+  std::size_t slot(int k) const { return static_cast<std::size_t>((head_ + k) % n_); }
   void emitOldest(bool terminal, ReplayBuffer& out);
 
   int n_, rows_, obs_dim_, act_dim_;
   double gamma_;
-  std::deque<Step> steps_;
-  std::vector<float> last_next_obs_;
+  std::vector<float> obs_, act_, last_next_obs_;
+  std::vector<double> reward_;
+  int head_ = 0, count_ = 0;
 };
 
 }  // namespace agsp::learner
