@@ -46,23 +46,21 @@ constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // current prediction.
 constexpr std::uint32_t kCheckpointVersion = 6;
 const char* kMetricsHeader =
-    "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,updates_per_"
-    "s\n";
+    "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,"
+    "updates_per_s\n";
 const char* kPredictionHeader =
-    "env_steps,steps,normalized_error,within_30,r2_x,r2_y,r2_z,mae_x,mae_y,mae_z,zero_normalized_"
-    "error,"
-    "zero_within_30,zero_r2_mean,last_normalized_error,last_within_30,last_r2_mean,predictor_"
-    "updates\n";
+    "env_steps,steps,normalized_error,within_30,r2_x,r2_y,r2_z,mae_x,mae_y,mae_z,"
+    "zero_normalized_error,zero_within_30,zero_r2_mean,"
+    "last_normalized_error,last_within_30,last_r2_mean,predictor_updates\n";
 const char* kEvalHeader =
     "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
-    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,"
-    "wall_s,"
-    "torso_below_range,torso_above_range,non_finite,low_return\n";
+    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,"
+    "mean_contact,wall_s,torso_below_range,torso_above_range,non_finite,low_return\n";
 // Runs started before the failure causes were counted: their rows keep this layout on resume.
 const char* kEvalHeaderWithoutCauses =
     "env_steps,episodes,mean_return,std_return,min_return,max_return,mean_length,failure_rate,"
-    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,mean_contact,"
-    "wall_s\n";
+    "early_termination_rate,mean_forward_velocity,mean_forward,mean_healthy,mean_ctrl,"
+    "mean_contact,wall_s\n";
 
 std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000ULL; }
 
