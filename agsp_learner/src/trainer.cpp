@@ -25,6 +25,7 @@
 #include "agsp_learner/env_adapter.h"
 #include "agsp_learner/evaluator.h"
 #include "agsp_learner/n_step.h"
+#include "agsp_leg_controller/colored_noise.h"
 #include "agsp_learner/recent_rate.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/rollout.h"
@@ -153,6 +154,9 @@ struct Trainer::State {
   NStepQueue queue;  // run()'s steps not yet in the buffer (n_step > 1)
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
+  // exploration_noise_beta > 0: run()'s correlated exploration, one stream per episode.
+  std::unique_ptr<leg_controller::ColoredNoise> noise;
+  std::vector<float> noise_sample;
   // Progress
   // Fixed width: the checkpoint stores both as 8 bytes whatever `long` is on the machine.
   std::int64_t env_steps = 0, episode = 0;
@@ -188,7 +192,21 @@ struct Trainer::State {
         rng(c.seed),
         obs(rollout.observation().size()),
         next_obs(obs.size()),
-        act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()) {}
+        act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()) {
+    if (c.exploration_noise_beta > 0) {
+      noise = std::make_unique<leg_controller::ColoredNoise>(
+          c.exploration_noise_beta, static_cast<int>(act.size()), c.max_episode_steps);
+      noise_sample.resize(act.size());
+    }
+  }
+
+  // The episode's exploration stream is a function of (seed, episode) alone, so a resumed
+  // episode redraws it and skips the steps it already took: nothing to checkpoint.
+  void startNoise(std::uint64_t seed, long episode, long steps_done) {
+    if (!noise) return;
+    noise->reset(sim::episodeSeed(seed, episode) ^ 0xA5A5A5A5A5A5A5A5ULL);
+    noise->skip(steps_done);
+  }
 
   AgentInterface& agent() { return rollout.agent(); }
   sim::AntEnv& env() { return rollout.env(); }
@@ -378,9 +396,11 @@ void Trainer::run() {
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   std::normal_distribution<float> normal(0.0f, 1.0f);
   const int rows = s.rollout.rows();
+  if (s.running) s.startNoise(c.seed, s.episode, s.env().state().step - s.ep.first_step);
 
   while (s.env_steps < c.steps && s.env_steps < stop_at) {
     if (!s.running) {
+      s.startNoise(c.seed, s.episode, 0);
       s.rollout.reset(sim::episodeSeed(c.seed, s.episode));
       if (s.predictor) s.feedPredictor(*s.rollout.feed(), false);
       std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.obs.begin());
@@ -389,12 +409,18 @@ void Trainer::run() {
       s.ep.wall_start = s.wall();
       s.ep.updates = s.td3.criticUpdates();
     }
+    // The stream advances on every step of the episode (warm-up included): its position is the
+    // episode's step count.
+    if (s.noise) s.noise->next(s.noise_sample.data());
     if (s.env_steps < c.warmup_steps) {
       for (auto& a : s.act) a = uniform(s.rng);
     } else {
       s.td3.act(s.obs.data(), rows, s.act.data());
-      for (auto& a : s.act)
-        a = std::clamp(a + static_cast<float>(c.exploration_noise) * normal(s.rng), -1.0f, 1.0f);
+      const float sigma = static_cast<float>(c.exploration_noise);
+      for (std::size_t i = 0; i < s.act.size(); ++i) {
+        const float n = s.noise ? s.noise_sample[i] : normal(s.rng);
+        s.act[i] = std::clamp(s.act[i] + sigma * n, -1.0f, 1.0f);
+      }
     }
     const sim::StepResult r = s.rollout.step(s.act.data());
     if (s.predictor && !r.non_finite) s.feedPredictor(*s.rollout.feed(), true);

@@ -33,6 +33,7 @@ struct TrainConfig {
   double noise_clip = Td3Config().noise_clip;
   int policy_delay = Td3Config().policy_delay;
   double exploration_noise = 0.1;
+  double exploration_noise_beta = 0;  ///< 0 white (independent per step), 1 pink, 2 red
   long warmup_steps = 10000;        ///< uniform random actions, no updates
   int updates_per_step = 1;
   int n_step = 1;                   ///< steps per transition's return (NStepQueue)
