@@ -70,6 +70,8 @@ const std::vector<Key>& keys() {
        "rewards summed per transition (gamma-discounted) before the critic bootstraps"},
       {"termination_penalty", &C::termination_penalty, 0, 1e6, {}, false,
        "subtracted from a terminating step's reward in the replay buffer only (returns, evaluations and metrics are the env's)"},
+      {"selection_episodes", &C::selection_episodes, 0, 1000, {}, false,
+       "0: the exported policy is the last actor; K: TD7's policy checkpoints, the exported policy is the actor whose worst training episode of a round is the best so far (the actor frozen per round, its updates deferred to the round's end; rounds of 1 episode, K from 75% of steps)"},
       {"replay_capacity", &C::replay_capacity, 1, 1e8, {}, false,
        "transitions kept (N per env step with modules)"},
       {"critic", &C::critic, 0, 0, {"joint", "local"}, false,

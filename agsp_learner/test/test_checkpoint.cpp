@@ -27,18 +27,20 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
   // observation the next action sees was predicted before that step's training or hand-over.
   // "nstep": 3-step returns, stopped with steps still queued for the buffer. "pink": correlated
-  // exploration, stopped mid-episode (the resumed episode's noise stream continues).
+  // exploration, stopped mid-episode (the resumed episode's noise stream continues). "select":
+  // policy selection, stopped inside a round with updates deferred.
   for (const char* method : {"baseline", "centralized", "agsp", "kalman", "local", "async",
-                             "agsp@600", "async@600", "kalman@600", "nstep", "pink"}) {
+                             "agsp@600", "async@600", "kalman@600", "nstep", "pink", "select"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
     c.method = (m == "kalman" || m == "async")  ? "agsp"
-               : (m == "local" || m == "nstep" || m == "pink") ? "baseline"
-                                                               : m;
+               : (m == "local" || m == "nstep" || m == "pink" || m == "select") ? "baseline"
+                                                                               : m;
     if (m == "nstep") c.n_step = 3;
     if (m == "pink") c.exploration_noise_beta = 1.0;
+    if (m == "select") c.selection_episodes = 2;
     if (m == "kalman") c.predictor = "kalman";
     // The checkpoint at 500 falls inside a training started at 400 (the first schedule point).
     if (m == "async") c.predictor_async = true;

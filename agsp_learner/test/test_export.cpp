@@ -256,3 +256,55 @@ TEST(Export, AnOlderRunsEvalCsvKeepsItsLayoutOnResume) {
   for (std::size_t i = 2; i < rows.size(); ++i)
     EXPECT_EQ(std::count(rows[i].begin(), rows[i].end(), ','), 14) << rows[i];
 }
+
+// Policy selection (TD7's checkpoints): the run directory holds the selected actor, named in
+// policy.json by where it was chosen; the controllers that collect training steps get the
+// actor that explores (live/), which has learned on after the selection.
+TEST(Export, PolicySelectionExportsTheSelectedActorAndTheLiveOneApart) {
+  TrainConfig c = small();
+  c.selection_episodes = 2;
+  const std::string d = freshDir("selection_export");
+  std::ostringstream log;
+  Trainer t(c, d, false, &log);
+  t.run();
+  const std::string text = log.str();
+  const auto at = text.rfind("policy selected at ");
+  ASSERT_NE(at, std::string::npos) << text;
+  const long selected_at = std::stol(text.substr(at + 19));
+  EXPECT_GT(selected_at, c.warmup_steps);
+  std::ifstream json(d + "/policy.json");
+  const std::string sidecar((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
+  EXPECT_NE(sidecar.find("\"selected_at_env_steps\": " + std::to_string(selected_at) + ","),
+            std::string::npos)
+      << sidecar;
+  const std::string live = t.exportForControllers();
+  EXPECT_EQ(live, d + "/live");
+  std::ifstream live_json(live + "/policy.json");
+  const std::string live_sidecar((std::istreambuf_iterator<char>(live_json)),
+                                 std::istreambuf_iterator<char>());
+  EXPECT_EQ(live_sidecar.find("selected_at"), std::string::npos);
+  // Both load; the live one acts as the trainer's current actor, the exported one does not.
+  agsp::leg_controller::PolicyRuntime exported(d), current(live);
+  const int rows = 4, obs_dim = 30;
+  std::vector<float> obs(rows * obs_dim), a(rows * 2), b(rows * 2), ref(rows * 2);
+  std::mt19937 rng(1);
+  std::normal_distribution<float> g;
+  for (float& v : obs) v = g(rng);
+  exported.act(obs.data(), rows, a.data());
+  current.act(obs.data(), rows, b.data());
+  t.td3().act(obs.data(), rows, ref.data());
+  double live_gap = 0, exported_gap = 0;
+  for (int i = 0; i < rows * 2; ++i) {
+    live_gap = std::max(live_gap, std::fabs(double(b[i]) - ref[i]));
+    exported_gap = std::max(exported_gap, std::fabs(double(a[i]) - ref[i]));
+  }
+  EXPECT_LT(live_gap, 1e-5);
+  EXPECT_GT(exported_gap, 1e-4) << "the exported policy is the current actor, not the selected one";
+  // Without selection the controllers get the run directory itself (unchanged behaviour).
+  TrainConfig plain = small();
+  plain.steps = 300;
+  const std::string e = freshDir("no_selection_export");
+  Trainer u(plain, e, false, nullptr);
+  u.run();
+  EXPECT_EQ(u.exportForControllers(), e);
+}

@@ -38,6 +38,7 @@ struct TrainConfig {
   int updates_per_step = 1;
   int n_step = 1;                   ///< steps per transition's return (NStepQueue)
   double termination_penalty = 0;   ///< training reward of a terminating step: minus this
+  int selection_episodes = 0;       ///< TD7 policy checkpoints: episodes per late round (0 off)
   long replay_capacity = 1000000;   ///< transitions (N per env step with A-CTDE)
   /// Module critics (baseline, agsp): "joint" = the critic also sees the other legs' actions of
   /// the step (centralized critic, decentralized actors); "local" = Q(o_i, a_i) as in the

@@ -241,13 +241,15 @@ class LearnerNode {
     return true;
   }
 
+  // The controllers get the actor that explores (with policy selection not the run's exported
+  // one, which stays in run_dir).
   void publishPolicy() {
-    trainer_->exportNow();
+    const std::string dir = trainer_->exportForControllers();
     agsp_msgs::PolicyUpdate u;
     u.header.stamp = ros::Time::now();
     u.version = ++version_;
     u.env_steps = static_cast<std::uint64_t>(trainer_->envSteps());
-    u.policy_dir = std::filesystem::absolute(run_dir_).string();
+    u.policy_dir = std::filesystem::absolute(dir).string();
     policy_pub_.publish(u);
   }
 
