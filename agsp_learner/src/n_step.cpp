@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "agsp_msgs/binary_io.h"
+
 namespace agsp::learner {
 
 NStepQueue::NStepQueue(int n, double gamma, int rows, int obs_dim, int act_dim)
@@ -58,53 +60,39 @@ void NStepQueue::flush(ReplayBuffer& out) {
 namespace {
 constexpr std::uint32_t kMagic = 0x4147534e;  // "AGSN"
 
-template <typename T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <typename T>
-void get(std::istream& i, T& v) {
-  i.read(reinterpret_cast<char*>(&v), sizeof(T));
-}
-void putFloats(std::ostream& o, const float* v, std::size_t n) {
-  o.write(reinterpret_cast<const char*>(v), static_cast<std::streamsize>(n * sizeof(float)));
-}
-void getFloats(std::istream& i, float* v, std::size_t n) {
-  i.read(reinterpret_cast<char*>(v), static_cast<std::streamsize>(n * sizeof(float)));
-}
 }  // namespace
 
 void NStepQueue::save(std::ostream& out) const {
-  put(out, kMagic);
+  binary::put(out, kMagic);
   const std::int32_t head[5] = {n_, rows_, obs_dim_, act_dim_, count_};
-  out.write(reinterpret_cast<const char*>(head), sizeof(head));
-  putFloats(out, last_next_obs_.data(), last_next_obs_.size());
+  binary::putArray(out, head, 5);
+  binary::putArray(out, last_next_obs_.data(), last_next_obs_.size());
   for (int k = 0; k < count_; ++k) {  // oldest first
-    putFloats(out, obsAt(k), static_cast<std::size_t>(rows_) * obs_dim_);
-    putFloats(out, actAt(k), static_cast<std::size_t>(rows_) * act_dim_);
-    put(out, reward_[slot(k)]);
+    binary::putArray(out, obsAt(k), static_cast<std::size_t>(rows_) * obs_dim_);
+    binary::putArray(out, actAt(k), static_cast<std::size_t>(rows_) * act_dim_);
+    binary::put(out, reward_[slot(k)]);
   }
 }
 
 void NStepQueue::load(std::istream& in) {
   std::uint32_t magic = 0;
-  get(in, magic);
+  binary::get(in, magic);
   std::int32_t head[5] = {0, 0, 0, 0, 0};
-  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  binary::getArray(in, head, 5);
   if (!in || magic != kMagic) throw std::runtime_error("n-step queue data is corrupt (bad header)");
   if (head[0] != n_ || head[1] != rows_ || head[2] != obs_dim_ || head[3] != act_dim_ ||
       head[4] < 0 || head[4] >= n_)
     throw std::runtime_error("n-step queue data has another shape (n " + std::to_string(head[0]) +
                              ", " + std::to_string(head[4]) + " pending steps)");
-  getFloats(in, last_next_obs_.data(), last_next_obs_.size());
+  binary::getArray(in, last_next_obs_.data(), last_next_obs_.size());
   head_ = 0;  // loaded oldest first into slots 0..count-1
   count_ = head[4];
   const std::size_t no = static_cast<std::size_t>(rows_) * obs_dim_;
   const std::size_t na = static_cast<std::size_t>(rows_) * act_dim_;
   for (int k = 0; k < count_; ++k) {
-    getFloats(in, &obs_[k * no], no);
-    getFloats(in, &act_[k * na], na);
-    get(in, reward_[k]);
+    binary::getArray(in, &obs_[k * no], no);
+    binary::getArray(in, &act_[k * na], na);
+    binary::get(in, reward_[k]);
   }
   if (!in) {
     count_ = 0;

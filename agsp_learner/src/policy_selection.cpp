@@ -7,6 +7,8 @@
 #include <ostream>
 #include <stdexcept>
 
+#include "agsp_msgs/binary_io.h"
+
 namespace agsp::learner {
 
 PolicySelection::PolicySelection(int episodes, long late_from) : episodes_(episodes), late_from_(late_from) {
@@ -34,20 +36,19 @@ PolicySelection::Outcome PolicySelection::endEpisode(double episode_return, long
 }
 
 void PolicySelection::save(std::ostream& out) const {
-  const std::int32_t re = round_episodes_, ei = episodes_in_round_;
-  out.write(reinterpret_cast<const char*>(&re), sizeof(re));
-  out.write(reinterpret_cast<const char*>(&ei), sizeof(ei));
-  out.write(reinterpret_cast<const char*>(&round_min_), sizeof(round_min_));
-  out.write(reinterpret_cast<const char*>(&bar_), sizeof(bar_));
+  binary::put(out, static_cast<std::int32_t>(round_episodes_));
+  binary::put(out, static_cast<std::int32_t>(episodes_in_round_));
+  binary::put(out, round_min_);
+  binary::put(out, bar_);
 }
 
 void PolicySelection::load(std::istream& in) {
   std::int32_t re = 0, ei = 0;
   double round_min = 0, bar = 0;
-  in.read(reinterpret_cast<char*>(&re), sizeof(re));
-  in.read(reinterpret_cast<char*>(&ei), sizeof(ei));
-  in.read(reinterpret_cast<char*>(&round_min), sizeof(round_min));
-  in.read(reinterpret_cast<char*>(&bar), sizeof(bar));
+  binary::get(in, re);
+  binary::get(in, ei);
+  binary::get(in, round_min);
+  binary::get(in, bar);
   if (!in) throw std::runtime_error("policy selection state is truncated");
   if ((re != 1 && re != episodes_) || ei < 0 || ei >= re || std::isnan(round_min) || std::isnan(bar))
     throw std::runtime_error("policy selection state is implausible (corrupt checkpoint)");

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "agsp_msgs/binary_io.h"
+
 namespace agsp::learner {
 
 ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim)
@@ -90,30 +92,22 @@ void ReplayBuffer::sampleJoint(int batch, int legs, std::mt19937_64& rng, float*
 namespace {
 constexpr std::uint32_t kMagic = 0x41475252;  // "AGRR"
 
-void writeFloats(std::ostream& out, const std::vector<float>& v, std::int64_t count) {
-  out.write(reinterpret_cast<const char*>(v.data()),
-            static_cast<std::streamsize>(count * sizeof(float)));
-}
-
-void readFloats(std::istream& in, std::vector<float>& v, std::int64_t count) {
-  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(count * sizeof(float)));
-}
 }  // namespace
 
 void ReplayBuffer::save(std::ostream& out) const {
   const std::int64_t head[5] = {kMagic, capacity_, obs_dim_, act_dim_, size_};
-  out.write(reinterpret_cast<const char*>(head), sizeof(head));
-  out.write(reinterpret_cast<const char*>(&next_), sizeof(next_));
-  writeFloats(out, obs_, size_ * obs_dim_);
-  writeFloats(out, next_obs_, size_ * obs_dim_);
-  writeFloats(out, act_, size_ * act_dim_);
-  writeFloats(out, reward_, size_);
-  writeFloats(out, not_done_, size_);
+  binary::putArray(out, head, 5);
+  binary::put(out, next_);
+  binary::putArray(out, obs_.data(), static_cast<std::size_t>(size_ * obs_dim_));
+  binary::putArray(out, next_obs_.data(), static_cast<std::size_t>(size_ * obs_dim_));
+  binary::putArray(out, act_.data(), static_cast<std::size_t>(size_ * act_dim_));
+  binary::putArray(out, reward_.data(), static_cast<std::size_t>(size_));
+  binary::putArray(out, not_done_.data(), static_cast<std::size_t>(size_));
 }
 
 void ReplayBuffer::load(std::istream& in) {
   std::int64_t head[5];
-  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  binary::getArray(in, head, 5);
   if (!in || head[0] != kMagic)
     throw std::runtime_error("replay buffer data is corrupt (bad header)");
   if (head[1] != capacity_ || head[2] != obs_dim_ || head[3] != act_dim_ || head[4] < 0 ||
@@ -123,17 +117,17 @@ void ReplayBuffer::load(std::istream& in) {
                              ", act " + std::to_string(head[3]) + ")");
   }
   size_ = head[4];
-  in.read(reinterpret_cast<char*>(&next_), sizeof(next_));
+  binary::get(in, next_);
   // The ring's write position: the next add would write there, so out of range is corruption.
   if (!in || next_ < 0 || next_ >= capacity_ || (size_ < capacity_ && next_ != size_)) {
     size_ = next_ = 0;
     throw std::runtime_error("replay buffer data is corrupt (write position out of range)");
   }
-  readFloats(in, obs_, size_ * obs_dim_);
-  readFloats(in, next_obs_, size_ * obs_dim_);
-  readFloats(in, act_, size_ * act_dim_);
-  readFloats(in, reward_, size_);
-  readFloats(in, not_done_, size_);
+  binary::getArray(in, obs_.data(), static_cast<std::size_t>(size_ * obs_dim_));
+  binary::getArray(in, next_obs_.data(), static_cast<std::size_t>(size_ * obs_dim_));
+  binary::getArray(in, act_.data(), static_cast<std::size_t>(size_ * act_dim_));
+  binary::getArray(in, reward_.data(), static_cast<std::size_t>(size_));
+  binary::getArray(in, not_done_.data(), static_cast<std::size_t>(size_));
   if (!in) throw std::runtime_error("replay buffer data is truncated");
 }
 

@@ -12,6 +12,7 @@
 
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_msgs/atomic_file.h"
+#include "agsp_msgs/binary_io.h"
 
 namespace agsp::learner {
 namespace {
@@ -379,12 +380,12 @@ std::int64_t Td3::actorUpdates() const { return impl_->actor_updates; }
 namespace {
 void writeTensor(std::ostream& out, const Tensor& t) {
   const std::int64_t n = t.numel();
-  out.write(reinterpret_cast<const char*>(&n), sizeof(n));
+  binary::put(out, n);
   out.write(reinterpret_cast<const char*>(t.data_ptr<float>()), static_cast<std::streamsize>(n * sizeof(float)));
 }
 void readTensor(std::istream& in, Tensor& t, const char* what) {
   std::int64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof(n));
+  binary::get(in, n);
   if (!in || n != t.numel()) throw std::runtime_error(std::string("TD3 state: ") + what + " has the wrong size");
   in.read(reinterpret_cast<char*>(t.data_ptr<float>()), static_cast<std::streamsize>(n * sizeof(float)));
   if (!in) throw std::runtime_error(std::string("TD3 state: ") + what + " is truncated");

@@ -34,6 +34,7 @@
 #include "agsp_leg_controller/file_checksum.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_msgs/atomic_file.h"
+#include "agsp_msgs/binary_io.h"
 #include "agsp_predictor/dv_predictor.h"
 #include "agsp_predictor/token_feed.h"
 
@@ -66,33 +67,15 @@ const char* kEvalHeaderWithoutCauses =
 
 std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000ULL; }
 
-// Fields are fixed-width and in the machine's byte order (every ROS 1 target, x86-64 and arm64,
-// is little-endian); a file from the other byte order is recognised by its magic and refused.
+using binary::getString;
+using binary::putString;
 template <typename T>
 void putPod(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+  binary::put(o, v);
 }
 template <typename T>
 void getPod(std::istream& i, T& v) {
-  i.read(reinterpret_cast<char*>(&v), sizeof(T));
-}
-void putString(std::ostream& o, const std::string& s) {
-  putPod(o, static_cast<std::uint64_t>(s.size()));
-  o.write(s.data(), static_cast<std::streamsize>(s.size()));
-}
-std::string getString(std::istream& i) {
-  std::uint64_t n = 0;
-  getPod(i, n);
-  // Against the bytes left: a damaged length must not allocate gigabytes before failing.
-  const auto here = i.tellg();
-  i.seekg(0, std::ios::end);
-  const auto end = i.tellg();
-  i.seekg(here);
-  if (!i || here < 0 || end < here || n > static_cast<std::uint64_t>(end - here))
-    throw std::runtime_error("checkpoint is corrupt (bad string length)");
-  std::string s(n, '\0');
-  i.read(s.data(), static_cast<std::streamsize>(n));
-  return s;
+  binary::get(i, v);
 }
 
 // A failed write of a streamed file: its partial temporary (a checkpoint can be hundreds of MB)

@@ -20,6 +20,7 @@
 #include "agsp_net.h"
 #include "agsp_predictor/sequence.h"
 #include "agsp_msgs/atomic_file.h"
+#include "agsp_msgs/binary_io.h"
 
 namespace agsp::predictor {
 namespace {
@@ -45,13 +46,13 @@ void writeArchive(std::ostream& out, torch::serialize::OutputArchive& a) {
   a.save_to(s);
   const std::string bytes = s.str();
   const std::uint64_t n = bytes.size();
-  out.write(reinterpret_cast<const char*>(&n), sizeof(n));
+  binary::put(out, n);
   out.write(bytes.data(), static_cast<std::streamsize>(n));
 }
 
 void readArchive(std::istream& in, torch::serialize::InputArchive& a) {
   std::uint64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof(n));
+  binary::get(in, n);
   if (!in || n > (1ULL << 32)) throw std::runtime_error("AGSP state is corrupt");
   // A damaged length must not allocate (and zero) gigabytes before the read fails: where the
   // stream can tell, it is checked against the bytes that are left.
@@ -454,10 +455,10 @@ void AgspModel::save(std::ostream& out) const {
     out.write(reinterpret_cast<const char*>(t->data_ptr<float>()),
               static_cast<std::streamsize>(sizeof(float) * t->numel()));
   }
-  out.write(reinterpret_cast<const char*>(&m.updates), sizeof(m.updates));
+  binary::put(out, m.updates);
   const Tensor g = m.gen.get_state();
   const std::uint64_t n = g.numel();
-  out.write(reinterpret_cast<const char*>(&n), sizeof(n));
+  binary::put(out, n);
   out.write(reinterpret_cast<const char*>(g.data_ptr<std::uint8_t>()),
             static_cast<std::streamsize>(n));
 }
@@ -482,9 +483,9 @@ void AgspModel::load(std::istream& in) {
     in.read(reinterpret_cast<char*>(t->data_ptr<float>()),
             static_cast<std::streamsize>(sizeof(float) * t->numel()));
   }
-  in.read(reinterpret_cast<char*>(&m.updates), sizeof(m.updates));
+  binary::get(in, m.updates);
   std::uint64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof(n));
+  binary::get(in, n);
   if (!in || n > 100000) throw std::runtime_error("AGSP state is corrupt (generator)");
   Tensor g = torch::empty({static_cast<std::int64_t>(n)}, torch::kUInt8);
   in.read(reinterpret_cast<char*>(g.data_ptr<std::uint8_t>()), static_cast<std::streamsize>(n));

@@ -22,6 +22,7 @@
 #include "agsp_predictor/kalman_predictor.h"
 #include "agsp_predictor/sequence.h"
 #include "agsp_predictor/token_feed.h"
+#include "agsp_msgs/binary_io.h"
 
 namespace agsp::predictor {
 
@@ -89,19 +90,19 @@ class Scheduled : public DvPredictor {
   bool schedulePoint() { return ++learning_steps_ % cfg_.interval == 0; }
   void saveHeader(std::ostream& out) const {
     const std::uint8_t ready = ready_ ? 1 : 0;
-    out.write(reinterpret_cast<const char*>(&ready), 1);
-    out.write(reinterpret_cast<const char*>(&learning_steps_), sizeof(learning_steps_));
-    out.write(reinterpret_cast<const char*>(&last_loss_), sizeof(last_loss_));
-    out.write(reinterpret_cast<const char*>(&sample_state_), sizeof(sample_state_));
+    binary::put(out, ready);
+    binary::put(out, learning_steps_);
+    binary::put(out, last_loss_);
+    binary::put(out, sample_state_);
     tokens_.save(out);
     targets_.save(out);
   }
   void loadHeader(std::istream& in) {
     std::uint8_t ready = 0;
-    in.read(reinterpret_cast<char*>(&ready), 1);
-    in.read(reinterpret_cast<char*>(&learning_steps_), sizeof(learning_steps_));
-    in.read(reinterpret_cast<char*>(&last_loss_), sizeof(last_loss_));
-    in.read(reinterpret_cast<char*>(&sample_state_), sizeof(sample_state_));
+    binary::get(in, ready);
+    binary::get(in, learning_steps_);
+    binary::get(in, last_loss_);
+    binary::get(in, sample_state_);
     if (!in) throw std::runtime_error("predictor state is truncated");
     ready_ = ready != 0;
     tokens_.load(in);
@@ -218,8 +219,8 @@ class TransformerPredictor final : public Scheduled {
     model_->save(out);
     if (trainer_) {
       const std::uint8_t pending = pending_ ? 1 : 0;
-      out.write(reinterpret_cast<const char*>(&pending), 1);
-      out.write(reinterpret_cast<const char*>(&job_loss_), sizeof(job_loss_));
+      binary::put(out, pending);
+      binary::put(out, job_loss_);
       trainer_->save(out);
     }
   }
@@ -230,8 +231,8 @@ class TransformerPredictor final : public Scheduled {
     model_->load(in);
     if (trainer_) {
       std::uint8_t pending = 0;
-      in.read(reinterpret_cast<char*>(&pending), 1);
-      in.read(reinterpret_cast<char*>(&job_loss_), sizeof(job_loss_));
+      binary::get(in, pending);
+      binary::get(in, job_loss_);
       if (!in) throw std::runtime_error("predictor state is truncated (asynchronous trainer)");
       pending_ = pending != 0;
       trainer_->load(in);

@@ -1,4 +1,5 @@
 #include "agsp_predictor/kalman_predictor.h"
+#include "agsp_msgs/binary_io.h"
 
 #include <cmath>
 #include <istream>
@@ -121,16 +122,16 @@ void get(std::istream& in, std::vector<double>* v) {
 }  // namespace
 
 void KalmanPredictor::save(std::ostream& out) const {
-  out.write(reinterpret_cast<const char*>(&f_), sizeof(f_));
-  out.write(reinterpret_cast<const char*>(&n_), sizeof(n_));
+  binary::put(out, f_);
+  binary::put(out, n_);
   for (const auto* v : {&sx_, &sy_, &sxx_, &sxy_, &w_, &c_}) put(out, *v);
 }
 
 void KalmanPredictor::load(std::istream& in) {
   int f = 0;
-  in.read(reinterpret_cast<char*>(&f), sizeof(f));
+  binary::get(in, f);
   if (!in || f != f_) throw std::runtime_error("Kalman predictor state has another feature count");
-  in.read(reinterpret_cast<char*>(&n_), sizeof(n_));
+  binary::get(in, n_);
   for (auto* v : {&sx_, &sy_, &sxx_, &sxy_, &w_, &c_}) get(in, v);
   if (!in) throw std::runtime_error("Kalman predictor state is truncated");
 }

@@ -1,4 +1,5 @@
 #include "agsp_predictor/token_feed.h"
+#include "agsp_msgs/binary_io.h"
 
 #include <algorithm>
 #include <cmath>
@@ -80,19 +81,19 @@ void readFloats(std::istream& i, float* p, std::size_t n) {
 
 void TokenFeed::save(std::ostream& out) const {
   const std::int32_t filled = history_.filled();
-  out.write(reinterpret_cast<const char*>(&filled), sizeof(filled));
+  binary::put(out, filled);
   writeFloats(out, history_.window().data(), history_.window().size());
   writeFloats(out, token_.data(), token_.size());
   writeFloats(out, last_window_.data(), last_window_.size());
   writeFloats(out, last_target_.data(), 3);
   writeFloats(out, last_target_world_.data(), 3);
   out.write(reinterpret_cast<const char*>(velocity_.data()), sizeof(double) * 3);
-  out.write(reinterpret_cast<const char*>(&yaw_), sizeof(yaw_));
+  binary::put(out, yaw_);
 }
 
 void TokenFeed::load(std::istream& in) {
   std::int32_t filled = 0;
-  in.read(reinterpret_cast<char*>(&filled), sizeof(filled));
+  binary::get(in, filled);
   std::vector<float> window(history_.window().size());
   readFloats(in, window.data(), window.size());
   readFloats(in, token_.data(), token_.size());
@@ -100,7 +101,7 @@ void TokenFeed::load(std::istream& in) {
   readFloats(in, last_target_.data(), 3);
   readFloats(in, last_target_world_.data(), 3);
   in.read(reinterpret_cast<char*>(velocity_.data()), sizeof(double) * 3);
-  in.read(reinterpret_cast<char*>(&yaw_), sizeof(yaw_));
+  binary::get(in, yaw_);
   if (!in) throw std::runtime_error("token feed state is truncated");
   if (filled < 0 || filled > history_.seqLen())
     throw std::runtime_error("token feed state is corrupt (window fill " + std::to_string(filled) +
