@@ -18,10 +18,10 @@ catkin_package(
   CATKIN_DEPENDS agsp_msgs)
 
 # ROS-free core: module view (observation layout, action mapping), plausibility limits, the
-# state aggregator's rules, the suite's file checksum, the exploration noise. No ROS library on
-# any core link line (checked with ldd).
+# state aggregator's rules, the suite's file checksum. No ROS library on any core link line
+# (checked with ldd).
 add_library(agsp_leg_controller_core src/module_view.cpp src/plausibility.cpp src/state_aggregator.cpp
-  src/file_checksum.cpp src/colored_noise.cpp)
+  src/file_checksum.cpp)
 target_include_directories(agsp_leg_controller_core PUBLIC include)
 
 # ROS-free core: the exported actor's runtime (LibTorch stays inside the .cpp).
@@ -52,8 +52,6 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_module_view test/test_module_view.cpp)
   target_link_libraries(test_module_view GTest::gtest_main agsp_leg_controller_core)
-  catkin_add_gtest(test_colored_noise test/test_colored_noise.cpp)
-  target_link_libraries(test_colored_noise GTest::gtest_main agsp_leg_controller_core)
   catkin_add_gtest(test_state_aggregator test/test_state_aggregator.cpp)
   target_link_libraries(test_state_aggregator GTest::gtest_main agsp_leg_controller_core)
   catkin_add_gtest(test_command_timing test/test_command_timing.cpp)

@@ -159,6 +159,7 @@ struct Td3::Impl {
   MlpPass target_actor_pass, target_critic_pass, critic_pass, actor_pass, q1_pass;
 
   int joint;  // legs whose actions the critic sees (1: its own only)
+  double termination_penalty = 0.0;
 
   explicit Impl(const Td3Config& c)
       : cfg(validated(c)),
@@ -247,6 +248,13 @@ struct Td3::Impl {
     const Tensor& qt = mlpForward(critic.tw, critic.tb, next_sa, OutAct::kLinear, target_critic_pass);
     torch::min_out(y, qt[0], qt[1]);
     y.mul_(not_done).mul_(cfg.gamma).add_(reward);
+    if (termination_penalty != 0.0) {
+      float* yp = y.data_ptr<float>();
+      const float* nd = not_done.data_ptr<float>();
+      const float p = static_cast<float>(termination_penalty);
+      for (std::int64_t i = 0; i < y.size(0); ++i)
+        if (nd[i] == 0.0f) yp[i] -= p;
+    }
   }
 
   Td3Losses step(bool with_noise) {
@@ -376,6 +384,12 @@ void Td3::setParameters(Net net, const std::vector<float>& values) {
 
 std::int64_t Td3::criticUpdates() const { return impl_->critic_updates; }
 std::int64_t Td3::actorUpdates() const { return impl_->actor_updates; }
+void Td3::setTerminationPenalty(double penalty) {
+  if (!(penalty >= 0.0) || !std::isfinite(penalty))
+    throw std::invalid_argument("Td3: the termination penalty must be a finite number >= 0");
+  impl_->termination_penalty = penalty;
+}
+double Td3::terminationPenalty() const { return impl_->termination_penalty; }
 
 namespace {
 void writeTensor(std::ostream& out, const Tensor& t) {

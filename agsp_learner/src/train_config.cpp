@@ -60,8 +60,6 @@ const std::vector<Key>& keys() {
        "critic updates per actor and target update"},
       {"exploration_noise", &C::exploration_noise, 0, 10, {}, false,
        "Gaussian exploration on every action (its standard deviation)"},
-      {"exploration_noise_beta", &C::exploration_noise_beta, 0, 4, {}, false,
-       "exploration noise spectrum 1/f^beta over an episode's steps: 0 white (independent steps), 1 pink, 2 red"},
       {"warmup_steps", &C::warmup_steps, 0, 1e10, {}, false,
        "uniform random actions, no updates, for the first steps"},
       {"updates_per_step", &C::updates_per_step, 0, 1000, {}, false,
@@ -69,7 +67,11 @@ const std::vector<Key>& keys() {
       {"n_step", &C::n_step, 1, 100, {}, false,
        "rewards summed per transition (gamma-discounted) before the critic bootstraps"},
       {"termination_penalty", &C::termination_penalty, 0, 1e6, {}, false,
-       "subtracted from a terminating step's reward in the replay buffer only (returns, evaluations and metrics are the env's)"},
+       "subtracted from a terminal transition's TD3 target (the learner's cost of leaving the healthy range; buffer, returns, evaluations and metrics keep the env's rewards); with termination_rate_target > 0 its starting value"},
+      {"termination_rate_target", &C::termination_rate_target, 0, 1, {}, false,
+       "0: the penalty stays fixed; r in (0, 1): the penalty is a Lagrange multiplier for 'terminated training episodes <= r', moved after every training episode by termination_penalty_lr * (terminated - r), floored at 0"},
+      {"termination_penalty_lr", &C::termination_penalty_lr, 0, 1e6, {}, false,
+       "step of the adaptive penalty per training episode (with termination_rate_target > 0)"},
       {"selection_episodes", &C::selection_episodes, 0, 1000, {}, false,
        "0: the exported policy is the last actor; K: TD7's policy checkpoints, the exported policy is the actor whose worst training episode of a round is the best so far (the actor frozen per round, its updates deferred to the round's end; rounds of 1 episode, K from 75% of steps)"},
       {"replay_capacity", &C::replay_capacity, 1, 1e8, {}, false,
@@ -128,7 +130,8 @@ const std::map<std::string, std::string>& removedKeys() {
                                                        {"agsp_autograd", "false"},
                                                        {"actor_preact_l2", "0"},
                                                        {"train_healthy_z_max", "1"},
-                                                       {"critic_layer_norm", "false"}};
+                                                       {"critic_layer_norm", "false"},
+                                                       {"exploration_noise_beta", "0"}};
   return r;
 }
 

@@ -30,7 +30,6 @@
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/rollout.h"
 #include "agsp_learner/td3.h"
-#include "agsp_leg_controller/colored_noise.h"
 #include "agsp_leg_controller/file_checksum.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_msgs/atomic_file.h"
@@ -46,8 +45,9 @@ namespace {
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
-// current prediction; 6: the n-step queues; 7: the policy selection.
-constexpr std::uint32_t kCheckpointVersion = 7;
+// current prediction; 6: the n-step queues; 7: the policy selection; 8: the termination
+// penalty (it adapts with termination_rate_target).
+constexpr std::uint32_t kCheckpointVersion = 8;
 const char* kMetricsHeader =
     "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,"
     "updates_per_s\n";
@@ -138,9 +138,6 @@ struct Trainer::State {
   NStepQueue queue;  // run()'s steps not yet in the buffer (n_step > 1)
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
-  // exploration_noise_beta > 0: run()'s correlated exploration, one stream per episode.
-  std::unique_ptr<leg_controller::ColoredNoise> noise;
-  std::vector<float> noise_sample;
   // selection_episodes > 0: the round's state, its deferred updates, the selected actor's
   // parameters (empty before the first selection) and where it was selected.
   std::unique_ptr<PolicySelection> selection;
@@ -183,21 +180,9 @@ struct Trainer::State {
         obs(rollout.observation().size()),
         next_obs(obs.size()),
         act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()) {
+    td3.setTerminationPenalty(c.termination_penalty);
     if (c.selection_episodes > 0)
       selection = std::make_unique<PolicySelection>(c.selection_episodes, c.steps / 4 * 3);
-    if (c.exploration_noise_beta > 0) {
-      noise = std::make_unique<leg_controller::ColoredNoise>(
-          c.exploration_noise_beta, static_cast<int>(act.size()), c.max_episode_steps);
-      noise_sample.resize(act.size());
-    }
-  }
-
-  // The episode's exploration stream is a function of (seed, episode) alone, so a resumed
-  // episode redraws it and skips the steps it already took: nothing to checkpoint.
-  void startNoise(std::uint64_t seed, long episode, long steps_done) {
-    if (!noise) return;
-    noise->reset(sim::episodeSeed(seed, episode) ^ 0xA5A5A5A5A5A5A5A5ULL);
-    noise->skip(steps_done);
   }
 
   AgentInterface& agent() { return rollout.agent(); }
@@ -388,11 +373,9 @@ void Trainer::run() {
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   std::normal_distribution<float> normal(0.0f, 1.0f);
   const int rows = s.rollout.rows();
-  if (s.running) s.startNoise(c.seed, s.episode, s.env().state().step - s.ep.first_step);
 
   while (s.env_steps < c.steps && s.env_steps < stop_at) {
     if (!s.running) {
-      s.startNoise(c.seed, s.episode, 0);
       s.rollout.reset(sim::episodeSeed(c.seed, s.episode));
       if (s.predictor) s.feedPredictor(*s.rollout.feed(), false);
       std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.obs.begin());
@@ -401,18 +384,12 @@ void Trainer::run() {
       s.ep.wall_start = s.wall();
       s.ep.updates = s.td3.criticUpdates();
     }
-    // The stream advances on every step of the episode (warm-up included): its position is the
-    // episode's step count.
-    if (s.noise) s.noise->next(s.noise_sample.data());
     if (s.env_steps < c.warmup_steps) {
       for (auto& a : s.act) a = uniform(s.rng);
     } else {
       s.td3.act(s.obs.data(), rows, s.act.data());
-      const float sigma = static_cast<float>(c.exploration_noise);
-      for (std::size_t i = 0; i < s.act.size(); ++i) {
-        const float n = s.noise ? s.noise_sample[i] : normal(s.rng);
-        s.act[i] = std::clamp(s.act[i] + sigma * n, -1.0f, 1.0f);
-      }
+      for (auto& a : s.act)
+        a = std::clamp(a + static_cast<float>(c.exploration_noise) * normal(s.rng), -1.0f, 1.0f);
     }
     const sim::StepResult r = s.rollout.step(s.act.data());
     if (s.predictor && !r.non_finite) s.feedPredictor(*s.rollout.feed(), true);
@@ -428,11 +405,10 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
                          NStepQueue& queue, std::ostream& metrics) {
   State& s = *s_;
   const TrainConfig& c = config_;
-  // Truncation bootstraps, termination does not; the penalty makes leaving the healthy range
-  // cost more than the discounted future it ends (the learner only: every return is the env's).
-  const double learned_reward = r.terminated ? r.reward - c.termination_penalty : r.reward;
-  queue.push(s.obs.data(), s.act.data(), learned_reward, s.next_obs.data(), r.terminated,
-             r.truncated, s.replay);
+  // Truncation bootstraps, termination does not (the termination penalty is Td3's, applied to
+  // the terminal transitions of each batch).
+  queue.push(s.obs.data(), s.act.data(), r.reward, s.next_obs.data(), r.terminated, r.truncated,
+             s.replay);
   s.obs.swap(s.next_obs);
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
@@ -467,6 +443,13 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
     metrics << row;
     metrics.flush();
     s.last_return = ep.ret;
+    // The adaptive penalty: dual ascent on "terminated training episodes <= target" (a
+    // Lagrange multiplier), so leaving the range costs what keeps it rare, from 0 if need be.
+    if (c.termination_rate_target > 0 && s.env_steps > c.warmup_steps) {
+      const double step = c.termination_penalty_lr *
+                          ((r.terminated ? 1.0 : 0.0) - c.termination_rate_target);
+      s.td3.setTerminationPenalty(std::max(0.0, s.td3.terminationPenalty() + step));
+    }
     s.step_rate.add(wall, static_cast<double>(s.env_steps));
     if (log_) {
       const double rate = s.step_rate.rate();
@@ -475,10 +458,12 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
       char line[256];
       std::snprintf(line, sizeof(line),
                     "[agsp_train] ep %5ld  steps %8ld/%ld  return %9.2f  len %4d  %-17s  %6.0f "
-                    "steps/s  ETA %s min\n",
+                    "steps/s  ETA %s min",
                     s.episode, s.env_steps, c.steps, ep.ret, next.step - ep.first_step,
                     r.terminated ? sim::endCauseName(r.cause) : "", rate, eta);
-      *log_ << line << std::flush;
+      *log_ << line;
+      if (c.termination_rate_target > 0) *log_ << "  penalty " << s.td3.terminationPenalty();
+      *log_ << std::endl;
     }
     ++s.episode;
     s.running = false;
@@ -805,6 +790,7 @@ void Trainer::checkpoint() {
     o.write(reinterpret_cast<const char*>(s.selected.data()),
             static_cast<std::streamsize>(s.selected.size() * sizeof(float)));
   }
+  putPod(o, s.td3.terminationPenalty());
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) writeFailed(o, tmp, path);
@@ -932,6 +918,13 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     s.selected.resize(n);
     in.read(reinterpret_cast<char*>(s.selected.data()),
             static_cast<std::streamsize>(n * sizeof(float)));
+  }
+  if (version >= 8) {
+    double penalty = 0;
+    getPod(in, penalty);
+    if (!in || !(penalty >= 0.0) || !std::isfinite(penalty))
+      throw std::runtime_error(path + ": the termination penalty is corrupt");
+    s.td3.setTerminationPenalty(penalty);
   }
   getPod(in, magic);
   if (!in || magic != kCheckpointMagic)

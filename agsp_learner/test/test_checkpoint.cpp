@@ -26,21 +26,28 @@ using namespace agsp_test;
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
   // observation the next action sees was predicted before that step's training or hand-over.
-  // "nstep": 3-step returns, stopped with steps still queued for the buffer. "pink": correlated
-  // exploration, stopped mid-episode (the resumed episode's noise stream continues). "select":
-  // policy selection, stopped inside a round with updates deferred.
+  // "nstep": 3-step returns, stopped with steps still queued for the buffer. "select":
+  // policy selection, stopped inside a round with updates deferred. "lagrange": the adaptive
+  // termination penalty (its value at the checkpoint goes on).
   for (const char* method : {"baseline", "centralized", "agsp", "kalman", "local", "async",
-                             "agsp@600", "async@600", "kalman@600", "nstep", "pink", "select"}) {
+                             "agsp@600", "async@600", "kalman@600", "nstep", "select",
+                             "lagrange"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
     c.method = (m == "kalman" || m == "async")  ? "agsp"
-               : (m == "local" || m == "nstep" || m == "pink" || m == "select") ? "baseline"
-                                                                               : m;
+               : (m == "local" || m == "nstep" || m == "select" ||
+                  m == "lagrange")
+                   ? "baseline"
+                   : m;
     if (m == "nstep") c.n_step = 3;
-    if (m == "pink") c.exploration_noise_beta = 1.0;
     if (m == "select") c.selection_episodes = 2;
+    if (m == "lagrange") {
+      c.termination_penalty = 5;
+      c.termination_rate_target = 0.1;
+      c.termination_penalty_lr = 3;
+    }
     if (m == "kalman") c.predictor = "kalman";
     // The checkpoint at 500 falls inside a training started at 400 (the first schedule point).
     if (m == "async") c.predictor_async = true;
@@ -65,6 +72,8 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
          {Td3::Net::kActor, Td3::Net::kCritic, Td3::Net::kActorTarget, Td3::Net::kCriticTarget}) {
       EXPECT_EQ(full.td3().parameters(net), resumed.td3().parameters(net)) << method;
     }
+    EXPECT_EQ(full.td3().terminationPenalty(), resumed.td3().terminationPenalty()) << method;
+    if (m == "lagrange") EXPECT_NE(resumed.td3().terminationPenalty(), 5.0);
     const auto ma = lines(a + "/metrics.csv"), mb = lines(b + "/metrics.csv");
     ASSERT_EQ(ma.size(), mb.size()) << method;
     ASSERT_GT(ma.size(), 5u);

@@ -230,43 +230,54 @@ TEST(TrainerExternal, DivergedLearningStopsAndKeepsTheLastCheckpoint) {
   EXPECT_TRUE(resumed.td3().finite());
 }
 
-// The termination penalty lowers a terminating step's reward in the buffer and nowhere else:
-// the episode's return in metrics.csv is the sum of the env's rewards.
-TEST(TrainerExternal, TheTerminationPenaltyIsInTheBufferOnly) {
-  TrainConfig c = small();
-  c.termination_penalty = 50;
-  const std::string dir = freshDir("termination_penalty");
-  Trainer t(c, dir, false, nullptr);
-  ExternalRun run(c);
-  run.env.reset(5);
-  const int legs = c.legs;
-  std::vector<double> fed;
-  double first_return = 0;
-  for (int k = 0; k < 30; ++k) {
-    const agsp::sim::AntState before = run.env.state();
-    for (double& v : run.a) v = 0.1;
-    agsp::sim::StepResult r = run.env.step(run.a);
-    ASSERT_FALSE(r.terminated);
-    if (k == 9) {  // this step ends the episode, as a bound above the range would
-      r.terminated = true;
-      r.cause = agsp::sim::EndCause::kAboveRange;
+// The termination penalty is the learner's (Td3's targets): the buffer and the episode's return
+// in metrics.csv keep the env's rewards. With a rate target it adapts after every training
+// episode by lr * (terminated - target), floored at 0.
+TEST(TrainerExternal, TheTerminationPenaltyIsTheLearnersAndAdapts) {
+  for (const bool adaptive : {false, true}) {
+    TrainConfig c = small();
+    c.warmup_steps = 0;  // every episode counts for the adaptive penalty
+    c.termination_penalty = 50;
+    if (adaptive) {
+      c.termination_rate_target = 0.25;
+      c.termination_penalty_lr = 4;
     }
-    const double dv[3] = {0, 0, 0};
-    t.addStep(0, before, dv, run.a.data(), run.env.state(), dv, r);
-    fed.push_back(r.reward);
-    if (k <= 9) first_return += r.reward;
-    if (k == 9) run.env.reset(6);
-  }
-  const auto& b = t.replay();
-  ASSERT_EQ(b.size(), 30 * legs);
-  for (int k = 0; k < 30; ++k) {
-    const float expected = static_cast<float>(k == 9 ? fed[k] - 50.0 : fed[k]);
-    for (int l = 0; l < legs; ++l) {
-      EXPECT_EQ(b.reward(k * legs + l), expected) << k;
-      EXPECT_EQ(b.notDone(k * legs + l), k == 9 ? 0.0f : 1.0f) << k;
+    const std::string dir = freshDir(adaptive ? "termination_penalty_adaptive" : "termination_penalty");
+    Trainer t(c, dir, false, nullptr);
+    ExternalRun run(c);
+    run.env.reset(5);
+    const int legs = c.legs;
+    std::vector<double> fed;
+    double first_return = 0;
+    for (int k = 0; k < 30; ++k) {
+      const agsp::sim::AntState before = run.env.state();
+      for (double& v : run.a) v = 0.1;
+      agsp::sim::StepResult r = run.env.step(run.a);
+      ASSERT_FALSE(r.terminated);
+      if (k == 9) {  // this step ends the episode, as a bound above the range would
+        r.terminated = true;
+        r.cause = agsp::sim::EndCause::kAboveRange;
+      }
+      if (k == 19) r.truncated = true;  // the second episode runs out of time
+      const double dv[3] = {0, 0, 0};
+      t.addStep(0, before, dv, run.a.data(), run.env.state(), dv, r);
+      fed.push_back(r.reward);
+      if (k <= 9) first_return += r.reward;
+      if (k == 9 || k == 19) run.env.reset(6 + k);
+      // 50 -> +4 * 0.75 after the terminated episode -> -4 * 0.25 after the truncated one.
+      const double want = !adaptive || k < 9 ? 50.0 : k < 19 ? 53.0 : 52.0;
+      EXPECT_DOUBLE_EQ(t.td3().terminationPenalty(), want) << k;
     }
+    const auto& b = t.replay();
+    ASSERT_EQ(b.size(), 30 * legs);
+    for (int k = 0; k < 30; ++k) {
+      for (int l = 0; l < legs; ++l) {
+        EXPECT_EQ(b.reward(k * legs + l), static_cast<float>(fed[k])) << k;
+        EXPECT_EQ(b.notDone(k * legs + l), k == 9 ? 0.0f : 1.0f) << k;
+      }
+    }
+    const auto [length, ret] = episodeLengthAndReturn(dir, 1);
+    EXPECT_EQ(length, 10);
+    EXPECT_NEAR(ret, first_return, 1e-5);
   }
-  const auto [length, ret] = episodeLengthAndReturn(dir, 1);
-  EXPECT_EQ(length, 10);
-  EXPECT_NEAR(ret, first_return, 1e-5);
 }

@@ -82,6 +82,11 @@ class Td3 {
   void setParameters(Net net, const std::vector<float>& values);
   std::int64_t criticUpdates() const;
   std::int64_t actorUpdates() const;
+  /// \brief Subtracted from the target of every terminal transition (not_done 0) from the next
+  /// update on: the cost of leaving the healthy range, applied when a batch is used, so the
+  /// buffer keeps the env's rewards and the penalty may change during a run.
+  void setTerminationPenalty(double penalty);
+  double terminationPenalty() const;
 
   /// \brief Full learning state (networks, targets, Adam moments, counters), binary.
   void save(std::ostream& out) const;

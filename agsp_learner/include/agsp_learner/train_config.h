@@ -33,11 +33,12 @@ struct TrainConfig {
   double noise_clip = Td3Config().noise_clip;
   int policy_delay = Td3Config().policy_delay;
   double exploration_noise = 0.1;
-  double exploration_noise_beta = 0;  ///< 0 white (independent per step), 1 pink, 2 red
   long warmup_steps = 10000;        ///< uniform random actions, no updates
   int updates_per_step = 1;
   int n_step = 1;                   ///< steps per transition's return (NStepQueue)
-  double termination_penalty = 0;   ///< training reward of a terminating step: minus this
+  double termination_penalty = 0;   ///< off a terminal transition's target (start if adaptive)
+  double termination_rate_target = 0;  ///< > 0: the penalty adapts (a Lagrange multiplier)
+  double termination_penalty_lr = 1;   ///< its step per training episode
   int selection_episodes = 0;       ///< TD7 policy checkpoints: episodes per late round (0 off)
   long replay_capacity = 1000000;   ///< transitions (N per env step with A-CTDE)
   /// Module critics (baseline, agsp): "joint" = the critic also sees the other legs' actions of
