@@ -76,17 +76,8 @@ TEST(Td3, TargetMatchesHandComputation) {
   EXPECT_NEAR(td3.targetQ(r, next, nd, big, 4)[0], 0.5 + 0.99 * 1.0, 1e-6);
   // Without noise: plain r + gamma * min(Q1', Q2').
   EXPECT_NEAR(td3.targetQ(r, next, nd, nullptr, 4)[0], 0.5 + 0.99 * 0.9, 1e-6);
-}
-
-// The termination penalty comes off the terminal rows' targets only, and can change between
-// updates (the adaptive penalty).
-TEST(Td3, TheTerminationPenaltyLowersTerminalTargetsOnly) {
-  Td3 td3(tiny());
-  td3.setParameters(Td3::Net::kActorTarget, {0, 0, 0, std::atanh(0.3f)});
-  td3.setParameters(Td3::Net::kCriticTarget, {0, 1, 0, 1, 0, 0, 1, 3, 0, 0});
-  const float r[4] = {0.5f, 0.5f, -1.0f, 2.0f};
-  const float next[4] = {0.1f, -3.0f, 7.0f, 0.0f};
-  const float nd[4] = {1, 0.5f, 1, 0};  // 0.5: an n-step weight, not a terminal
+  // The termination penalty comes off the terminal row's target only, and can change between
+  // updates (the adaptive penalty).
   const auto plain = td3.targetQ(r, next, nd, nullptr, 4);
   td3.setTerminationPenalty(40.0);
   EXPECT_EQ(td3.terminationPenalty(), 40.0);
@@ -98,6 +89,7 @@ TEST(Td3, TheTerminationPenaltyLowersTerminalTargetsOnly) {
   EXPECT_THROW(td3.setTerminationPenalty(-1.0), std::invalid_argument);
   EXPECT_THROW(td3.setTerminationPenalty(std::nan("")), std::invalid_argument);
 }
+
 
 TEST(Td3, PolicyDelayAndSoftUpdate) {
   Td3Config c;
