@@ -21,7 +21,7 @@ include_directories(include ${catkin_INCLUDE_DIRS})
 # ROS-free core: its link line names the suite's core libraries only, no ROS library. Only
 # td3.cpp includes LibTorch (compiling it costs tens of seconds).
 add_library(agsp_learner_core
-  src/env_adapter.cpp src/evaluator.cpp src/n_step.cpp src/policy_selection.cpp src/replay_buffer.cpp src/rollout.cpp src/rollouts.cpp
+  src/env_adapter.cpp src/evaluator.cpp src/n_step.cpp src/replay_buffer.cpp src/rollout.cpp src/rollouts.cpp
   src/td3.cpp src/train_config.cpp src/trainer.cpp)
 target_link_libraries(agsp_learner_core
   PUBLIC agsp_sim_core agsp_leg_controller_core agsp_policy_runtime agsp_predictor_model
@@ -53,8 +53,6 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_env_adapter test/test_env_adapter.cpp)
   target_link_libraries(test_env_adapter GTest::gtest_main agsp_learner_core)
-  catkin_add_gtest(test_policy_selection test/test_policy_selection.cpp)
-  target_link_libraries(test_policy_selection GTest::gtest_main agsp_learner_core)
   catkin_add_gtest(test_replay_buffer test/test_replay_buffer.cpp)
   target_link_libraries(test_replay_buffer GTest::gtest_main agsp_learner_core)
   catkin_add_gtest(test_td3 test/test_td3.cpp)

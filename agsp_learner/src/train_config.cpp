@@ -72,8 +72,6 @@ const std::vector<Key>& keys() {
        "0: the penalty stays fixed; r in (0, 1): the penalty is a Lagrange multiplier for 'terminated training episodes <= r', moved after every training episode by termination_penalty_lr * (terminated - r), floored at 0"},
       {"termination_penalty_lr", &C::termination_penalty_lr, 0, 1e6, {}, false,
        "step of the adaptive penalty per training episode (with termination_rate_target > 0)"},
-      {"selection_episodes", &C::selection_episodes, 0, 1000, {}, false,
-       "0: the exported policy is the last actor; K: TD7's policy checkpoints, the exported policy is the actor whose worst training episode of a round is the best so far (the actor frozen per round, its updates deferred to the round's end; rounds of 1 episode, K from 75% of steps)"},
       {"replay_capacity", &C::replay_capacity, 1, 1e8, {}, false,
        "transitions kept (N per env step with modules)"},
       {"critic", &C::critic, 0, 0, {"joint", "local"}, false,
@@ -131,7 +129,8 @@ const std::map<std::string, std::string>& removedKeys() {
                                                        {"actor_preact_l2", "0"},
                                                        {"train_healthy_z_max", "1"},
                                                        {"critic_layer_norm", "false"},
-                                                       {"exploration_noise_beta", "0"}};
+                                                       {"exploration_noise_beta", "0"},
+                                                       {"selection_episodes", "0"}};
   return r;
 }
 

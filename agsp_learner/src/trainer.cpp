@@ -25,7 +25,6 @@
 #include "agsp_learner/env_adapter.h"
 #include "agsp_learner/evaluator.h"
 #include "agsp_learner/n_step.h"
-#include "agsp_learner/policy_selection.h"
 #include "agsp_learner/recent_rate.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/rollout.h"
@@ -45,9 +44,9 @@ namespace {
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
-// current prediction; 6: the n-step queues; 7: the policy selection; 8: the termination
-// penalty (it adapts with termination_rate_target).
-constexpr std::uint32_t kCheckpointVersion = 8;
+// current prediction; 6: the n-step queues; 7: the termination penalty (it adapts with
+// termination_rate_target).
+constexpr std::uint32_t kCheckpointVersion = 7;
 const char* kMetricsHeader =
     "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,"
     "updates_per_s\n";
@@ -138,12 +137,6 @@ struct Trainer::State {
   NStepQueue queue;  // run()'s steps not yet in the buffer (n_step > 1)
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
-  // selection_episodes > 0: the round's state, its deferred updates, the selected actor's
-  // parameters (empty before the first selection) and where it was selected.
-  std::unique_ptr<PolicySelection> selection;
-  std::int64_t pending_updates = 0, selected_at = -1;
-  double selected_worst = std::nan("");
-  std::vector<float> selected;
   // Progress
   // Fixed width: the checkpoint stores both as 8 bytes whatever `long` is on the machine.
   std::int64_t env_steps = 0, episode = 0;
@@ -181,8 +174,6 @@ struct Trainer::State {
         next_obs(obs.size()),
         act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()) {
     td3.setTerminationPenalty(c.termination_penalty);
-    if (c.selection_episodes > 0)
-      selection = std::make_unique<PolicySelection>(c.selection_episodes, c.steps / 4 * 3);
   }
 
   AgentInterface& agent() { return rollout.agent(); }
@@ -412,11 +403,7 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
   s.obs.swap(s.next_obs);
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
-    // With policy selection the actor stays frozen for its round: the updates wait.
-    if (s.selection)
-      s.pending_updates += c.updates_per_step;
-    else
-      runUpdates(c.updates_per_step);
+    runUpdates(c.updates_per_step);
     if (s.predictor && s.predictor->learningStep() && log_) {
       const bool async = s.predictor->asynchronous();
       *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") "
@@ -467,7 +454,6 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
     }
     ++s.episode;
     s.running = false;
-    if (s.selection && s.env_steps > c.warmup_steps) endSelectionEpisode(ep.ret);
   }
   if (s.env_steps % c.eval_interval == 0 || s.env_steps == c.steps) evaluateAndExport();
   if (s.env_steps % c.checkpoint_interval == 0 || s.env_steps == c.steps ||
@@ -492,45 +478,6 @@ void Trainer::runUpdates(long n) {
                             : 0.99 * s.critic_loss_avg + 0.01 * s.last_losses.critic;
   }
 }
-
-void Trainer::endSelectionEpisode(double episode_return) {
-  State& s = *s_;
-  const PolicySelection::Outcome o = s.selection->endEpisode(episode_return, s.env_steps);
-  if (o == PolicySelection::Outcome::kContinue) return;
-  if (o == PolicySelection::Outcome::kSelected) {
-    s.selected = s.td3.parameters(Td3::Net::kActor);
-    s.selected_at = s.env_steps;
-    s.selected_worst = s.selection->bar();
-    if (log_)
-      *log_ << "[agsp_train] policy selected at " << s.env_steps
-            << " steps: worst episode of its round " << std::fixed << std::setprecision(1)
-            << s.selected_worst << std::defaultfloat << "\n";
-  }
-  runUpdates(s.pending_updates);
-  s.pending_updates = 0;
-}
-
-namespace {
-// The selected actor in the Td3 for a scope (evaluation and export use Td3's actor), the current
-// one back afterwards, also when the scope throws.
-class SelectedActorScope {
- public:
-  SelectedActorScope(Td3& td3, const std::vector<float>& selected) : td3_(td3) {
-    if (selected.empty()) return;
-    current_ = td3.parameters(Td3::Net::kActor);
-    td3.setParameters(Td3::Net::kActor, selected);
-  }
-  ~SelectedActorScope() {
-    if (!current_.empty()) td3_.setParameters(Td3::Net::kActor, current_);
-  }
-  SelectedActorScope(const SelectedActorScope&) = delete;
-  SelectedActorScope& operator=(const SelectedActorScope&) = delete;
-
- private:
-  Td3& td3_;
-  std::vector<float> current_;
-};
-}  // namespace
 
 void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
                       const double* env_action, const sim::AntState& next, const double* next_dv,
@@ -589,27 +536,11 @@ double Trainer::lastCriticLoss() const { return s_->last_losses.critic; }
 double Trainer::criticLossAverage() const { return s_->critic_loss_avg; }
 double Trainer::lastActorLoss() const { return s_->last_actor_loss; }
 std::int64_t Trainer::updates() const { return s_->td3.criticUpdates(); }
-void Trainer::exportNow() {
-  SelectedActorScope scope(s_->td3, s_->selected);
-  exportPolicy(dir_, !s_->selected.empty());
-}
-
-std::string Trainer::exportForControllers() {
-  if (!s_->selection) {
-    exportPolicy(dir_);
-    return dir_;
-  }
-  const std::string live = dir_ + "/live";
-  fs::create_directories(live);
-  exportPolicy(live);
-  return live;
-}
+void Trainer::exportNow() { exportPolicy(dir_); }
 void Trainer::checkpointNow() { checkpoint(); }
 
 void Trainer::evaluateAndExport() {
   State& s = *s_;
-  // eval.csv scores the exported policy: the selected one when selection is on.
-  SelectedActorScope scope(s.td3, s.selected);
   const AgentKind kind = s.agent().kind();
   const Td3& td3 = s.td3;
   const EvalResult e = evaluate(
@@ -658,7 +589,7 @@ void Trainer::evaluateAndExport() {
           << e.mean_forward_velocity << " m/s\n"
           << std::defaultfloat << std::flush;
   }
-  exportPolicy(dir_, !s.selected.empty());
+  exportPolicy(dir_);
   // TD3 can fall off late in a run: keep the best-evaluated policy too (run_dir/best/). Compared
   // as eval.csv holds it (%.6f), the value a resumed run rebuilds the best from: both decide alike.
   char shown[64];
@@ -667,12 +598,12 @@ void Trainer::evaluateAndExport() {
   if (mean_return > s.best_eval_return) {
     s.best_eval_return = mean_return;
     fs::create_directories(dir_ + "/best");
-    exportPolicy(dir_ + "/best", !s.selected.empty());
+    exportPolicy(dir_ + "/best");
     files::writeFileAtomically(dir_ + "/best/config.yaml", toYaml(config_));
   }
 }
 
-void Trainer::exportPolicy(const std::string& dir, bool selected) {
+void Trainer::exportPolicy(const std::string& dir) {
   State& s = *s_;
   requireFiniteWeights("export");
   s.td3.exportActor(dir + "/policy.pt");
@@ -701,9 +632,6 @@ void Trainer::exportPolicy(const std::string& dir, bool selected) {
     << ",\n  \"knee_sign\": " << jsonList(signs) << ",\n  \"ctrl_cost_mode\": \""
     << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
     << ",\n  \"seed\": " << config_.seed;
-  if (selected)
-    j << ",\n  \"selected_at_env_steps\": " << s.selected_at
-      << ",\n  \"selection_worst_return\": " << s.selected_worst;
   if (s.predictor) j << ",\n  \"predictor\": " << s.predictor->exportTo(dir);
   j << "\n}\n";
   // policy.json is the commit point: the weights it names were synced (data and rename) by
@@ -779,18 +707,7 @@ void Trainer::checkpoint() {
     putPod(o, static_cast<std::uint8_t>(x.queue ? 1 : 0));
     if (x.queue) x.queue->save(o);
   }
-  // Version 7: the policy selection (the round, its deferred updates, the selected actor).
-  putPod(o, static_cast<std::uint8_t>(s.selection ? 1 : 0));
-  if (s.selection) {
-    s.selection->save(o);
-    putPod(o, s.pending_updates);
-    putPod(o, s.selected_at);
-    putPod(o, s.selected_worst);
-    putPod(o, static_cast<std::uint64_t>(s.selected.size()));
-    o.write(reinterpret_cast<const char*>(s.selected.data()),
-            static_cast<std::streamsize>(s.selected.size() * sizeof(float)));
-  }
-  putPod(o, s.td3.terminationPenalty());
+  putPod(o, s.td3.terminationPenalty());  // version 7
   putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) writeFailed(o, tmp, path);
@@ -901,25 +818,7 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
       }
     }
   }
-  std::uint8_t has_selection = 0;
-  if (version >= 7) getPod(in, has_selection);
-  if ((has_selection != 0) != (s.selection != nullptr))
-    throw std::runtime_error(path + ": policy selection state mismatch");
-  if (s.selection) {
-    s.selection->load(in);
-    std::uint64_t n = 0;
-    getPod(in, s.pending_updates);
-    getPod(in, s.selected_at);
-    getPod(in, s.selected_worst);
-    getPod(in, n);
-    const std::size_t actor = s.td3.parameters(Td3::Net::kActor).size();
-    if (!in || s.pending_updates < 0 || (n != 0 && n != actor))
-      throw std::runtime_error(path + ": policy selection state is corrupt");
-    s.selected.resize(n);
-    in.read(reinterpret_cast<char*>(s.selected.data()),
-            static_cast<std::streamsize>(n * sizeof(float)));
-  }
-  if (version >= 8) {
+  if (version >= 7) {
     double penalty = 0;
     getPod(in, penalty);
     if (!in || !(penalty >= 0.0) || !std::isfinite(penalty))

@@ -26,23 +26,21 @@ using namespace agsp_test;
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
   // observation the next action sees was predicted before that step's training or hand-over.
-  // "nstep": 3-step returns, stopped with steps still queued for the buffer. "select":
-  // policy selection, stopped inside a round with updates deferred. "lagrange": the adaptive
+  // "nstep": 3-step returns, stopped with steps still queued for the buffer. "lagrange": the adaptive
   // termination penalty (its value at the checkpoint goes on).
   for (const char* method : {"baseline", "centralized", "agsp", "kalman", "local", "async",
-                             "agsp@600", "async@600", "kalman@600", "nstep", "select",
+                             "agsp@600", "async@600", "kalman@600", "nstep",
                              "lagrange"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
     c.method = (m == "kalman" || m == "async")  ? "agsp"
-               : (m == "local" || m == "nstep" || m == "select" ||
+               : (m == "local" || m == "nstep" ||
                   m == "lagrange")
                    ? "baseline"
                    : m;
     if (m == "nstep") c.n_step = 3;
-    if (m == "select") c.selection_episodes = 2;
     if (m == "lagrange") {
       c.termination_penalty = 5;
       c.termination_rate_target = 0.1;

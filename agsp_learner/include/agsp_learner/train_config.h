@@ -39,7 +39,6 @@ struct TrainConfig {
   double termination_penalty = 0;   ///< off a terminal transition's target (start if adaptive)
   double termination_rate_target = 0;  ///< > 0: the penalty adapts (a Lagrange multiplier)
   double termination_penalty_lr = 1;   ///< its step per training episode
-  int selection_episodes = 0;       ///< TD7 policy checkpoints: episodes per late round (0 off)
   long replay_capacity = 1000000;   ///< transitions (N per env step with A-CTDE)
   /// Module critics (baseline, agsp): "joint" = the critic also sees the other legs' actions of
   /// the step (centralized critic, decentralized actors); "local" = Q(o_i, a_i) as in the

@@ -64,14 +64,8 @@ class Trainer {
                const sim::AntState& next, const double* next_dv, const sim::StepResult& r);
   /// \brief True once config().steps env steps have been learned from.
   bool finished() const;
-  /// \brief Writes the run's exported policy (policy.pt + policy.json (+ predictor), atomically,
-  /// file by file) now: the selected actor with selection_episodes > 0 (once one is selected),
-  /// else the current one.
+  /// \brief Writes policy.pt + policy.json (+ predictor) now (atomically, file by file).
   void exportNow();
-  /// \brief Writes the actor that explores (the current one) for leg controllers that collect
-  /// training steps, and returns its directory: the run directory, or <run_dir>/live with
-  /// selection_episodes > 0 (where the run directory holds the selected policy).
-  std::string exportForControllers();
   /// \brief Writes checkpoint.bin now (atomically).
   void checkpointNow();
   /// \brief A position in the caller's input (e.g. messages read from a bag, rejected ones
@@ -112,10 +106,8 @@ class Trainer {
   void requireFiniteWeights(const char* what) const;
   void loadCheckpoint(const std::string& path);
   void evaluateAndExport();
-  /// `selected`: the Td3 holds the selected actor now (policy.json then says where it was chosen).
-  void exportPolicy(const std::string& dir, bool selected = false);
+  void exportPolicy(const std::string& dir);
   void runUpdates(long n);
-  void endSelectionEpisode(double episode_return);
 
   TrainConfig config_;
   std::string dir_;

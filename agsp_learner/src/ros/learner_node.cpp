@@ -241,15 +241,13 @@ class LearnerNode {
     return true;
   }
 
-  // The controllers get the actor that explores (with policy selection not the run's exported
-  // one, which stays in run_dir).
   void publishPolicy() {
-    const std::string dir = trainer_->exportForControllers();
+    trainer_->exportNow();
     agsp_msgs::PolicyUpdate u;
     u.header.stamp = ros::Time::now();
     u.version = ++version_;
     u.env_steps = static_cast<std::uint64_t>(trainer_->envSteps());
-    u.policy_dir = std::filesystem::absolute(dir).string();
+    u.policy_dir = std::filesystem::absolute(run_dir_).string();
     policy_pub_.publish(u);
   }
 
