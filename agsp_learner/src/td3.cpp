@@ -395,13 +395,13 @@ namespace {
 void writeTensor(std::ostream& out, const Tensor& t) {
   const std::int64_t n = t.numel();
   binary::put(out, n);
-  out.write(reinterpret_cast<const char*>(t.data_ptr<float>()), static_cast<std::streamsize>(n * sizeof(float)));
+  binary::putArray(out, t.data_ptr<float>(), static_cast<std::size_t>(n));
 }
 void readTensor(std::istream& in, Tensor& t, const char* what) {
   std::int64_t n = 0;
   binary::get(in, n);
   if (!in || n != t.numel()) throw std::runtime_error(std::string("TD3 state: ") + what + " has the wrong size");
-  in.read(reinterpret_cast<char*>(t.data_ptr<float>()), static_cast<std::streamsize>(n * sizeof(float)));
+  binary::getArray(in, t.data_ptr<float>(), static_cast<std::size_t>(n));
   if (!in) throw std::runtime_error(std::string("TD3 state: ") + what + " is truncated");
 }
 }  // namespace
@@ -410,9 +410,9 @@ void Td3::save(std::ostream& out) const {
   const auto& m = *impl_;
   const std::int64_t head[6] = {kStateMagic, m.cfg.obs_dim, m.cfg.act_dim, m.actor.flat.numel(),
                                 m.critic.flat.numel(), 0};
-  out.write(reinterpret_cast<const char*>(head), sizeof(head));
+  binary::putArray(out, head, 6);
   const std::int64_t counters[4] = {m.critic_updates, m.actor_updates, m.actor.adam_step, m.critic.adam_step};
-  out.write(reinterpret_cast<const char*>(counters), sizeof(counters));
+  binary::putArray(out, counters, 4);
   for (const FlatNet* n : {&m.actor, &m.critic}) {
     for (const Tensor* t : {&n->flat, &n->target, &n->m, &n->v}) writeTensor(out, *t);
   }
@@ -421,7 +421,7 @@ void Td3::save(std::ostream& out) const {
 void Td3::load(std::istream& in) {
   auto& m = *impl_;
   std::int64_t head[6];
-  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  binary::getArray(in, head, 6);
   if (!in || head[0] != kStateMagic) throw std::runtime_error("TD3 state: bad header (not a TD3 state)");
   if (head[1] != m.cfg.obs_dim || head[2] != m.cfg.act_dim || head[3] != m.actor.flat.numel() ||
       head[4] != m.critic.flat.numel()) {
@@ -429,7 +429,7 @@ void Td3::load(std::istream& in) {
                              ", act " + std::to_string(head[2]) + ")");
   }
   std::int64_t counters[4];
-  in.read(reinterpret_cast<char*>(counters), sizeof(counters));
+  binary::getArray(in, counters, 4);
   torch::NoGradGuard ng;
   for (FlatNet* n : {&m.actor, &m.critic}) {
     readTensor(in, n->flat, "parameters");

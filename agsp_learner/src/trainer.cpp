@@ -68,14 +68,6 @@ std::uint64_t evalSeed(std::uint64_t seed) { return 1000000000ULL + seed * 1000U
 
 using binary::getString;
 using binary::putString;
-template <typename T>
-void putPod(std::ostream& o, const T& v) {
-  binary::put(o, v);
-}
-template <typename T>
-void getPod(std::istream& i, T& v) {
-  binary::get(i, v);
-}
 
 // A failed write of a streamed file: its partial temporary (a checkpoint can be hundreds of MB)
 // would keep the disk full, so it goes; the previous file stays.
@@ -403,7 +395,20 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
   s.obs.swap(s.next_obs);
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
-    runUpdates(c.updates_per_step);
+    for (int u = 0; u < c.updates_per_step; ++u) {
+      s.last_losses = s.td3.update(s.replay, s.rng);
+      if (!std::isfinite(s.last_losses.critic))
+        throw std::runtime_error(
+            "the critic loss is not finite at env step " + std::to_string(s.env_steps) +
+            ": learning diverged (check critic_lr, actor_lr and the rewards); the last "
+            "checkpoint and policy in " +
+            dir_ + " are the last finite ones");
+      if (s.last_losses.actor_updated) s.last_actor_loss = s.last_losses.actor;
+      // ~100-update moving average: one minibatch's loss is too noisy to watch.
+      s.critic_loss_avg = std::isnan(s.critic_loss_avg)
+                              ? s.last_losses.critic
+                              : 0.99 * s.critic_loss_avg + 0.01 * s.last_losses.critic;
+    }
     if (s.predictor && s.predictor->learningStep() && log_) {
       const bool async = s.predictor->asynchronous();
       *log_ << "[agsp_train] predictor (" << s.predictor->kind() << ") "
@@ -459,24 +464,6 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
   if (s.env_steps % c.checkpoint_interval == 0 || s.env_steps == c.steps ||
       s.env_steps == s.stop_at)
     checkpoint();
-}
-
-void Trainer::runUpdates(long n) {
-  State& s = *s_;
-  for (long u = 0; u < n; ++u) {
-    s.last_losses = s.td3.update(s.replay, s.rng);
-    if (!std::isfinite(s.last_losses.critic))
-      throw std::runtime_error("the critic loss is not finite at env step " +
-                               std::to_string(s.env_steps) +
-                               ": learning diverged (check critic_lr, actor_lr and the rewards); "
-                               "the last checkpoint and policy in " +
-                               dir_ + " are the last finite ones");
-    if (s.last_losses.actor_updated) s.last_actor_loss = s.last_losses.actor;
-    // ~100-update moving average: one minibatch's loss is too noisy to watch.
-    s.critic_loss_avg = std::isnan(s.critic_loss_avg)
-                            ? s.last_losses.critic
-                            : 0.99 * s.critic_loss_avg + 0.01 * s.last_losses.critic;
-  }
 }
 
 void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
@@ -654,20 +641,20 @@ void Trainer::checkpoint() {
   requireFiniteWeights("checkpoint");
   const std::string path = dir_ + "/checkpoint.bin", tmp = path + ".tmp";
   std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-  putPod(o, kCheckpointMagic);
-  putPod(o, kCheckpointVersion);
+  binary::put(o, kCheckpointMagic);
+  binary::put(o, kCheckpointVersion);
   TrainConfig no_steps = config_;
   no_steps.steps = 0;
   putString(o, toYaml(no_steps));
-  putPod(o, s.env_steps);
-  putPod(o, s.episode);
-  putPod(o, static_cast<std::uint8_t>(s.running));
+  binary::put(o, s.env_steps);
+  binary::put(o, s.episode);
+  binary::put(o, static_cast<std::uint8_t>(s.running));
   for (double v : {s.ep.ret, s.ep.forward, s.ep.healthy, s.ep.ctrl, s.ep.contact,
                    s.ep.wall_start - s.wall()}) {
-    putPod(o, v);
+    binary::put(o, v);
   }
-  putPod(o, s.ep.updates);
-  putPod(o, s.wall());
+  binary::put(o, s.ep.updates);
+  binary::put(o, s.wall());
   std::ostringstream rng;
   rng << s.rng;
   putString(o, rng.str());
@@ -678,42 +665,41 @@ void Trainer::checkpoint() {
   std::vector<std::string> written = {"/metrics.csv", "/eval.csv"};
   if (s.predictor) written.push_back("/prediction.csv");
   for (const auto& f : written) files::syncPath(dir_ + f);
-  putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/metrics.csv")));
-  putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
+  binary::put(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/metrics.csv")));
+  binary::put(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/eval.csv")));
   s.td3.save(o);
   s.replay.save(o);
-  putPod(o, static_cast<std::uint8_t>(s.predictor ? 1 : 0));
+  binary::put(o, static_cast<std::uint8_t>(s.predictor ? 1 : 0));
   if (s.predictor) {
     s.predictor->save(o);
     s.rollout.feed()->save(o);
-    putPod(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/prediction.csv")));
+    binary::put(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/prediction.csv")));
   }
   // Saved, not recomputed on resume: at a schedule point its dV came from the predictor before
   // that step's training (or hand-over), which the loaded predictor no longer is.
-  putPod(o, static_cast<std::uint64_t>(s.obs.size()));
-  o.write(reinterpret_cast<const char*>(s.obs.data()),
-          static_cast<std::streamsize>(s.obs.size() * sizeof(float)));
-  putPod(o, s.input_cursor);
+  binary::put(o, static_cast<std::uint64_t>(s.obs.size()));
+  binary::putArray(o, s.obs.data(), s.obs.size());
+  binary::put(o, s.input_cursor);
   // Version 5: the current prediction (the one in the observation's dV slots).
   static constexpr double kNoPrediction[3] = {0, 0, 0};
   const double* dv = s.rollout.prediction() ? s.rollout.prediction() : kNoPrediction;
-  for (int k = 0; k < 3; ++k) putPod(o, dv[k]);
+  for (int k = 0; k < 3; ++k) binary::put(o, dv[k]);
   // Version 6: the steps not yet in the buffer (n_step > 1), run()'s and each external env's
   // (those are flushed as truncated when their stream resumes: its episode starts anew).
   s.queue.save(o);
-  putPod(o, static_cast<std::uint32_t>(s.external.size()));
+  binary::put(o, static_cast<std::uint32_t>(s.external.size()));
   for (const auto& [id, x] : s.external) {
-    putPod(o, static_cast<std::int32_t>(id));
-    putPod(o, static_cast<std::uint8_t>(x.queue ? 1 : 0));
+    binary::put(o, static_cast<std::int32_t>(id));
+    binary::put(o, static_cast<std::uint8_t>(x.queue ? 1 : 0));
     if (x.queue) x.queue->save(o);
   }
-  putPod(o, s.td3.terminationPenalty());  // version 7
-  putPod(o, kCheckpointMagic);  // trailer: a truncated file is detected
+  binary::put(o, s.td3.terminationPenalty());  // version 7
+  binary::put(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) writeFailed(o, tmp, path);
   // Version 4's checksum (leg_controller::fileChecksum, FNV-1a): a byte damaged after writing
   // (disk, copy) is refused instead of resuming with, e.g., a changed replay buffer.
-  putPod(o, leg_controller::fileChecksum(tmp, static_cast<std::uint64_t>(o.tellp())));
+  binary::put(o, leg_controller::fileChecksum(tmp, static_cast<std::uint64_t>(o.tellp())));
   commitFile(o, tmp, path);  // atomic: the old checkpoint stays valid until this point
 }
 
@@ -723,8 +709,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
                                             State& s) try {
   std::ifstream in(path, std::ios::binary);
   std::uint32_t magic = 0, version = 0;
-  getPod(in, magic);
-  getPod(in, version);
+  binary::get(in, magic);
+  binary::get(in, version);
   if (in && magic == __builtin_bswap32(kCheckpointMagic))
     throw std::runtime_error(path + " was written on a machine of the other byte order");
   if (!in || magic != kCheckpointMagic)
@@ -757,58 +743,58 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
                              "--resume); these keys differ (checkpoint vs now):" +
                              keys);
   }
-  getPod(in, s.env_steps);
-  getPod(in, s.episode);
+  binary::get(in, s.env_steps);
+  binary::get(in, s.episode);
   std::uint8_t running = 0;
-  getPod(in, running);
+  binary::get(in, running);
   s.running = running != 0;
   double ep_wall_offset = 0;
   for (double* v :
        {&s.ep.ret, &s.ep.forward, &s.ep.healthy, &s.ep.ctrl, &s.ep.contact, &ep_wall_offset})
-    getPod(in, *v);
-  getPod(in, s.ep.updates);
-  getPod(in, s.wall_before);
+    binary::get(in, *v);
+  binary::get(in, s.ep.updates);
+  binary::get(in, s.wall_before);
   s.ep.wall_start = s.wall_before + ep_wall_offset;
   std::istringstream rng(getString(in));
   rng >> s.rng;
   const std::string snap = getString(in);
   CheckpointSizes sizes;
-  getPod(in, sizes.metrics);
-  getPod(in, sizes.eval);
+  binary::get(in, sizes.metrics);
+  binary::get(in, sizes.eval);
   if (!in) throw std::runtime_error(path + " is truncated");
   s.td3.load(in);
   s.replay.load(in);
   std::uint8_t has_predictor = 0;
-  if (version >= 2) getPod(in, has_predictor);
+  if (version >= 2) binary::get(in, has_predictor);
   if ((has_predictor != 0) != (s.predictor != nullptr))
     throw std::runtime_error(path + ": predictor state mismatch");
   if (s.predictor) {
     s.predictor->load(in);
     s.rollout.feed()->load(in);
-    getPod(in, sizes.prediction);
+    binary::get(in, sizes.prediction);
   }
   std::vector<float> obs;
   if (version >= 3) {
     std::uint64_t n = 0;
-    getPod(in, n);
+    binary::get(in, n);
     if (!in || n != s.obs.size())
       throw std::runtime_error(path + ": observation size mismatch (corrupt checkpoint)");
     obs.resize(n);
-    in.read(reinterpret_cast<char*>(obs.data()), static_cast<std::streamsize>(n * sizeof(float)));
-    getPod(in, s.input_cursor);
+    binary::getArray(in, obs.data(), n);
+    binary::get(in, s.input_cursor);
   }
   double dv[3] = {0, 0, 0};
   if (version >= 5)
-    for (double& v : dv) getPod(in, v);
+    for (double& v : dv) binary::get(in, v);
   if (version >= 6) {
     s.queue.load(in);
     std::uint32_t externals = 0;
-    getPod(in, externals);
+    binary::get(in, externals);
     for (std::uint32_t k = 0; in && k < externals; ++k) {
       std::int32_t id = 0;
       std::uint8_t has_queue = 0;
-      getPod(in, id);
-      getPod(in, has_queue);
+      binary::get(in, id);
+      binary::get(in, has_queue);
       if (!in || s.external.count(id))
         throw std::runtime_error(path + ": external env list is corrupt");
       ExternalEnv& x = s.external[id];
@@ -820,12 +806,11 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   }
   if (version >= 7) {
     double penalty = 0;
-    getPod(in, penalty);
-    if (!in || !(penalty >= 0.0) || !std::isfinite(penalty))
-      throw std::runtime_error(path + ": the termination penalty is corrupt");
-    s.td3.setTerminationPenalty(penalty);
+    binary::get(in, penalty);
+    // Td3 refuses a negative or non-finite value; the function-try-block names the file.
+    if (in) s.td3.setTerminationPenalty(penalty);
   }
-  getPod(in, magic);
+  binary::get(in, magic);
   if (!in || magic != kCheckpointMagic)
     throw std::runtime_error(path + " is truncated (no trailer)");
   if (s.running) {

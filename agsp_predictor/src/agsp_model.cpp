@@ -452,15 +452,13 @@ void AgspModel::save(std::ostream& out) const {
     writeArchive(out, v);
   }
   for (const Tensor* t : {&m.in_mean, &m.in_std, &m.out_mean, &m.out_std}) {
-    out.write(reinterpret_cast<const char*>(t->data_ptr<float>()),
-              static_cast<std::streamsize>(sizeof(float) * t->numel()));
+    binary::putArray(out, t->data_ptr<float>(), static_cast<std::size_t>(t->numel()));
   }
   binary::put(out, m.updates);
   const Tensor g = m.gen.get_state();
   const std::uint64_t n = g.numel();
   binary::put(out, n);
-  out.write(reinterpret_cast<const char*>(g.data_ptr<std::uint8_t>()),
-            static_cast<std::streamsize>(n));
+  binary::putArray(out, g.data_ptr<std::uint8_t>(), n);
 }
 
 void AgspModel::load(std::istream& in) {
@@ -480,15 +478,14 @@ void AgspModel::load(std::istream& in) {
     loadChecked(*m.avg, v, "AGSP state (averaged predictor)");
   }
   for (Tensor* t : {&m.in_mean, &m.in_std, &m.out_mean, &m.out_std}) {
-    in.read(reinterpret_cast<char*>(t->data_ptr<float>()),
-            static_cast<std::streamsize>(sizeof(float) * t->numel()));
+    binary::getArray(in, t->data_ptr<float>(), static_cast<std::size_t>(t->numel()));
   }
   binary::get(in, m.updates);
   std::uint64_t n = 0;
   binary::get(in, n);
   if (!in || n > 100000) throw std::runtime_error("AGSP state is corrupt (generator)");
   Tensor g = torch::empty({static_cast<std::int64_t>(n)}, torch::kUInt8);
-  in.read(reinterpret_cast<char*>(g.data_ptr<std::uint8_t>()), static_cast<std::streamsize>(n));
+  binary::getArray(in, g.data_ptr<std::uint8_t>(), n);
   if (!in) throw std::runtime_error("AGSP state is truncated");
   m.gen.set_state(g);
   std::lock_guard<std::mutex> lock(m.fast_mutex);

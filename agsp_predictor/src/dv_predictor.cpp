@@ -370,10 +370,10 @@ class NaiveDvPredictor final : public DvPredictor {
   void addPair(const float*, const float* target) override { std::copy_n(target, 3, last_); }
   bool learningStep() override { return false; }
   void save(std::ostream& out) const override {
-    out.write(reinterpret_cast<const char*>(last_), sizeof(last_));
+    binary::putArray(out, last_, 3);
   }
   void load(std::istream& in) override {
-    in.read(reinterpret_cast<char*>(last_), sizeof(last_));
+    binary::getArray(in, last_, 3);
     if (!in) throw std::runtime_error("predictor state is truncated");
   }
   std::string exportFile() const override { return ""; }

@@ -1,10 +1,11 @@
 #include "agsp_predictor/kalman_predictor.h"
-#include "agsp_msgs/binary_io.h"
 
 #include <cmath>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
+
+#include "agsp_msgs/binary_io.h"
 
 namespace agsp::predictor {
 
@@ -110,21 +111,10 @@ bool KalmanPredictor::fit() {
   return true;
 }
 
-namespace {
-void put(std::ostream& out, const std::vector<double>& v) {
-  out.write(reinterpret_cast<const char*>(v.data()),
-            static_cast<std::streamsize>(sizeof(double) * v.size()));
-}
-void get(std::istream& in, std::vector<double>* v) {
-  in.read(reinterpret_cast<char*>(v->data()),
-          static_cast<std::streamsize>(sizeof(double) * v->size()));
-}
-}  // namespace
-
 void KalmanPredictor::save(std::ostream& out) const {
   binary::put(out, f_);
   binary::put(out, n_);
-  for (const auto* v : {&sx_, &sy_, &sxx_, &sxy_, &w_, &c_}) put(out, *v);
+  for (const auto* v : {&sx_, &sy_, &sxx_, &sxy_, &w_, &c_}) binary::putArray(out, v->data(), v->size());
 }
 
 void KalmanPredictor::load(std::istream& in) {
@@ -132,7 +122,7 @@ void KalmanPredictor::load(std::istream& in) {
   binary::get(in, f);
   if (!in || f != f_) throw std::runtime_error("Kalman predictor state has another feature count");
   binary::get(in, n_);
-  for (auto* v : {&sx_, &sy_, &sxx_, &sxy_, &w_, &c_}) get(in, v);
+  for (auto* v : {&sx_, &sy_, &sxx_, &sxy_, &w_, &c_}) binary::getArray(in, v->data(), v->size());
   if (!in) throw std::runtime_error("Kalman predictor state is truncated");
 }
 

@@ -4,9 +4,12 @@
 #include <cmath>
 #include <cstring>
 #include <istream>
+#include <iterator>
 #include <ostream>
 #include <stdexcept>
 #include <string>
+
+#include "agsp_msgs/binary_io.h"
 
 namespace agsp::predictor {
 
@@ -79,14 +82,14 @@ std::int64_t SequenceBuffer::rowByAge(std::int64_t age) const {
 
 void SequenceBuffer::save(std::ostream& out) const {
   const std::int64_t head[4] = {capacity_, window_size_, size_, next_};
-  out.write(reinterpret_cast<const char*>(head), sizeof(head));
-  out.write(reinterpret_cast<const char*>(windows_.data()), static_cast<std::streamsize>(sizeof(float) * size_ * window_size_));
-  out.write(reinterpret_cast<const char*>(targets_.data()), static_cast<std::streamsize>(sizeof(float) * size_ * 3));
+  binary::putArray(out, head, std::size(head));
+  binary::putArray(out, windows_.data(), static_cast<std::size_t>(size_ * window_size_));
+  binary::putArray(out, targets_.data(), static_cast<std::size_t>(size_ * 3));
 }
 
 void SequenceBuffer::load(std::istream& in) {
   std::int64_t head[4];
-  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  binary::getArray(in, head, std::size(head));
   // head[3] is the ring's write position: out of range it would send the next add past the buffer.
   if (!in || head[0] != capacity_ || head[1] != window_size_ || head[2] < 0 ||
       head[2] > capacity_ || head[3] < 0 || head[3] >= capacity_ ||
@@ -95,8 +98,8 @@ void SequenceBuffer::load(std::istream& in) {
   }
   size_ = head[2];
   next_ = head[3];
-  in.read(reinterpret_cast<char*>(windows_.data()), static_cast<std::streamsize>(sizeof(float) * size_ * window_size_));
-  in.read(reinterpret_cast<char*>(targets_.data()), static_cast<std::streamsize>(sizeof(float) * size_ * 3));
+  binary::getArray(in, windows_.data(), static_cast<std::size_t>(size_ * window_size_));
+  binary::getArray(in, targets_.data(), static_cast<std::size_t>(size_ * 3));
   if (!in) throw std::runtime_error("sequence buffer data is truncated");
 }
 
@@ -128,18 +131,18 @@ std::vector<float> RunningStats::stddev(double min_std) const {
 
 void RunningStats::save(std::ostream& out) const {
   const std::int64_t head[2] = {count_, static_cast<std::int64_t>(mean_.size())};
-  out.write(reinterpret_cast<const char*>(head), sizeof(head));
-  out.write(reinterpret_cast<const char*>(mean_.data()), static_cast<std::streamsize>(sizeof(double) * mean_.size()));
-  out.write(reinterpret_cast<const char*>(m2_.data()), static_cast<std::streamsize>(sizeof(double) * m2_.size()));
+  binary::putArray(out, head, std::size(head));
+  binary::putArray(out, mean_.data(), static_cast<std::size_t>(mean_.size()));
+  binary::putArray(out, m2_.data(), static_cast<std::size_t>(m2_.size()));
 }
 
 void RunningStats::load(std::istream& in) {
   std::int64_t head[2];
-  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  binary::getArray(in, head, std::size(head));
   if (!in || head[1] != static_cast<std::int64_t>(mean_.size())) throw std::runtime_error("running stats: wrong size");
   count_ = head[0];
-  in.read(reinterpret_cast<char*>(mean_.data()), static_cast<std::streamsize>(sizeof(double) * mean_.size()));
-  in.read(reinterpret_cast<char*>(m2_.data()), static_cast<std::streamsize>(sizeof(double) * m2_.size()));
+  binary::getArray(in, mean_.data(), static_cast<std::size_t>(mean_.size()));
+  binary::getArray(in, m2_.data(), static_cast<std::size_t>(m2_.size()));
   if (!in) throw std::runtime_error("running stats: truncated");
 }
 

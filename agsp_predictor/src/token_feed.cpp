@@ -1,5 +1,4 @@
 #include "agsp_predictor/token_feed.h"
-#include "agsp_msgs/binary_io.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,6 +7,8 @@
 #include <ostream>
 #include <stdexcept>
 #include <string>
+
+#include "agsp_msgs/binary_io.h"
 
 namespace agsp::predictor {
 
@@ -70,24 +71,15 @@ void TokenFeed::toWorld(const float* dv_heading, float* dv_world) const {
   dv_world[2] = dv_heading[2];
 }
 
-namespace {
-void writeFloats(std::ostream& o, const float* p, std::size_t n) {
-  o.write(reinterpret_cast<const char*>(p), static_cast<std::streamsize>(sizeof(float) * n));
-}
-void readFloats(std::istream& i, float* p, std::size_t n) {
-  i.read(reinterpret_cast<char*>(p), static_cast<std::streamsize>(sizeof(float) * n));
-}
-}  // namespace
-
 void TokenFeed::save(std::ostream& out) const {
   const std::int32_t filled = history_.filled();
   binary::put(out, filled);
-  writeFloats(out, history_.window().data(), history_.window().size());
-  writeFloats(out, token_.data(), token_.size());
-  writeFloats(out, last_window_.data(), last_window_.size());
-  writeFloats(out, last_target_.data(), 3);
-  writeFloats(out, last_target_world_.data(), 3);
-  out.write(reinterpret_cast<const char*>(velocity_.data()), sizeof(double) * 3);
+  binary::putArray(out, history_.window().data(), history_.window().size());
+  binary::putArray(out, token_.data(), token_.size());
+  binary::putArray(out, last_window_.data(), last_window_.size());
+  binary::putArray(out, last_target_.data(), 3);
+  binary::putArray(out, last_target_world_.data(), 3);
+  binary::putArray(out, velocity_.data(), 3);
   binary::put(out, yaw_);
 }
 
@@ -95,12 +87,12 @@ void TokenFeed::load(std::istream& in) {
   std::int32_t filled = 0;
   binary::get(in, filled);
   std::vector<float> window(history_.window().size());
-  readFloats(in, window.data(), window.size());
-  readFloats(in, token_.data(), token_.size());
-  readFloats(in, last_window_.data(), last_window_.size());
-  readFloats(in, last_target_.data(), 3);
-  readFloats(in, last_target_world_.data(), 3);
-  in.read(reinterpret_cast<char*>(velocity_.data()), sizeof(double) * 3);
+  binary::getArray(in, window.data(), window.size());
+  binary::getArray(in, token_.data(), token_.size());
+  binary::getArray(in, last_window_.data(), last_window_.size());
+  binary::getArray(in, last_target_.data(), 3);
+  binary::getArray(in, last_target_world_.data(), 3);
+  binary::getArray(in, velocity_.data(), 3);
   binary::get(in, yaw_);
   if (!in) throw std::runtime_error("token feed state is truncated");
   if (filled < 0 || filled > history_.seqLen())

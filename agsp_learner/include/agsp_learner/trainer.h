@@ -107,7 +107,6 @@ class Trainer {
   void loadCheckpoint(const std::string& path);
   void evaluateAndExport();
   void exportPolicy(const std::string& dir);
-  void runUpdates(long n);
 
   TrainConfig config_;
   std::string dir_;
