@@ -21,7 +21,7 @@ include_directories(include ${catkin_INCLUDE_DIRS})
 # ROS-free core: its link line names the suite's core libraries only, no ROS library. Only
 # td3.cpp includes LibTorch (compiling it costs tens of seconds).
 add_library(agsp_learner_core
-  src/env_adapter.cpp src/evaluator.cpp src/n_step.cpp src/replay_buffer.cpp src/rollout.cpp src/rollouts.cpp
+  src/env_adapter.cpp src/evaluator.cpp src/replay_buffer.cpp src/rollout.cpp src/rollouts.cpp
   src/td3.cpp src/train_config.cpp src/trainer.cpp)
 target_link_libraries(agsp_learner_core
   PUBLIC agsp_sim_core agsp_leg_controller_core agsp_policy_runtime agsp_predictor_model

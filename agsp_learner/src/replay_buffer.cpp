@@ -25,11 +25,6 @@ ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim)
 
 void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float reward,
                            const float* next_obs, bool terminal) {
-  addRowsBootstrapped(rows, obs, act, reward, next_obs, terminal ? 0.0f : 1.0f);
-}
-
-void ReplayBuffer::addRowsBootstrapped(int rows, const float* obs, const float* act, float reward,
-                                       const float* next_obs, float bootstrap) {
   for (int r = 0; r < rows; ++r) {
     const std::int64_t i = next_;
     std::memcpy(&obs_[i * obs_dim_], obs + static_cast<std::size_t>(r) * obs_dim_,
@@ -39,7 +34,7 @@ void ReplayBuffer::addRowsBootstrapped(int rows, const float* obs, const float* 
     std::memcpy(&act_[i * act_dim_], act + static_cast<std::size_t>(r) * act_dim_,
                 act_dim_ * sizeof(float));
     reward_[i] = reward;
-    not_done_[i] = bootstrap;
+    not_done_[i] = terminal ? 0.0f : 1.0f;
     next_ = (next_ + 1) % capacity_;
     size_ = std::min(size_ + 1, capacity_);
   }

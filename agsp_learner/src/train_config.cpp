@@ -64,8 +64,6 @@ const std::vector<Key>& keys() {
        "uniform random actions, no updates, for the first steps"},
       {"updates_per_step", &C::updates_per_step, 0, 1000, {}, false,
        "TD3 updates per env step after the warm-up"},
-      {"n_step", &C::n_step, 1, 100, {}, false,
-       "rewards summed per transition (gamma-discounted) before the critic bootstraps"},
       {"termination_penalty", &C::termination_penalty, 0, 1e6, {}, false,
        "subtracted from a terminal transition's TD3 target (the learner's cost of leaving the healthy range; buffer, returns, evaluations and metrics keep the env's rewards); with termination_rate_target > 0 its starting value"},
       {"termination_rate_target", &C::termination_rate_target, 0, 1, {}, false,
@@ -130,7 +128,8 @@ const std::map<std::string, std::string>& removedKeys() {
                                                        {"train_healthy_z_max", "1"},
                                                        {"critic_layer_norm", "false"},
                                                        {"exploration_noise_beta", "0"},
-                                                       {"selection_episodes", "0"}};
+                                                       {"selection_episodes", "0"},
+                                                       {"n_step", "1"}};
   return r;
 }
 

@@ -24,7 +24,6 @@
 
 #include "agsp_learner/env_adapter.h"
 #include "agsp_learner/evaluator.h"
-#include "agsp_learner/n_step.h"
 #include "agsp_learner/recent_rate.h"
 #include "agsp_learner/replay_buffer.h"
 #include "agsp_learner/rollout.h"
@@ -44,9 +43,9 @@ namespace {
 constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
-// current prediction; 6: the n-step queues; 7: the termination penalty (it adapts with
-// termination_rate_target).
-constexpr std::uint32_t kCheckpointVersion = 7;
+// current prediction; 6: the n-step queues (n_step, since removed); 7: the termination penalty
+// (it adapts with termination_rate_target); 8: no n-step queues.
+constexpr std::uint32_t kCheckpointVersion = 8;
 const char* kMetricsHeader =
     "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,"
     "updates_per_s\n";
@@ -87,6 +86,20 @@ void commitFile(std::ofstream& out, const std::string& tmp, const std::string& p
   files::commitTemporary(tmp, path);
 }
 
+// Checkpoint versions 6 and 7 hold n-step queues (the removed n_step key); at n_step 1, the
+// only value a config loads at, a queue between steps is always empty: read past it.
+void skipEmptyNStepQueue(std::istream& in, std::size_t next_obs_floats, const std::string& path) {
+  std::uint32_t magic = 0;
+  std::int32_t head[5] = {0, 0, 0, 0, 0};  // n, rows, obs_dim, act_dim, pending
+  binary::get(in, magic);
+  binary::getArray(in, head, 5);
+  if (!in || magic != 0x4147534e /* "AGSN" */ || head[0] != 1 || head[4] != 0 ||
+      static_cast<std::size_t>(head[1]) * static_cast<std::size_t>(head[2]) != next_obs_floats)
+    throw std::runtime_error(path + ": its n-step queue section is corrupt or not empty");
+  std::vector<float> last_next_obs(next_obs_floats);
+  binary::getArray(in, last_next_obs.data(), last_next_obs.size());
+}
+
 std::string jsonList(const std::vector<double>& v) {
   std::ostringstream s;
   s << std::setprecision(10) << "[";
@@ -111,8 +124,7 @@ struct EpisodeStats {
 
 // An external sim's current episode: its token window and sums.
 struct ExternalEnv {
-  std::unique_ptr<Rollout> rollout;   // its window and observations (its env is not stepped)
-  std::unique_ptr<NStepQueue> queue;  // its steps not yet in the buffer (n_step > 1)
+  std::unique_ptr<Rollout> rollout;  // its window and observations (its env is not stepped)
   EpisodeStats ep;
   bool running = false;
   std::uint32_t episode = 0;
@@ -126,7 +138,6 @@ struct Trainer::State {
   Rollout rollout;
   Td3 td3;
   ReplayBuffer replay;
-  NStepQueue queue;  // run()'s steps not yet in the buffer (n_step > 1)
   std::mt19937_64 rng;
   std::vector<float> obs, next_obs, act;
   // Progress
@@ -160,7 +171,6 @@ struct Trainer::State {
         td3(td3Config(c, rollout.agent())),
         replay(c.replay_capacity / rollout.rows() * rollout.rows(), rollout.agent().obsDim(),
                rollout.agent().actDim()),
-        queue(newQueue(c)),
         rng(c.seed),
         obs(rollout.observation().size()),
         next_obs(obs.size()),
@@ -170,9 +180,6 @@ struct Trainer::State {
 
   AgentInterface& agent() { return rollout.agent(); }
   sim::AntEnv& env() { return rollout.env(); }
-  NStepQueue newQueue(const TrainConfig& c) const {
-    return NStepQueue(c.n_step, c.gamma, rollout.rows(), replay.obsDim(), replay.actDim());
-  }
 
   // A window's newest token and finished pair into the predictor (after a reset or a step).
   void feedPredictor(const predictor::TokenFeed& f, bool pair) {
@@ -380,18 +387,18 @@ void Trainer::run() {
     // observation as the next one (never bootstrapped, but NaN * 0 would still poison the
     // critic).
     std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.next_obs.begin());
-    finishStep(s.env().state(), r, s.ep, s.queue, metrics);
+    finishStep(s.env().state(), r, s.ep, metrics);
   }
 }
 
 void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, EpisodeStats& ep,
-                         NStepQueue& queue, std::ostream& metrics) {
+                         std::ostream& metrics) {
   State& s = *s_;
   const TrainConfig& c = config_;
   // Truncation bootstraps, termination does not (the termination penalty is Td3's, applied to
   // the terminal transitions of each batch).
-  queue.push(s.obs.data(), s.act.data(), r.reward, s.next_obs.data(), r.terminated, r.truncated,
-             s.replay);
+  s.replay.addRows(s.rollout.rows(), s.obs.data(), s.act.data(), static_cast<float>(r.reward),
+                   s.next_obs.data(), r.terminated);
   s.obs.swap(s.next_obs);
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
@@ -481,7 +488,6 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
   if (!x.rollout)
     x.rollout = std::make_unique<Rollout>(s.env_config, s.agent().kind(), s.predictor.get(),
                                           config_.agsp_seq_len);
-  if (!x.queue) x.queue = std::make_unique<NStepQueue>(s.newQueue(config_));
   Rollout& ro = *x.rollout;
   // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
   if (!x.running || state.step != x.next_step || state.step == 0) {
@@ -494,7 +500,6 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
     x.ep.wall_start = s.wall();
     x.ep.updates = s.td3.criticUpdates();
     x.running = true;
-    x.queue->flush(s.replay);  // a broken-off episode's steps: truncated where it broke off
     ro.startExternal(state, dv);
     if (ro.feed()) s.feedPredictor(*ro.feed(), false);
   }
@@ -507,7 +512,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
   if (ro.feed() && !r.non_finite) s.feedPredictor(*ro.feed(), true);
   // A diverged step's next state is no sample of the dynamics: its own observation (see run()).
   std::copy(ro.observation().begin(), ro.observation().end(), s.next_obs.begin());
-  finishStep(next, r, x.ep, *x.queue, *s.metrics_out);
+  finishStep(next, r, x.ep, *s.metrics_out);
   if (r.terminated || r.truncated) x.running = false;
 }
 
@@ -684,15 +689,6 @@ void Trainer::checkpoint() {
   static constexpr double kNoPrediction[3] = {0, 0, 0};
   const double* dv = s.rollout.prediction() ? s.rollout.prediction() : kNoPrediction;
   for (int k = 0; k < 3; ++k) binary::put(o, dv[k]);
-  // Version 6: the steps not yet in the buffer (n_step > 1), run()'s and each external env's
-  // (those are flushed as truncated when their stream resumes: its episode starts anew).
-  s.queue.save(o);
-  binary::put(o, static_cast<std::uint32_t>(s.external.size()));
-  for (const auto& [id, x] : s.external) {
-    binary::put(o, static_cast<std::int32_t>(id));
-    binary::put(o, static_cast<std::uint8_t>(x.queue ? 1 : 0));
-    if (x.queue) x.queue->save(o);
-  }
   binary::put(o, s.td3.terminationPenalty());  // version 7
   binary::put(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
@@ -786,8 +782,9 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   double dv[3] = {0, 0, 0};
   if (version >= 5)
     for (double& v : dv) binary::get(in, v);
-  if (version >= 6) {
-    s.queue.load(in);
+  if (version == 6 || version == 7) {  // run()'s and each external env's n-step queue
+    const auto rows = static_cast<std::size_t>(s.rollout.rows());
+    skipEmptyNStepQueue(in, rows * s.replay.obsDim(), path);
     std::uint32_t externals = 0;
     binary::get(in, externals);
     for (std::uint32_t k = 0; in && k < externals; ++k) {
@@ -795,13 +792,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
       std::uint8_t has_queue = 0;
       binary::get(in, id);
       binary::get(in, has_queue);
-      if (!in || s.external.count(id))
-        throw std::runtime_error(path + ": external env list is corrupt");
-      ExternalEnv& x = s.external[id];
-      if (has_queue) {
-        x.queue = std::make_unique<NStepQueue>(s.newQueue(config));
-        x.queue->load(in);
-      }
+      if (!in) throw std::runtime_error(path + ": external env list is corrupt");
+      if (has_queue) skipEmptyNStepQueue(in, rows * s.replay.obsDim(), path);
     }
   }
   if (version >= 7) {

@@ -26,21 +26,16 @@ using namespace agsp_test;
 TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
   // observation the next action sees was predicted before that step's training or hand-over.
-  // "nstep": 3-step returns, stopped with steps still queued for the buffer. "lagrange": the adaptive
-  // termination penalty (its value at the checkpoint goes on).
+  // "lagrange": the adaptive termination penalty (its value at the checkpoint goes on).
   for (const char* method : {"baseline", "centralized", "agsp", "kalman", "local", "async",
-                             "agsp@600", "async@600", "kalman@600", "nstep",
-                             "lagrange"}) {
+                             "agsp@600", "async@600", "kalman@600", "lagrange"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
     c.method = (m == "kalman" || m == "async")  ? "agsp"
-               : (m == "local" || m == "nstep" ||
-                  m == "lagrange")
-                   ? "baseline"
-                   : m;
-    if (m == "nstep") c.n_step = 3;
+               : (m == "local" || m == "lagrange") ? "baseline"
+                                                       : m;
     if (m == "lagrange") {
       c.termination_penalty = 5;
       c.termination_rate_target = 0.1;
@@ -71,7 +66,9 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
       EXPECT_EQ(full.td3().parameters(net), resumed.td3().parameters(net)) << method;
     }
     EXPECT_EQ(full.td3().terminationPenalty(), resumed.td3().terminationPenalty()) << method;
-    if (m == "lagrange") EXPECT_NE(resumed.td3().terminationPenalty(), 5.0);
+    if (m == "lagrange") {
+      EXPECT_NE(resumed.td3().terminationPenalty(), 5.0);
+    }
     const auto ma = lines(a + "/metrics.csv"), mb = lines(b + "/metrics.csv");
     ASSERT_EQ(ma.size(), mb.size()) << method;
     ASSERT_GT(ma.size(), 5u);
@@ -195,6 +192,54 @@ TEST(Trainer, ACheckpointWithAChangedByteIsRefusedByItsChecksum) {
   EXPECT_NE(resumeRefusal(c, d).find("checksum mismatch"), std::string::npos);
   std::ofstream(path, std::ios::binary | std::ios::trunc) << intact;
   EXPECT_EQ(resumeRefusal(c, d), "") << "the intact file must resume";
+}
+
+// A checkpoint of the format before n_step left (version 7: an n-step queue section for run()'s
+// steps and a count of external ones before the penalty) still resumes when the queue is empty,
+// the only state n_step 1 leaves between steps; a queue with a pending step is refused by name.
+TEST(Trainer, AVersion7CheckpointWithEmptyNStepQueuesResumes) {
+  TrainConfig c = small();
+  c.steps = 300;
+  c.termination_rate_target = 0.1;
+  c.termination_penalty_lr = 2;
+  const std::string d = freshDir("version7"), path = d + "/checkpoint.bin";
+  double penalty = 0;
+  int obs_dim = 0;
+  {
+    Trainer t(c, d, false, nullptr);
+    t.run();
+    penalty = t.td3().terminationPenalty();
+    obs_dim = t.td3().config().obs_dim;
+  }
+  const std::string v8 = fileBytes(path);
+  const auto v7 = [&](std::int32_t pending) {
+    // v8 ends with penalty (8 bytes), trailer magic (4), checksum (8): the queues go before.
+    std::string f = v8.substr(0, v8.size() - 20);
+    const std::uint32_t queue_magic = 0x4147534e, externals = 0, version = 7;
+    const int rows = 4;  // ant4's modules
+    const std::int32_t head[5] = {1, rows, obs_dim, 2, pending};
+    f.append(reinterpret_cast<const char*>(&queue_magic), 4);
+    f.append(reinterpret_cast<const char*>(head), sizeof(head));
+    f.append(static_cast<std::size_t>(rows * obs_dim) * sizeof(float), '\0');
+    f.append(reinterpret_cast<const char*>(&externals), 4);
+    f.append(v8, v8.size() - 20, 12);  // penalty, trailer magic
+    f.replace(4, 4, reinterpret_cast<const char*>(&version), 4);
+    const std::uint64_t h = agsp::leg_controller::bytesChecksum(f);
+    f.append(reinterpret_cast<const char*>(&h), 8);
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << f;
+  };
+  v7(0);
+  c.steps = 400;
+  {
+    Trainer resumed(c, d, true, nullptr);
+    EXPECT_EQ(resumed.envSteps(), 300);
+    EXPECT_EQ(resumed.td3().terminationPenalty(), penalty);
+    resumed.run();
+    EXPECT_EQ(resumed.envSteps(), 400);
+  }
+  v7(1);
+  const std::string why = resumeRefusal(c, d);
+  EXPECT_NE(why.find("n-step queue section is corrupt or not empty"), std::string::npos) << why;
 }
 
 // Fields are stored in the machine's byte order: a checkpoint from a machine of the other order

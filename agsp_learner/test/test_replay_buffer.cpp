@@ -6,7 +6,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include "agsp_learner/n_step.h"
 #include "agsp_learner/replay_buffer.h"
 
 using agsp::learner::ReplayBuffer;
@@ -138,105 +137,4 @@ TEST(ReplayBuffer, JointSamplesKeepEveryLegOfTheStepInTheLegsOrder) {
   odd.addRows(3, x.data(), y.data(), 0.0f, x.data(), false);
   EXPECT_THROW(odd.sampleJoint(1, 4, rng, o.data(), a.data(), r.data(), n.data(), d.data()),
                std::logic_error);
-}
-
-namespace {
-// One step of a 2-row env (obs_dim 1, act_dim 1): obs rows (10t, 10t+1), action rows (-t, -t-1),
-// next obs rows (10t+10, 10t+11).
-void pushStep(agsp::learner::NStepQueue& q, int t, double reward, bool terminal, bool truncated,
-              ReplayBuffer& b) {
-  const float obs[2] = {10.0f * t, 10.0f * t + 1}, act[2] = {-1.0f * t, -1.0f * t - 1};
-  const float next[2] = {10.0f * t + 10, 10.0f * t + 11};
-  q.push(obs, act, reward, next, terminal, truncated, b);
-}
-}  // namespace
-
-// n = 1 is the plain 1-step transition: reward float(r), weight 1, 0 when terminal.
-TEST(NStepQueue, OneStepIsThePlainTransition) {
-  ReplayBuffer b(100, 1, 1);
-  agsp::learner::NStepQueue q(1, 0.99, 2, 1, 1);
-  pushStep(q, 0, 0.1, false, false, b);
-  pushStep(q, 1, 0.3, false, true, b);
-  pushStep(q, 2, 0.7, true, false, b);
-  ASSERT_EQ(b.size(), 6);
-  EXPECT_EQ(q.pending(), 0);
-  EXPECT_EQ(b.reward(0), static_cast<float>(0.1));
-  EXPECT_EQ(b.notDone(0), 1.0f);
-  EXPECT_EQ(b.notDone(2), 1.0f);  // truncation bootstraps
-  EXPECT_EQ(b.notDone(4), 0.0f);  // termination does not
-  EXPECT_EQ(b.obsRow(5)[0], 21.0f);
-}
-
-// n = 3, gamma 0.5: each step's transition carries the next three rewards and the state three
-// steps on with weight gamma^2; a termination flushes the pending steps with weight 0, a
-// truncation (or a broken-off stream) with gamma^(m-1) at the last state.
-TEST(NStepQueue, SumsTheNextRewardsAndFlushesAtEpisodeEnds) {
-  const double g = 0.5;
-  ReplayBuffer b(100, 1, 1);
-  agsp::learner::NStepQueue q(3, g, 2, 1, 1);
-  pushStep(q, 0, 1, false, false, b);
-  pushStep(q, 1, 2, false, false, b);
-  EXPECT_EQ(b.size(), 0);
-  EXPECT_EQ(q.pending(), 2);
-  pushStep(q, 2, 4, false, false, b);
-  ASSERT_EQ(b.size(), 2);  // step 0, both rows
-  EXPECT_FLOAT_EQ(b.reward(0), 1 + g * 2 + g * g * 4);
-  EXPECT_FLOAT_EQ(b.notDone(0), g * g);
-  EXPECT_EQ(b.obsRow(0)[0], 0.0f);
-  EXPECT_EQ(b.obsRow(1)[0], 1.0f);
-  EXPECT_EQ(b.actRow(1)[0], -1.0f);
-  pushStep(q, 3, 8, false, false, b);
-  pushStep(q, 4, 16, true, false, b);  // terminal: steps 2, 3, 4 leave
-  ASSERT_EQ(b.size(), 10);
-  EXPECT_EQ(q.pending(), 0);
-  EXPECT_FLOAT_EQ(b.reward(2), 2 + g * 4 + g * g * 8);  // step 1
-  EXPECT_FLOAT_EQ(b.notDone(2), g * g);
-  EXPECT_FLOAT_EQ(b.reward(4), 4 + g * 8 + g * g * 16);  // step 2
-  EXPECT_FLOAT_EQ(b.reward(6), 8 + g * 16);
-  EXPECT_FLOAT_EQ(b.reward(8), 16);
-  for (int i = 4; i < 10; ++i) EXPECT_EQ(b.notDone(i), 0.0f) << i;
-
-  // Truncated after two steps: 2-step and 1-step returns, bootstrapped from the last state.
-  ReplayBuffer c(100, 1, 1);
-  agsp::learner::NStepQueue t(3, g, 2, 1, 1);
-  pushStep(t, 0, 1, false, false, c);
-  pushStep(t, 1, 2, false, true, c);
-  ASSERT_EQ(c.size(), 4);
-  EXPECT_FLOAT_EQ(c.reward(0), 1 + g * 2);
-  EXPECT_FLOAT_EQ(c.notDone(0), g);
-  EXPECT_FLOAT_EQ(c.reward(2), 2);
-  EXPECT_FLOAT_EQ(c.notDone(2), 1.0f);
-  // A broken-off stream: flush() ends the pending steps like a truncation.
-  pushStep(t, 5, 3, false, false, c);
-  t.flush(c);
-  ASSERT_EQ(c.size(), 6);
-  EXPECT_FLOAT_EQ(c.reward(4), 3);
-  EXPECT_FLOAT_EQ(c.notDone(4), 1.0f);
-  EXPECT_EQ(t.pending(), 0);
-}
-
-// A saved queue continues exactly; one of another shape is refused.
-TEST(NStepQueue, SaveAndLoadContinueExactly) {
-  ReplayBuffer a(100, 1, 1), b(100, 1, 1);
-  agsp::learner::NStepQueue qa(4, 0.9, 2, 1, 1), qb(4, 0.9, 2, 1, 1);
-  for (int t = 0; t < 3; ++t) pushStep(qa, t, t + 0.5, false, false, a);
-  std::stringstream dump;
-  qa.save(dump);
-  qb.load(dump);
-  EXPECT_EQ(qb.pending(), 3);
-  for (int t = 3; t < 6; ++t) {
-    pushStep(qa, t, t + 0.5, false, false, a);
-    pushStep(qb, t, t + 0.5, false, false, b);
-  }
-  ASSERT_EQ(a.size(), b.size());
-  for (std::int64_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a.reward(i), b.reward(i));
-    EXPECT_EQ(a.notDone(i), b.notDone(i));
-    EXPECT_EQ(a.obsRow(i)[0], b.obsRow(i)[0]);
-  }
-  std::stringstream again;
-  qa.save(again);
-  agsp::learner::NStepQueue other(3, 0.9, 2, 1, 1);
-  EXPECT_THROW(other.load(again), std::runtime_error);
-  EXPECT_THROW(agsp::learner::NStepQueue(0, 0.9, 2, 1, 1), std::invalid_argument);
 }

@@ -67,24 +67,33 @@ TEST(TokenFeed, IsCausal) {
   EXPECT_FLOAT_EQ(w[2], 0.5f);
 }
 
-// Tokens do not depend on which way the ant faces: yawing the whole state leaves them unchanged.
+// Tokens do not depend on which way the ant faces: yawing the whole state leaves them unchanged,
+// also across yaw +-180 deg (where the extracted yaw wraps) and for the quaternion's other sign
+// (q and -q are one orientation).
 TEST(TokenFeed, TokensAreHeadingInvariant) {
   agsp::sim::AntEnvConfig cfg;
   agsp::sim::AntEnv env(cfg);
   const auto view = agsp::learner::makeModuleView(env.legs());
-  agsp::predictor::TokenFeed a(view, 5), b(view, 5);
-  agsp::sim::AntState s = env.reset(4);
-  a.start(robotOf(s));
-  const double yaw = 1.1, c = std::cos(yaw / 2), sn = std::sin(yaw / 2);
-  const auto q = s.quaternion;  // q_z(yaw) (x) q
-  s.quaternion = {c * q[0] - sn * q[3], c * q[1] - sn * q[2], c * q[2] + sn * q[1],
-                  c * q[3] + sn * q[0]};
-  const auto v = s.linear_velocity;
-  s.linear_velocity = {std::cos(yaw) * v[0] - std::sin(yaw) * v[1],
-                       std::sin(yaw) * v[0] + std::cos(yaw) * v[1], v[2]};
-  b.start(robotOf(s));
-  for (std::size_t i = 0; i < a.window().size(); ++i)
-    EXPECT_NEAR(a.window()[i], b.window()[i], 1e-5) << i;
+  const agsp::sim::AntState s0 = env.reset(4);
+  agsp::predictor::TokenFeed a(view, 5);
+  a.start(robotOf(s0));
+  for (const double yaw : {1.1, 3.1405, -3.1405, M_PI, -M_PI + 1e-4}) {
+    for (const double sign : {1.0, -1.0}) {
+      agsp::sim::AntState s = s0;
+      const double c = std::cos(yaw / 2), sn = std::sin(yaw / 2);
+      const auto q = s0.quaternion;  // sign * q_z(yaw) (x) q
+      s.quaternion = {sign * (c * q[0] - sn * q[3]), sign * (c * q[1] - sn * q[2]),
+                      sign * (c * q[2] + sn * q[1]), sign * (c * q[3] + sn * q[0])};
+      const auto v = s0.linear_velocity;
+      s.linear_velocity = {std::cos(yaw) * v[0] - std::sin(yaw) * v[1],
+                           std::sin(yaw) * v[0] + std::cos(yaw) * v[1], v[2]};
+      agsp::predictor::TokenFeed b(view, 5);
+      b.start(robotOf(s));
+      for (std::size_t i = 0; i < a.window().size(); ++i)
+        EXPECT_NEAR(a.window()[i], b.window()[i], 1e-5) << "yaw " << yaw << " sign " << sign
+                                                         << " element " << i;
+    }
+  }
 }
 
 namespace {

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace agsp::leg_controller {
 
@@ -48,9 +49,11 @@ void LoadedPolicy::requirePredictionInput(const PolicyInfo& info, bool use_predi
   }
 }
 
-LegController::LegController(const Options& o) : options_(o), rng_(o.seed) {
+LegController::LegController(const Options& o)
+    : options_(o), exploration_noise_(o.exploration_noise), rng_(o.seed) {
   if (o.leg < 0) throw std::invalid_argument("LegController: leg index must be >= 0");
-  if (!(o.exploration_noise >= 0.0)) throw std::invalid_argument("LegController: exploration noise must be >= 0");
+  if (!(std::isfinite(o.exploration_noise) && o.exploration_noise >= 0.0))
+    throw std::invalid_argument("LegController: exploration noise must be finite and >= 0");
   const std::string bad = o.limits.invalidField();
   if (!bad.empty()) throw std::invalid_argument("LegController: limits." + bad + " is out of range");
 }
@@ -66,6 +69,13 @@ void LegController::startEpisode(std::uint32_t episode) {
 void LegController::setPolicy(std::shared_ptr<const LoadedPolicy> p) { std::atomic_store(&policy_, std::move(p)); }
 
 std::shared_ptr<const LoadedPolicy> LegController::policy() const { return std::atomic_load(&policy_); }
+
+void LegController::setExplorationNoise(double stddev) {
+  if (!(std::isfinite(stddev) && stddev >= 0.0))
+    throw std::invalid_argument("exploration noise " + std::to_string(stddev) +
+                                ": expected a finite standard deviation >= 0");
+  exploration_noise_.store(stddev);
+}
 
 LegController::Command LegController::compute(const RobotState& s, const double* dv) {
   Command c;
@@ -99,8 +109,9 @@ LegController::Command LegController::compute(const RobotState& s, const double*
     return c;
   }
   double a[2] = {out_[0], out_[1]};
-  if (options_.training && options_.exploration_noise > 0.0) {
-    std::normal_distribution<double> n(0.0, options_.exploration_noise);
+  const double noise = exploration_noise_.load();
+  if (options_.training && noise > 0.0) {
+    std::normal_distribution<double> n(0.0, noise);
     for (double& v : a) v = std::clamp(v + n(rng_), -1.0, 1.0);
   }
   // Normalized knee sign -> MuJoCo's (ModuleView::legActionToEnv for one leg).

@@ -91,6 +91,17 @@ TEST(LegController, RunsTheSharedActorOnItsOwnObservation) {
   EXPECT_NE(n.hip, c.hip);
   EXPECT_LT(std::abs(n.hip - c.hip), 0.6);
   EXPECT_LE(std::abs(n.hip), 1.0);
+  // The learner's noise (a PolicyUpdate's) replaces the start-up value: 0 is the policy's action.
+  noisy.setExplorationNoise(0.0);
+  EXPECT_EQ(noisy.explorationNoise(), 0.0);
+  const auto quiet = noisy.compute(s, nullptr);
+  EXPECT_EQ(quiet.hip, c.hip);
+  EXPECT_EQ(quiet.knee, c.knee);
+  for (const double bad : {-0.1, std::nan(""), static_cast<double>(INFINITY)})
+    EXPECT_THROW(noisy.setExplorationNoise(bad), std::invalid_argument) << bad;
+  EXPECT_EQ(noisy.explorationNoise(), 0.0);  // a refused value changes nothing
+  o.exploration_noise = std::nan("");
+  EXPECT_THROW(LegController{o}, std::invalid_argument);
 }
 
 TEST(LegController, RejectsNonFiniteInputWithZeroTorque) {

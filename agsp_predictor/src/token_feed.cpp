@@ -30,6 +30,10 @@ void TokenFeed::buildToken(const leg_controller::RobotState& s, const float* pre
   token_[2] = static_cast<float>(ch * q[1] - sh * q[2]);
   token_[3] = static_cast<float>(ch * q[2] + sh * q[1]);
   token_[4] = static_cast<float>(ch * q[3] + sh * q[0]);
+  // q and -q are one orientation, and q_z(-yaw) flips sign where the extracted yaw wraps at
+  // +-180 deg: the yaw-free rest (pitch, roll) always has a non-negative w, so take that sign.
+  if (token_[1] < 0.0f)
+    for (int k = 1; k <= 4; ++k) token_[k] = -token_[k];
   const double c = std::cos(yaw_), sn = std::sin(yaw_);
   const auto& v = s.linear_velocity;
   token_[5] = static_cast<float>(c * v[0] + sn * v[1]);

@@ -7,11 +7,10 @@
 
 namespace agsp::learner {
 
-/// \brief Preallocated ring buffer of transitions (o, a, r, o', bootstrap weight), float32.
+/// \brief Preallocated ring buffer of transitions (o, a, r, o', not_done), float32.
 ///
-/// The weight multiplies the discounted target value of o' (TD3's target is r + gamma * w * Q'):
-/// 1 for a 1-step transition, 0 when it ended in a termination, gamma^(n-1) for an n-step one
-/// (NStepQueue). sample() writes it as `not_done`.
+/// not_done multiplies the discounted target value of o' (TD3's target is r + gamma * w * Q'):
+/// 1, or 0 when the transition ended in a termination (a truncation still bootstraps).
 ///
 /// A-CTDE pools every module's transition of every step here: addRows() takes the N per-leg
 /// rows of one env step at once. Sampling is uniform over the stored rows, with replacement.
@@ -24,9 +23,6 @@ class ReplayBuffer {
   /// All rows share the step's reward and terminal flag (the shared A-CTDE reward).
   void addRows(int rows, const float* obs, const float* act, float reward, const float* next_obs,
                bool terminal);
-  /// \brief addRows with an explicit bootstrap weight in [0, 1] (see the class comment).
-  void addRowsBootstrapped(int rows, const float* obs, const float* act, float reward,
-                           const float* next_obs, float bootstrap);
 
   /// \brief Writes `batch` uniformly drawn rows into the preallocated output arrays.
   void sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward,

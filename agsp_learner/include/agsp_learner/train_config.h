@@ -35,7 +35,6 @@ struct TrainConfig {
   double exploration_noise = 0.1;
   long warmup_steps = 10000;        ///< uniform random actions, no updates
   int updates_per_step = 1;
-  int n_step = 1;                   ///< steps per transition's return (NStepQueue)
   double termination_penalty = 0;   ///< off a terminal transition's target (start if adaptive)
   double termination_rate_target = 0;  ///< > 0: the penalty adapts (a Lagrange multiplier)
   double termination_penalty_lr = 1;   ///< its step per training episode

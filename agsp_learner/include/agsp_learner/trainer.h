@@ -15,7 +15,6 @@ namespace agsp::learner {
 class Td3;
 class ReplayBuffer;
 struct EpisodeStats;
-class NStepQueue;
 
 }  // namespace agsp::learner
 namespace agsp::predictor {
@@ -101,7 +100,7 @@ class Trainer {
   static CheckpointSizes readState(const std::string& path, const TrainConfig& config, State& s);
   void checkpoint();
   void finishStep(const sim::AntState& next, const sim::StepResult& r, EpisodeStats& ep,
-                  NStepQueue& queue, std::ostream& metrics);
+                  std::ostream& metrics);
   void refuseResumeOverRun() const;
   void requireFiniteWeights(const char* what) const;
   void loadCheckpoint(const std::string& path);

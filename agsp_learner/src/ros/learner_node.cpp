@@ -248,6 +248,7 @@ class LearnerNode {
     u.version = ++version_;
     u.env_steps = static_cast<std::uint64_t>(trainer_->envSteps());
     u.policy_dir = std::filesystem::absolute(run_dir_).string();
+    u.exploration_noise = trainer_->config().exploration_noise;
     policy_pub_.publish(u);
   }
 

@@ -1,4 +1,5 @@
 #pragma once
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -34,14 +35,14 @@ struct LoadedPolicy {
 /// this leg, the actor, Gaussian exploration noise in training mode, clamp to [-1, 1], and the
 /// knee sign back to MuJoCo's. A non-finite state or prediction, and a state outside
 /// Options::limits (checkPlausible), is rejected (zero torque), with or without a policy.
-/// setPolicy() may be called from another thread: compute() takes the pointer atomically and
-/// never waits for a load.
+/// setPolicy() and setExplorationNoise() may be called from another thread: compute() takes
+/// the pointer and the noise atomically and never waits for a load.
 class LegController {
  public:
   struct Options {
     int leg = 0;
     bool training = false;
-    double exploration_noise = 0.1;
+    double exploration_noise = 0.1;  ///< until setExplorationNoise() (the learner's value)
     std::uint64_t seed = 0;
     PlausibilityLimits limits;  ///< beyond these a finite state is a fault, not a state
   };
@@ -56,6 +57,10 @@ class LegController {
   explicit LegController(const Options& o);
   void setPolicy(std::shared_ptr<const LoadedPolicy> p);
   std::shared_ptr<const LoadedPolicy> policy() const;
+  /// \brief The standard deviation of training mode's Gaussian noise from now on; throws
+  /// std::invalid_argument unless finite and >= 0 (the old value stays).
+  void setExplorationNoise(double stddev);
+  double explorationNoise() const { return exploration_noise_.load(); }
   /// \brief dv: the 3 predicted dV values (world frame) or null for zeros.
   Command compute(const RobotState& s, const double* dv);
   /// \brief The exploration stream of episode `episode`: seeded from (seed, leg, episode), so a
@@ -67,6 +72,7 @@ class LegController {
  private:
   Options options_;
   std::shared_ptr<const LoadedPolicy> policy_;  // accessed with std::atomic_load/store
+  std::atomic<double> exploration_noise_;
   std::mt19937_64 rng_;
   std::vector<float> obs_;
   float out_[2] = {0, 0};

@@ -284,7 +284,16 @@ class LegControllerNodelet : public nodelet::Nodelet {
     }
   }
 
-  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) { loader_->request(u->policy_dir); }
+  void onPolicyUpdate(const agsp_msgs::PolicyUpdate::ConstPtr& u) {
+    // The learner's exploration noise: one value for the whole run (its config's), so it may
+    // apply before the weights it came with have loaded.
+    try {
+      controller_->setExplorationNoise(u->exploration_noise);
+    } catch (const std::invalid_argument& e) {
+      NODELET_ERROR_THROTTLE(1.0, "leg %d: policy update's %s: keeping %g", controller_->options().leg, e.what(), controller_->explorationNoise());
+    }
+    loader_->request(u->policy_dir);
+  }
 
   void loadUpdate(const std::string& dir) {
     std::lock_guard<std::mutex> lock(load_mutex_);
