@@ -1,12 +1,16 @@
 // agsp_eval: evaluate an exported policy without exploration noise.
 //   agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv] [--json]
+//             [--disable-leg K[,K2...] [--at STEP] [--lock-leg]]
 // Prints one JSON object: returns, failure rate and its causes (torso below / above the
 // healthy range, non-finite state, low return), and for agsp runs the predictor's accuracy.
+// --disable-leg: those legs' motors go limp (zero torque) from control step --at (default 0)
+// of every episode; with --lock-leg their joints are held where they are at that step instead.
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "agsp_learner/evaluator.h"
 #include "agsp_learner/trainer.h"
@@ -14,14 +18,15 @@
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_msgs/cli_args.h"
 
+
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv] "
-      "[--json]";
+      "[--json] [--disable-leg K[,K2...] [--at STEP] [--lock-leg]]";
   try {
     agsp::cli::Args args(
-        argc, argv, {"run", "episodes", "seed", "legs", "dv-trace"},
-        {"json", "help"});
+        argc, argv, {"run", "episodes", "seed", "legs", "dv-trace", "disable-leg", "at"},
+        {"json", "help", "lock-leg"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
@@ -35,7 +40,19 @@ int main(int argc, char** argv) {
     const int legs = args.has("legs") ? static_cast<int>(args.integer("legs", 4)) : info.legs;
     // The run's own environment (episode length, control cost) and success threshold.
     const agsp::learner::EvalSetup setup = agsp::learner::evalSetup(args.str("run"), legs);
-    const agsp::sim::AntEnvConfig& env = setup.env;
+    agsp::sim::AntEnvConfig env = setup.env;
+    agsp::learner::LegFailure failure;
+    if (args.has("disable-leg")) {
+      failure.legs = args.indices("disable-leg", legs);
+      failure.at_step =
+          args.has("at") ? static_cast<int>(args.integer("at", 0, env.max_steps - 1)) : 0;
+      if (args.has("lock-leg")) {
+        failure.fault = agsp::sim::LegFault::kLocked;
+        env.model.lockable_joints = true;  // inactive until the step: the same dynamics before
+      }
+    } else if (args.has("at") || args.has("lock-leg")) {
+      throw std::invalid_argument("--at and --lock-leg go with --disable-leg K[,K2...]");
+    }
     const double success_threshold = setup.success_threshold;
     const auto kind = agsp::learner::agentKindOf(info.method);
     agsp::sim::AntEnv probe(env);
@@ -63,7 +80,15 @@ int main(int argc, char** argv) {
     const auto r = agsp::learner::evaluate(
         env, kind, [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); },
         episodes, static_cast<std::uint64_t>(seed), success_threshold, predictor.get(),
-        trace.get());
+        trace.get(), failure);
+    std::string failed = "";
+    if (!failure.legs.empty()) {
+      failed = ", \"disabled\": {\"legs\": [";
+      for (std::size_t i = 0; i < failure.legs.size(); ++i)
+        failed += (i ? ", " : "") + std::to_string(failure.legs[i]);
+      failed += "], \"at_step\": " + std::to_string(failure.at_step) + ", \"mode\": \"" +
+                (failure.fault == agsp::sim::LegFault::kLocked ? "locked" : "limp") + "\"}";
+    }
     std::string pred = "";
     if (r.has_prediction) {
       const auto& p = r.prediction;
@@ -95,12 +120,12 @@ int main(int argc, char** argv) {
         "\"mean_forward\": %.3f, \"mean_healthy\": %.3f, \"mean_ctrl\": %.3f, \"mean_contact\": "
         "%.3f, "
         "\"mean_length\": %.2f, \"success_threshold\": %g, \"failures\": {\"torso_below_range\": "
-        "%d, \"torso_above_range\": %d, \"non_finite\": %d, \"low_return\": %d}%s}\n",
+        "%d, \"torso_above_range\": %d, \"non_finite\": %d, \"low_return\": %d}%s%s}\n",
         args.str("run").c_str(), info.method.c_str(), legs, info.env_steps, r.episodes, seed,
         r.mean_return, r.std_return, r.min_return, r.max_return, r.failure_rate,
         r.early_termination_rate, r.mean_forward_velocity, r.mean_forward, r.mean_healthy,
         r.mean_ctrl, r.mean_contact, r.mean_length, success_threshold, r.below_range,
-        r.above_range, r.non_finite, r.low_return, pred.c_str());
+        r.above_range, r.non_finite, r.low_return, failed.c_str(), pred.c_str());
     return 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "agsp_eval: error: " << e.what() << "\n" << usage << "\n";

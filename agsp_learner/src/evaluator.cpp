@@ -11,7 +11,8 @@ namespace agsp::learner {
 
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act,
                     int episodes, std::uint64_t seed, double success_threshold,
-                    const predictor::DvPredictor* predictor, std::ostream* trace) {
+                    const predictor::DvPredictor* predictor, std::ostream* trace,
+                    const LegFailure& failure) {
   const int seq_len = predictor ? predictor->windowSize() / predictor->tokenDim() : 1;
   Rollout rollout(env_config, kind, predictor, seq_len);
   std::vector<float> a(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim());
@@ -30,6 +31,8 @@ EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const A
     double ret = 0;
     sim::StepResult step;
     while (!rollout.done()) {
+      if (rollout.env().state().step == failure.at_step)
+        for (int leg : failure.legs) rollout.env().setLegFault(leg, failure.fault);
       act(rollout.observation().data(), rollout.rows(), a.data());
       step = rollout.step(a.data());
       // A diverged step's "true" dV is the reset's, not physics: the trainer drops it, so do we.

@@ -171,6 +171,33 @@ TEST(Rollout, TheEvaluatorRunsTheSameEpisodes) {
   EXPECT_EQ(e.low_return, 1);  // it ran to its end below the success threshold
 }
 
+// Failed legs (agsp_eval --disable-leg): from the given step on the env applies no torque to
+// them whatever the policy commands; each episode starts intact. With every action at 1 the
+// gym control cost per step is 0.5 per actuator that acts.
+TEST(Rollout, TheEvaluatorFailsTheGivenLegsFromTheGivenStep) {
+  agsp::sim::AntEnvConfig cfg;
+  cfg.max_steps = 20;
+  cfg.healthy_z_max = 100;  // full torque may bound: keep every episode 20 steps long
+  const auto full = [](const float*, int rows, float* out) { std::fill_n(out, 2 * rows, 1.0f); };
+  const auto kind = agsp::learner::AgentKind::kModules;
+  const auto intact = agsp::learner::evaluate(cfg, kind, full, 2, 7);
+  agsp::learner::LegFailure f;
+  f.legs = {1, 3};
+  f.at_step = 5;
+  const auto failed = agsp::learner::evaluate(cfg, kind, full, 2, 7, 1500.0, nullptr, nullptr, f);
+  ASSERT_EQ(intact.mean_length, 20.0);
+  ASSERT_EQ(failed.mean_length, 20.0);
+  EXPECT_DOUBLE_EQ(intact.mean_ctrl, 20 * 0.5 * 8);
+  EXPECT_DOUBLE_EQ(failed.mean_ctrl, 5 * 0.5 * 8 + 15 * 0.5 * 4);  // both episodes alike
+  f.fault = agsp::sim::LegFault::kLocked;
+  EXPECT_THROW(agsp::learner::evaluate(cfg, kind, full, 1, 7, 1500.0, nullptr, nullptr, f),
+               std::logic_error);  // the model has no locks
+  cfg.model.lockable_joints = true;
+  const auto locked = agsp::learner::evaluate(cfg, kind, full, 2, 7, 1500.0, nullptr, nullptr, f);
+  EXPECT_DOUBLE_EQ(locked.mean_ctrl, failed.mean_ctrl);
+  EXPECT_NE(locked.mean_return, failed.mean_return);  // held joints move the body otherwise
+}
+
 // collectPairs records every step's pair through the same loop: the windows are the token
 // feed's, the world-frame targets are the heading-frame ones rotated by the recorded yaw, and a
 // run predictor's predictions are recorded beside them.

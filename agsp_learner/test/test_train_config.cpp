@@ -182,6 +182,26 @@ TEST(TrainConfig, TheKeyTableDocumentsEveryKeyAndNamesDifferences) {
 }
 
 // The tools' number options: the whole value must parse, finite, at least the minimum.
+TEST(CliArgs, IndexListsAreDistinctAndInRange) {
+  const char* argv[] = {"tool", "--a", "3", "--b", "1,5,0", "--c", "1,1", "--d", "8",
+                        "--e",  "2,",  "--f", "x", "--g", "-1", "--h", "1.5"};
+  const agsp::cli::Args a(17, const_cast<char**>(argv), {"a", "b", "c", "d", "e", "f", "g", "h"},
+                          {});
+  EXPECT_EQ(a.indices("a", 8), std::vector<int>({3}));
+  EXPECT_EQ(a.indices("b", 8), std::vector<int>({1, 5, 0}));
+  for (const char* k : {"c", "d", "e", "f", "g", "h"}) {
+    try {
+      a.indices(k, 8);
+      ADD_FAILURE() << k << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("--") + k +
+                                           " expects distinct integers in [0, 8)"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(CliArgs, NumbersAreCheckedWhole) {
   const char* argv[] = {"tool", "--lr", "3e-4", "--noise", "0.1x",  "--ema", "-0.5",
                         "--n",  "12",   "--m",  "1.5",     "--big", "1e999"};

@@ -91,7 +91,14 @@ AntEnv::AntEnv(const AntEnvConfig& config) : config_(config) {
     hip_qvel_.push_back(model_->jnt_dofadr[hip]);
     knee_qvel_.push_back(model_->jnt_dofadr[knee]);
     shin_body_.push_back(requireId(model_, mjOBJ_BODY, "shin_" + std::to_string(leg.index)));
+    lock_eq_.push_back(config_.model.lockable_joints
+                           ? requireId(model_, mjOBJ_EQUALITY, leg.hip_joint + "_lock")
+                           : -1);
+    if (lock_eq_.back() >= 0 &&
+        requireId(model_, mjOBJ_EQUALITY, leg.knee_joint + "_lock") != lock_eq_.back() + 1)
+      throw std::runtime_error("generated model: the knee lock must follow the hip lock");
   }
+  faults_.assign(n, LegFault::kNone);
   if (model_->nu != 2 * n) throw std::runtime_error("generated model has the wrong actuator count");
   state_.hip_angle.assign(n, 0.0);
   state_.knee_angle.assign(n, 0.0);
@@ -145,7 +152,38 @@ const AntState& AntEnv::resetTo(const std::vector<double>& qpos, const std::vect
   return startEpisode();
 }
 
+void AntEnv::repairAllLegs() {
+  std::fill(faults_.begin(), faults_.end(), LegFault::kNone);
+  for (int eq : lock_eq_)
+    if (eq >= 0) model_->eq_active[eq] = model_->eq_active[eq + 1] = 0;
+}
+
+void AntEnv::setLegFault(int leg, LegFault fault) {
+  if (leg < 0 || leg >= numLegs())
+    throw std::invalid_argument("AntEnv::setLegFault: leg " + std::to_string(leg) +
+                                " is not in [0, " + std::to_string(numLegs()) + ")");
+  const int eq = lock_eq_[leg];
+  if (fault == LegFault::kLocked && eq < 0)
+    throw std::logic_error(
+        "AntEnv::setLegFault: locking a leg needs a model with AntModelSpec::lockable_joints");
+  if (eq >= 0) {
+    const bool lock = fault == LegFault::kLocked;
+    if (lock && faults_[leg] != LegFault::kLocked) {
+      // Held where the leg is now: the equality's offset from the joint's reference angle.
+      const int adr[2] = {hip_qpos_[leg], knee_qpos_[leg]};
+      for (int k = 0; k < 2; ++k) {
+        mjtNum* coef = model_->eq_data + (eq + k) * mjNEQDATA;
+        std::fill(coef, coef + mjNEQDATA, 0.0);
+        coef[0] = data_->qpos[adr[k]] - model_->qpos0[adr[k]];
+      }
+    }
+    model_->eq_active[eq] = model_->eq_active[eq + 1] = lock ? 1 : 0;
+  }
+  faults_[leg] = fault;
+}
+
 const AntState& AntEnv::startEpisode() {
+  repairAllLegs();
   mj_forward(model_, data_);
   mj_rnePostConstraint(model_, data_);
   bad_warnings_ = data_->warning[mjWARN_BADQACC].number + data_->warning[mjWARN_BADQPOS].number +
@@ -178,7 +216,8 @@ StepResult AntEnv::step(const double* action, std::size_t size) {
     }
   }
   for (std::size_t i = 0; i < size; ++i) {
-    last_action_[i] = std::clamp(action[i], -1.0, 1.0);
+    // Actuators 2i and 2i+1 are leg i's hip and knee; a failed leg's motors give no torque.
+    last_action_[i] = faults_[i / 2] == LegFault::kNone ? std::clamp(action[i], -1.0, 1.0) : 0.0;
     data_->ctrl[i] = last_action_[i];
   }
 
@@ -275,6 +314,7 @@ void AntEnv::restore(const std::vector<char>& snap) {
   state_.step = head[3];
   done_ = head[4] != 0;
   bad_warnings_ = head[5];
+  repairAllLegs();  // a snapshot holds no failures
   readState();
 }
 

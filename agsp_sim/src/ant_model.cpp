@@ -160,7 +160,16 @@ std::string generateMjcf(const AntModelSpec& spec) {
         << "\" ctrllimited=\"true\" ctrlrange=\"-1 1\" gear=\"" << num(spec.gear) << "\"/>\n";
     }
   }
-  x << "  </actuator>\n</mujoco>\n";
+  x << "  </actuator>\n";
+  if (spec.lockable_joints) {
+    // joint1 = qpos0 + polycoef[0] when active; AntEnv sets the angle and activates it.
+    x << "  <equality>\n";
+    for (const auto& leg : legs)
+      for (const auto* j : {&leg.hip_joint, &leg.knee_joint})
+        x << "    <joint name=\"" << *j << "_lock\" joint1=\"" << *j << "\" active=\"false\"/>\n";
+    x << "  </equality>\n";
+  }
+  x << "</mujoco>\n";
   return x.str();
 }
 

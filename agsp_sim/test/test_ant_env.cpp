@@ -278,3 +278,61 @@ TEST(AntEnv, ResetToRejectsAWrongSizeOrANonFiniteValueByName) {
     EXPECT_NE(std::string(e.what()).find("qvel[4] is not finite"), std::string::npos) << e.what();
   }
 }
+
+// A limp leg's motors give no torque from the next step on, the other legs' act as commanded;
+// every reset repairs it.
+TEST(AntEnv, ALimpLegGivesNoTorqueUntilTheNextReset) {
+  using agsp::sim::LegFault;
+  AntEnv env(config(4));
+  env.reset(3);
+  const std::vector<double> push(8, 0.7);
+  env.setLegFault(2, LegFault::kLimp);
+  EXPECT_EQ(env.legFault(2), LegFault::kLimp);
+  const auto r = env.step(push);
+  for (int i = 0; i < 8; ++i) {
+    const double want = i / 2 == 2 ? 0.0 : 0.7;
+    EXPECT_EQ(env.lastAction()[i], want) << i;
+    EXPECT_EQ(env.data()->ctrl[i], want) << i;
+  }
+  EXPECT_DOUBLE_EQ(r.ctrl, 0.5 * 6 * 0.49);  // the control cost of the torque applied
+  env.reset(3);
+  EXPECT_EQ(env.legFault(2), LegFault::kNone);
+  env.step(push);
+  EXPECT_EQ(env.lastAction()[4], 0.7);
+  EXPECT_THROW(env.setLegFault(4, LegFault::kLimp), std::invalid_argument);
+  EXPECT_THROW(env.setLegFault(-1, LegFault::kLimp), std::invalid_argument);
+  // Locking needs the lockable model; the default model (the training runs') has none.
+  EXPECT_THROW(env.setLegFault(0, LegFault::kLocked), std::logic_error);
+}
+
+// A locked leg's joints stay where they were when it locked while full torque drives every
+// other joint; the lockable model moves exactly as the default one until a leg locks.
+TEST(AntEnv, ALockedLegHoldsItsJointsAndTheLockableModelIsTheSameOtherwise) {
+  using agsp::sim::LegFault;
+  AntEnvConfig lc = config(4);
+  lc.model.lockable_joints = true;
+  AntEnv plain(config(4)), env(lc);
+  plain.reset(5);
+  env.reset(5);
+  std::mt19937_64 ra(2), rb(2);
+  for (int k = 0; k < 20; ++k) {
+    const auto x = plain.step(randomActions(ra, 8));
+    const auto y = env.step(randomActions(rb, 8));
+    ASSERT_EQ(x.reward, y.reward) << k;
+  }
+  const double hip = env.state().hip_angle[1], knee = env.state().knee_angle[1];
+  const double other = env.state().hip_angle[0];
+  env.setLegFault(1, LegFault::kLocked);
+  double moved = 0;
+  for (int k = 0; k < 40 && !env.done(); ++k) {
+    const std::vector<double> a = {k % 10 < 5 ? 1.0 : -1.0, 1, 1, -1, 1, 1, 1, 1};
+    env.step(a);
+    EXPECT_NEAR(env.state().hip_angle[1], hip, 0.02) << k;
+    EXPECT_NEAR(env.state().knee_angle[1], knee, 0.02) << k;
+    moved = std::max(moved, std::abs(env.state().hip_angle[0] - other));
+  }
+  EXPECT_GT(moved, 0.2);  // the free hip swings under the same torques
+  env.reset(5);
+  EXPECT_EQ(env.legFault(1), LegFault::kNone);
+  EXPECT_EQ(env.model()->eq_active[0], 0);
+}

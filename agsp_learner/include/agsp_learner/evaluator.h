@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "agsp_learner/env_adapter.h"
 #include "agsp_predictor/dv_predictor.h"
@@ -31,14 +32,25 @@ struct EvalResult {
   predictor::PredictionMetrics prediction, zero_prediction, last_prediction;
 };
 
+/// \brief Legs that fail in every evaluation episode from a control step on (agsp_eval
+/// --disable-leg): limp (no torque) or locked (joints held; the env's model must have
+/// AntModelSpec::lockable_joints).
+struct LegFailure {
+  std::vector<int> legs;  ///< leg indices, empty: an intact body
+  int at_step = 0;        ///< the first step the legs do not act in
+  sim::LegFault fault = sim::LegFault::kLimp;
+};
+
 /// \brief Runs `episodes` episodes from randomized starts (seeds seed, seed+1, ...) without
 /// exploration noise. Without a predictor the predicted-dV slots of module observations stay
 /// zero; with one (method agsp) they carry its prediction and its accuracy is measured.
 /// Episodes run through the suite's one rollout loop (Rollout).
 /// `trace` (agsp only): CSV of the first episode, true and predicted world-frame dV per step.
+/// `failure`: legs that fail in every episode (the policy still commands them; the env zeroes
+/// or holds them).
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act,
                     int episodes, std::uint64_t seed, double success_threshold = 1500.0,
                     const predictor::DvPredictor* predictor = nullptr,
-                    std::ostream* trace = nullptr);
+                    std::ostream* trace = nullptr, const LegFailure& failure = {});
 
 }  // namespace agsp::learner

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 namespace agsp::cli {
 
@@ -38,6 +39,30 @@ class Args {
   /// of range is refused, never wrapped).
   long integer(const std::string& k, long min, long max = std::numeric_limits<int>::max()) const {
     return parsed<long>(k, min, max, "an integer");
+  }
+  /// \brief "K[,K2...]": distinct integers in [0, n), at least one, in the order given.
+  std::vector<int> indices(const std::string& k, int n) const {
+    const std::string& v = values_.at(k);
+    std::vector<int> out;
+    std::stringstream s(v);
+    std::string item;
+    bool ok = !v.empty() && v.back() != ',';
+    while (ok && std::getline(s, item, ',')) {
+      std::size_t pos = 0;
+      int x = -1;
+      try {
+        x = std::stoi(item, &pos);
+      } catch (const std::exception&) {
+        pos = 0;
+      }
+      ok = pos != 0 && pos == item.size() && x >= 0 && x < n;
+      for (int y : out) ok = ok && y != x;
+      out.push_back(x);
+    }
+    if (!ok)
+      throw std::invalid_argument("--" + k + " expects distinct integers in [0, " +
+                                  std::to_string(n) + ") separated by commas, got '" + v + "'");
+    return out;
   }
   /// \brief A finite number >= min (the whole value must parse: "1e-3x" is refused).
   double real(const std::string& k, double min) const {

@@ -75,6 +75,11 @@ enum class EndCause { kNone, kBelowRange, kAboveRange, kNonFinite, kTruncated };
 /// \brief "running", "torso_below_range", "torso_above_range", "non_finite", "truncated".
 const char* endCauseName(EndCause c);
 
+/// \brief A leg's failure: kLimp, its motors give no torque; kLocked, its joints are held at
+/// their angles when the failure began (needs AntModelSpec::lockable_joints) and its motors
+/// give no torque.
+enum class LegFault { kNone, kLimp, kLocked };
+
 /// \brief Outcome of one control step. reward == forward + healthy - ctrl - contact.
 struct StepResult {
   double reward = 0.0;
@@ -120,7 +125,12 @@ class AntEnv {
   int actionDim() const { return 2 * config_.model.legs; }
   double dt() const { return config_.model.timestep * config_.frame_skip; }
   bool done() const { return done_; }
-  /// \brief The action actually applied in the last step (after clipping).
+  /// \brief Fails leg `leg` from the next step on (kNone repairs it). Every reset, resetTo and
+  /// restore repairs all legs. Throws std::invalid_argument on a bad leg index, std::logic_error
+  /// for kLocked on a model without lockable joints.
+  void setLegFault(int leg, LegFault fault);
+  LegFault legFault(int leg) const { return faults_.at(static_cast<std::size_t>(leg)); }
+  /// \brief The action actually applied in the last step (after clipping; 0 for a failed leg).
   const std::vector<double>& lastAction() const { return last_action_; }
   /// \brief Torso x of the frame origin (mjData.xpos) that the forward reward differentiates.
   double torsoX() const;
@@ -137,6 +147,7 @@ class AntEnv {
 
  private:
   void readState();
+  void repairAllLegs();
   const AntState& startEpisode();  // after qpos/qvel are set: forward, counters, state
   double ctrlCost(const double* a) const;
 
@@ -148,6 +159,8 @@ class AntEnv {
   std::vector<int> hip_qpos_, knee_qpos_, hip_qvel_, knee_qvel_, shin_body_;
   AntState state_;
   std::vector<double> last_action_;
+  std::vector<LegFault> faults_;
+  std::vector<int> lock_eq_;  // per leg: the hip's joint equality (the knee's is next), or -1
   std::mt19937_64 rng_;
   bool done_ = true;
   int bad_warnings_ = 0;

@@ -36,6 +36,9 @@ struct AntModelSpec {
   double gear = 150.0;                   ///< motor gear; ctrlrange is [-1, 1]
   double timestep = 0.01;                ///< RK4 integrator time step [s]
   double joint_velocity_limit = 20.0;    ///< URDF only (MJCF has no velocity limit) [rad/s]
+  /// MJCF: one inactive joint equality per leg joint, so AntEnv can lock a leg (LegFault).
+  /// Off by default: the model and its snapshots stay those of the training runs.
+  bool lockable_joints = false;
 };
 
 /// \brief Where one leg sits and how its joints are named and signed.
