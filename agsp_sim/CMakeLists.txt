@@ -69,7 +69,7 @@ if(CATKIN_ENABLE_TESTING)
   # the nodelets and nodes of every package, so run them after the whole workspace is built.
   find_package(rostest REQUIRED)
   foreach(t closed_loop_4 closed_loop_8 safety bag_learner rviz_config sim_diagnostics truncation
-          plausibility sim_time_stamps ros_training)
+          plausibility sim_time_stamps ros_training disabled_leg)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

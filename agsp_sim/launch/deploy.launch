@@ -2,7 +2,9 @@
      N controller nodelets with a trained policy; nothing simulated. Commands: leg_commands
      (agsp_msgs/LegCommand, normalized efforts: scale by your actuators' torque limits).
        roslaunch agsp_sim deploy.launch policy:=/path/to/run legs:=8 method:=agsp
-     The controllers refuse a policy whose method is not the launch's method. -->
+     The controllers refuse a policy whose method is not the launch's method. A leg whose
+     actuators have failed: disabled_legs:=3 (comma-separated) starts no controller for it;
+     the others go on with the same policy (agsp_eval's disable-leg option measures that in the sim). -->
 <launch>
   <arg name="policy" doc="run directory (or policy.json) of a trained baseline or agsp run"/>
   <arg name="legs" default="8" doc="number of legs"/>
@@ -12,6 +14,7 @@
   <arg name="joint_names" default="$(find agsp_sim)/config/joint_names_$(arg legs).yaml" doc="YAML with hip_joints, knee_joints, knee_sign_flip"/>
   <arg name="watchdog_timeout" default="0.1" doc="seconds without state before the controllers command zero torque"/>
   <arg name="control_period" default="0.05" doc="seconds per control step (the policies' 0.05 s); 0 = one step per JointState"/>
+  <arg name="disabled_legs" default="" doc="comma-separated legs that get no controller (failed actuators); '' = none"/>
   <arg name="use_prediction" value="$(eval arg('method') == 'agsp')"/>
   <!-- Everything in one group: listing the arguments (roslaunch's ros-args option) then does not
        evaluate the paths below, which need a policy. -->
@@ -44,6 +47,7 @@
       <arg name="seed" value="0"/>
       <arg name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
       <arg name="policy_update_topic" value="policy_update"/>
+      <arg name="disabled_legs" value="$(arg disabled_legs)"/>
     </include>
   </group>
 </launch>

@@ -1,5 +1,7 @@
 <!-- Run a trained policy in the sim (free-running at real time by default), optionally in rviz:
-       roslaunch agsp_sim eval.launch policy:=results/ant4/agsp/seed0 legs:=4 method:=agsp rviz:=true -->
+       roslaunch agsp_sim eval.launch policy:=results/ant4/agsp/seed0 legs:=4 method:=agsp rviz:=true
+     With failed legs (limp from a step of every episode, as agsp_eval's disable-leg 3,5 at step 200):
+       roslaunch agsp_sim eval.launch policy:=results/ant8/agsp/seed0 disabled_legs:=3,5 disabled_from_step:=200 -->
 <launch>
   <arg name="policy" doc="run directory (or policy.json) of a trained baseline or agsp run"/>
   <arg name="legs" default="8" doc="number of legs of that policy"/>
@@ -9,6 +11,8 @@
   <arg name="real_time_factor" default="1.0" doc="free mode: sim seconds per wall second"/>
   <arg name="episodes" default="0" doc="stop the sim after this many episodes (0 = run forever)"/>
   <arg name="rviz" default="false" doc="start rviz (needs a display)"/>
+  <arg name="disabled_legs" default="" doc="comma-separated legs whose motors go limp (zero torque) at disabled_from_step of every episode ('' = none)"/>
+  <arg name="disabled_from_step" default="0" doc="first step of every episode the disabled legs do not act in"/>
   <param name="/use_sim_time" value="true"/>
   <group ns="env0">
     <!-- Paths given relative to the shell's directory (nodes run in ROS_HOME, not there). Inside
@@ -26,6 +30,8 @@
       <arg name="policy" value="$(arg policy_path)"/>
       <arg name="max_episodes" value="$(arg episodes)"/>
       <arg name="log_episodes" value="true"/>
+      <arg name="disabled_legs" value="$(arg disabled_legs)"/>
+      <arg name="disabled_from_step" value="$(arg disabled_from_step)"/>
     </include>
   </group>
   <include if="$(arg rviz)" file="$(dirname)/view.launch">

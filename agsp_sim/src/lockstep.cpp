@@ -4,6 +4,7 @@
 #include <cmath>
 #include <exception>
 #include <stdexcept>
+#include <string>
 
 namespace agsp::sim {
 
@@ -37,6 +38,18 @@ LockstepProtocol::LockstepProtocol(const LockstepConfig& config, LockstepShell* 
     throw std::invalid_argument("LockstepProtocol: learner_lag and max_episodes must be >= 0");
   if (!shell) throw std::invalid_argument("LockstepProtocol: no shell");
   const std::size_t n = static_cast<std::size_t>(config.legs);
+  disabled_.assign(n, 0);
+  for (int leg : config.disabled_legs) {
+    if (leg < 0 || leg >= config.legs || disabled_[static_cast<std::size_t>(leg)])
+      throw std::invalid_argument("LockstepProtocol: disabled leg " + std::to_string(leg) +
+                                  " repeats or is not in [0, " + std::to_string(config.legs) +
+                                  ")");
+    disabled_[static_cast<std::size_t>(leg)] = 1;
+  }
+  if (config.disabled_legs.size() >= n)
+    throw std::invalid_argument("LockstepProtocol: every leg is disabled");
+  if (config.disabled_from_step < 0)
+    throw std::invalid_argument("LockstepProtocol: disabled_from_step must be >= 0");
   have_.assign(n, 0);
   action_.assign(2 * n, 0.0);
   latest_.assign(2 * n, 0.0);
@@ -96,6 +109,7 @@ CommandVerdict LockstepProtocol::command(int leg, std::uint32_t episode, std::ui
     shell_->report(e);
     hip = knee = 0.0;
   }
+  if (disabledNow(leg)) return CommandVerdict::kDisabled;  // its motors are dead: no torque
   hip = std::clamp(hip, -1.0, 1.0);
   knee = std::clamp(knee, -1.0, 1.0);
   latest_[2 * leg] = hip;
@@ -176,12 +190,23 @@ void LockstepProtocol::startEpisode(const std::uint64_t* seed, double now) {
 void LockstepProtocol::openState(double now) {
   last_stamp_ = current_.stamp;
   opened_ = now;
-  received_ = 0;
-  std::fill(have_.begin(), have_.end(), 0);
-  std::fill(action_.begin(), action_.end(), 0.0);
+  clearAnswers();
   dv_ = {0, 0, 0};
   have_dv_ = false;
   shell_->publishState(current_, false);
+}
+
+// No answers to the open step yet; a disabled leg counts as answered with zero torque.
+void LockstepProtocol::clearAnswers() {
+  received_ = 0;
+  std::fill(have_.begin(), have_.end(), 0);
+  std::fill(action_.begin(), action_.end(), 0.0);
+  for (int i = 0; i < config_.legs; ++i) {
+    if (disabledNow(i)) {
+      have_[static_cast<std::size_t>(i)] = 1;
+      ++received_;
+    }
+  }
 }
 
 void LockstepProtocol::tryStep(double now) {
@@ -194,9 +219,7 @@ void LockstepProtocol::tryStep(double now) {
         shell_->report(LockstepEvent{LockstepEvent::Kind::kWaitingForControllers});
         shell_->publishState(current_, true);
         opened_ = now;
-        received_ = 0;
-        std::fill(have_.begin(), have_.end(), 0);
-        std::fill(action_.begin(), action_.end(), 0.0);
+        clearAnswers();
       }
       return;
     }
@@ -238,7 +261,9 @@ void LockstepProtocol::tryStep(double now) {
 void LockstepProtocol::freeStep(double now) {
   int stale = 0;
   for (int i = 0; i < config_.legs; ++i) {
-    if (now - latest_time_[i] > config_.command_timeout) {
+    if (disabledNow(i)) {
+      free_action_[2 * i] = free_action_[2 * i + 1] = 0.0;
+    } else if (now - latest_time_[i] > config_.command_timeout) {
       free_action_[2 * i] = free_action_[2 * i + 1] = 0.0;
       ++stale;
       if (commanded_[i] && !silent_[i]) {

@@ -629,6 +629,49 @@ TEST(LockstepProtocol, FreeModeReportsASilentLegOnceAndItsReturnOnce) {
   }
 }
 
+// A disabled leg (a dead module) gives no torque from disabled_from_step on: its commands are
+// ignored and nothing waits for it, also when its controller never runs.
+TEST(LockstepProtocol, ADisabledLegGivesNoTorqueAndNothingWaitsForIt) {
+  FakeShell sh(4);
+  LockstepConfig c = config();
+  c.disabled_legs = {2};
+  c.disabled_from_step = 2;
+  LockstepProtocol p(c, &sh);
+  p.tick(0.0, true, false);
+  answerAll(p, 0.1, 0.5);  // steps 0 and 1: leg 2 acts as any other
+  answerAll(p, 0.2, 0.5);
+  ASSERT_EQ(sh.actions.size(), 2u);
+  EXPECT_EQ(sh.actions[1][4], 0.5);
+  // From step 2 its command is ignored and the others' answers step at once.
+  EXPECT_EQ(p.command(2, 0, 2, 0.9, 0.9, 0.3), CommandVerdict::kDisabled);
+  for (int i : {0, 1, 3}) p.command(i, 0, 2, 0.5, -0.5, 0.3);
+  ASSERT_EQ(sh.actions.size(), 3u);
+  EXPECT_EQ(sh.actions[2], (std::vector<double>{0.5, -0.5, 0.5, -0.5, 0.0, 0.0, 0.5, -0.5}));
+  EXPECT_EQ(p.stats().zero_torque_commands, 0u);  // not a missing command
+  EXPECT_EQ(p.stats().rejected_commands, 0u);
+  EXPECT_EQ(sh.count(Kind::kMissingCommands), 0);
+  // Disabled from the first step: the episode starts without that leg's controller.
+  FakeShell sh2(4);
+  c.disabled_from_step = 0;
+  LockstepProtocol q(c, &sh2);
+  q.tick(0.0, true, false);
+  for (int i : {0, 1, 3}) q.command(i, 0, 0, 0.2, 0.2, 0.1);
+  ASSERT_EQ(sh2.actions.size(), 1u);
+  EXPECT_EQ(sh2.resends, 0);
+  EXPECT_EQ(sh2.actions[0][4], 0.0);
+  EXPECT_FALSE(q.waitingForControllers());
+  // Free mode: zero torque for it, not counted as a silent leg.
+  FakeShell sh3(4);
+  c.lockstep = false;
+  LockstepProtocol f(c, &sh3);
+  f.tick(0.0, false, false);
+  for (int i = 0; i < 4; ++i) f.command(i, 0, 0, 0.3, 0.3, 0.01);
+  f.tick(0.05, false, false);
+  ASSERT_EQ(sh3.actions.size(), 1u);
+  EXPECT_EQ(sh3.actions[0], (std::vector<double>{0.3, 0.3, 0.3, 0.3, 0.0, 0.0, 0.3, 0.3}));
+  EXPECT_EQ(f.stats().zero_torque_commands, 0u);
+}
+
 TEST(LockstepProtocol, RefusesABadConfig) {
   FakeShell sh(4);
   LockstepConfig c = config();
@@ -641,6 +684,12 @@ TEST(LockstepProtocol, RefusesABadConfig) {
   c.dt = -1;
   EXPECT_THROW(LockstepProtocol(c, &sh), std::invalid_argument);
   EXPECT_THROW(LockstepProtocol(config(), nullptr), std::invalid_argument);
+  for (const std::vector<int>& bad : {std::vector<int>{4}, std::vector<int>{-1},
+                                      std::vector<int>{1, 1}, std::vector<int>{0, 1, 2, 3}}) {
+    c = config();
+    c.disabled_legs = bad;
+    EXPECT_THROW(LockstepProtocol(c, &sh), std::invalid_argument);
+  }
 }
 
 // The core library must stay ROS-free: no ROS library among its dependencies.

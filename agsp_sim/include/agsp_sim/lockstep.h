@@ -19,6 +19,10 @@ struct LockstepConfig {
   int max_episodes = 0;              ///< stop after this many episodes (0: never)
   std::uint64_t seed = 0;            ///< episode e resets with episodeSeed(seed, e)
   double dt = 0.05;                  ///< s of sim time per step (state stamps)
+  /// Failed legs: from step disabled_from_step of every episode their motors give no torque,
+  /// whatever their controllers send (or whether they run at all); nothing waits for them.
+  std::vector<int> disabled_legs;
+  int disabled_from_step = 0;
 };
 
 /// \brief A state as the sim publishes it.
@@ -105,6 +109,7 @@ enum class CommandVerdict {
   kWrongEpisode,  ///< an answer to another episode's state (e.g. step 0 before a reset)
   kWrongStep,     ///< an answer to an older (or unknown) step
   kDuplicate,     ///< the leg already answered this step: the first answer counts
+  kDisabled,      ///< the leg is disabled at this step (LockstepConfig::disabled_legs): ignored
 };
 
 /// \brief The sim's stepping protocol without ROS: which state to publish, when to step with
@@ -122,7 +127,8 @@ enum class CommandVerdict {
 /// Per-step calls do not allocate once the first episode has run.
 class LockstepProtocol {
  public:
-  /// \brief Throws std::invalid_argument on legs < 1, a timeout <= 0 or dt <= 0.
+  /// \brief Throws std::invalid_argument on legs < 1, a timeout <= 0, dt <= 0, or disabled
+  /// legs that repeat, lie outside [0, legs) or are all of them.
   LockstepProtocol(const LockstepConfig& config, LockstepShell* shell);
 
   /// \brief Periodic: starts the first episode once the peers it waits for are connected
@@ -168,6 +174,7 @@ class LockstepProtocol {
   void startEpisode(const std::uint64_t* seed, double now);
   void openState(double now);
   void tryStep(double now);
+  void clearAnswers();
   void freeStep(double now);
   void doStep(const std::vector<double>& action, double now);
   void publishPending();
@@ -176,6 +183,10 @@ class LockstepProtocol {
   void countZeroTorque(int legs);
   bool timedOut(double now) const { return now - opened_ >= config_.command_timeout; }
   bool complete() const { return received_ == config_.legs; }
+  bool disabledNow(int leg) const {
+    return disabled_[static_cast<std::size_t>(leg)] &&
+           current_.state.step >= config_.disabled_from_step;
+  }
   double simTime() const;
 
   LockstepConfig config_;
@@ -198,6 +209,7 @@ class LockstepProtocol {
   // Latest command of each leg (free mode).
   std::vector<double> latest_, latest_time_, free_action_;
   std::vector<char> commanded_, silent_;
+  std::vector<char> disabled_;  // per leg: in config_.disabled_legs
   // Prediction of the open state.
   std::array<double, 3> dv_{};
   bool have_dv_ = false;

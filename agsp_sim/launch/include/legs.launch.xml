@@ -10,7 +10,8 @@
   <arg name="watchdog_timeout" doc="seconds without state before zero torque"/>
   <arg name="prediction_timeout" default="0.05" doc="seconds to wait for the prediction of a state before using zeros"/>
   <arg name="policy_update_topic" doc="where new weights are announced"/>
-  <node pkg="nodelet" type="nodelet" name="leg_$(arg index)" args="load agsp_leg_controller/LegControllerNodelet $(arg manager)" output="screen">
+  <arg name="disabled_legs" default="" doc="comma-separated legs that get no controller ('' = none)"/>
+  <node unless="$(eval str(arg('index')) in str(arg('disabled_legs')).replace(' ', '').split(','))" pkg="nodelet" type="nodelet" name="leg_$(arg index)" args="load agsp_leg_controller/LegControllerNodelet $(arg manager)" output="screen">
     <param name="leg_index" value="$(arg index)"/>
     <param name="legs" value="$(arg legs)"/>
     <param name="training" value="$(arg training)"/>
@@ -32,5 +33,6 @@
     <arg name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
     <arg name="prediction_timeout" value="$(arg prediction_timeout)"/>
     <arg name="policy_update_topic" value="$(arg policy_update_topic)"/>
+    <arg name="disabled_legs" value="$(arg disabled_legs)"/>
   </include>
 </launch>

@@ -18,6 +18,8 @@
   <arg name="max_episodes" default="0" doc="stop after this many episodes (0 = run forever)"/>
   <arg name="log_episodes" default="false" doc="log each finished episode's return, length and end"/>
   <arg name="machine" default="" doc="name of a machine tag to run this sim on ('' = local)"/>
+  <arg name="disabled_legs" default="" doc="comma-separated legs whose motors give no torque from disabled_from_step of every episode ('' = none)"/>
+  <arg name="disabled_from_step" default="0" doc="first step of every episode the disabled legs do not act in"/>
   <arg name="use_prediction" value="$(eval arg('method') == 'agsp')"/>
 
   <node pkg="nodelet" type="nodelet" name="manager" args="manager" output="screen" machine="$(arg machine)">
@@ -37,6 +39,8 @@
     <param name="command_timeout" value="$(arg command_timeout)"/>
     <param name="max_episodes" value="$(arg max_episodes)"/>
     <param name="log_episodes" value="$(arg log_episodes)"/>
+    <rosparam param="disabled_legs" subst_value="true">[$(arg disabled_legs)]</rosparam>
+    <param name="disabled_from_step" value="$(arg disabled_from_step)"/>
     <remap from="transitions" to="/transitions"/>
     <remap from="learner_ack" to="/learner/ack"/>
     <remap from="learner_status" to="/learner/status"/>

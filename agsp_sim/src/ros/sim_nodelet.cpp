@@ -23,6 +23,7 @@
 #include <mutex>
 #include <pluginlib/class_list_macros.hpp>
 #include <string>
+#include <vector>
 
 #include "agsp_sim/ant_env.h"
 #include "agsp_sim/ant_model.h"
@@ -105,6 +106,21 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
 
     env_ = std::make_unique<AntEnv>(cfg);
     lc.legs = env_->numLegs();
+    // A failed leg (issue: walking on with a dead module): its motors give no torque from
+    // step ~disabled_from_step of every episode, and the sim does not wait for its controller.
+    const int n = lc.legs;
+    lc.disabled_legs = P::get<std::vector<int>>(
+        pnh, "disabled_legs", {}, "a list of distinct leg indices in [0, " + std::to_string(n) + "), not every leg",
+        [n](const std::vector<int>& v) {
+          std::vector<char> seen(static_cast<std::size_t>(n), 0);
+          for (int k : v) {
+            if (k < 0 || k >= n || seen[static_cast<std::size_t>(k)]) return false;
+            seen[static_cast<std::size_t>(k)] = 1;
+          }
+          return static_cast<int>(v.size()) < n;
+        });
+    lc.disabled_from_step = P::get<int>(pnh, "disabled_from_step", 0, "an integer >= 0",
+                                        [](const int& v) { return v >= 0; });
     lc.seed = seed + 7919ULL * static_cast<std::uint64_t>(env_id_);
     lc.dt = env_->dt();
     protocol_ = std::make_unique<LockstepProtocol>(lc, static_cast<LockstepShell*>(this));
@@ -144,6 +160,12 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
         env_->numLegs(), mode.c_str(),
         lc.lockstep ? "" : (" at real-time factor " + std::to_string(rtf)).c_str(),
         lc.command_timeout, lc.learner_lag, env_id_, static_cast<unsigned long>(seed));
+    if (!lc.disabled_legs.empty()) {
+      std::string legs;
+      for (int k : lc.disabled_legs) legs += (legs.empty() ? "" : ", ") + std::to_string(k);
+      NODELET_WARN("agsp sim: leg(s) %s disabled (zero torque) from step %d of every episode",
+                   legs.c_str(), lc.disabled_from_step);
+    }
   }
 
   double now() const { return ros::WallTime::now().toSec(); }
