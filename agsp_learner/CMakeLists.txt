@@ -64,6 +64,7 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(${t} GTest::gtest_main agsp_learner_core yaml-cpp)
   endforeach()
   target_compile_definitions(test_train_config PRIVATE AGSP_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/..")
+  target_link_libraries(test_export agsp_leg_control)  # a leg module loads the exports
   catkin_add_gtest(test_ros_step test/test_ros_step.cpp)
   target_include_directories(test_ros_step PRIVATE ${AGSP_ROS_INCLUDE_DIRS})
   target_link_libraries(test_ros_step GTest::gtest_main agsp_learner_core ${AGSP_ROS_LIBRARIES})

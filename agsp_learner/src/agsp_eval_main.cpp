@@ -56,11 +56,28 @@ int main(int argc, char** argv) {
     const double success_threshold = setup.success_threshold;
     const auto kind = agsp::learner::agentKindOf(info.method);
     agsp::sim::AntEnv probe(env);
-    const agsp::learner::AgentInterface agent(probe.legs(), kind);
-    if (legs != info.legs || agent.obsDim() != info.obs_dim || agent.actDim() != info.act_dim) {
-      std::cerr << "agsp_eval: error: the policy in " << args.str("run") << " was trained for " << info.legs
-                << " legs (obs " << info.obs_dim << ", act " << info.act_dim << "); --legs " << legs
-                << " needs obs " << agent.obsDim() << ", act " << agent.actDim() << "\n";
+    // A local-view module (module_view local) observes the same values on any body: it may run
+    // zero-shot on another leg count; a full-view one (or a centralized agent) may not.
+    const bool local = info.neighbours > 0;
+    if (legs != info.legs && (!local || 2 * info.neighbours + 1 > legs)) {
+      std::cerr << "agsp_eval: error: the policy in " << args.str("run") << " was trained for "
+                << info.legs << " legs with the " << info.module_view
+                << " module view; --legs " << legs << " needs a local-view policy with 2K+1 <= "
+                << legs << " (module_view: local)\n";
+      return 1;
+    }
+    if (legs != info.legs && info.method == "agsp") {
+      std::cerr << "agsp_eval: error: " << args.str("run") << " is an agsp policy: its predictor's "
+                << "tokens are tied to " << info.legs << " legs, --legs " << legs
+                << " has other tokens\n";
+      return 1;
+    }
+    const agsp::learner::AgentInterface agent(probe.legs(), kind, info.neighbours);
+    if (agent.obsDim() != info.obs_dim || agent.actDim() != info.act_dim) {
+      std::cerr << "agsp_eval: error: the policy in " << args.str("run") << " has obs "
+                << info.obs_dim << ", act " << info.act_dim << "; its " << info.module_view
+                << " view on " << legs << " legs needs obs " << agent.obsDim() << ", act "
+                << agent.actDim() << "\n";
       return 1;
     }
     // Method agsp: the run's predictor fills the modules' dV slots, as in training.
@@ -77,10 +94,15 @@ int main(int argc, char** argv) {
       trace = std::make_unique<std::ofstream>(args.str("dv-trace"));
       if (!*trace) throw std::runtime_error("cannot write " + args.str("dv-trace"));
     }
+    agsp::learner::EvalOptions options;
+    options.success_threshold = success_threshold;
+    options.predictor = predictor.get();
+    options.trace = trace.get();
+    options.failure = failure;
+    options.neighbours = info.neighbours;
     const auto r = agsp::learner::evaluate(
         env, kind, [&policy](const float* o, int rows, float* out) { policy.act(o, rows, out); },
-        episodes, static_cast<std::uint64_t>(seed), success_threshold, predictor.get(),
-        trace.get(), failure);
+        episodes, static_cast<std::uint64_t>(seed), options);
     std::string failed = "";
     if (!failure.legs.empty()) {
       failed = ", \"disabled\": {\"legs\": [";
@@ -111,7 +133,8 @@ int main(int argc, char** argv) {
       pred = buf;
     }
     std::printf(
-        "{\"run\": \"%s\", \"method\": \"%s\", \"legs\": %d, \"policy_env_steps\": %ld, "
+        "{\"run\": \"%s\", \"method\": \"%s\", \"legs\": %d, \"policy_legs\": %d, "
+        "\"module_view\": \"%s\", \"policy_env_steps\": %ld, "
         "\"episodes\": %d, "
         "\"seed\": %ld, \"mean_return\": %.3f, \"std_return\": %.3f, \"min_return\": %.3f, "
         "\"max_return\": %.3f, "
@@ -121,7 +144,8 @@ int main(int argc, char** argv) {
         "%.3f, "
         "\"mean_length\": %.2f, \"success_threshold\": %g, \"failures\": {\"torso_below_range\": "
         "%d, \"torso_above_range\": %d, \"non_finite\": %d, \"low_return\": %d}%s%s}\n",
-        args.str("run").c_str(), info.method.c_str(), legs, info.env_steps, r.episodes, seed,
+        args.str("run").c_str(), info.method.c_str(), legs, info.legs, info.module_view.c_str(),
+        info.env_steps, r.episodes, seed,
         r.mean_return, r.std_return, r.min_return, r.max_return, r.failure_rate,
         r.early_termination_rate, r.mean_forward_velocity, r.mean_forward, r.mean_healthy,
         r.mean_ctrl, r.mean_contact, r.mean_length, success_threshold, r.below_range,

@@ -4,11 +4,12 @@
 
 namespace agsp::learner {
 
-leg_controller::ModuleView makeModuleView(const std::vector<sim::LegInfo>& legs) {
+leg_controller::ModuleView makeModuleView(const std::vector<sim::LegInfo>& legs,
+                                          int neighbours) {
   constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
   std::vector<leg_controller::LegGeometry> geometry;
   for (const auto& leg : legs) geometry.push_back({leg.angle_deg * kDegToRad, leg.knee_sign});
-  return leg_controller::ModuleView(geometry);
+  return leg_controller::ModuleView(geometry, neighbours);
 }
 
 void toRobotState(const sim::AntState& in, leg_controller::RobotState* out) {
@@ -28,8 +29,9 @@ AgentKind agentKindOf(const std::string& method) {
   throw std::invalid_argument("method must be baseline|agsp|centralized, got '" + method + "'");
 }
 
-AgentInterface::AgentInterface(const std::vector<sim::LegInfo>& legs, AgentKind kind)
-    : kind_(kind), view_(makeModuleView(legs)) {}
+AgentInterface::AgentInterface(const std::vector<sim::LegInfo>& legs, AgentKind kind,
+                               int neighbours)
+    : kind_(kind), view_(makeModuleView(legs, neighbours)) {}
 
 void AgentInterface::observe(const sim::AntState& s, const double* dv, float* obs) {
   toRobotState(s, &state_);

@@ -10,11 +10,13 @@
 namespace agsp::learner {
 
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act,
-                    int episodes, std::uint64_t seed, double success_threshold,
-                    const predictor::DvPredictor* predictor, std::ostream* trace,
-                    const LegFailure& failure) {
+                    int episodes, std::uint64_t seed, const EvalOptions& options) {
+  const predictor::DvPredictor* predictor = options.predictor;
+  std::ostream* trace = options.trace;
+  const LegFailure& failure = options.failure;
+  const double success_threshold = options.success_threshold;
   const int seq_len = predictor ? predictor->windowSize() / predictor->tokenDim() : 1;
-  Rollout rollout(env_config, kind, predictor, seq_len);
+  Rollout rollout(env_config, kind, predictor, seq_len, options.neighbours);
   std::vector<float> a(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim());
   std::vector<double> returns;
   EvalResult r;

@@ -57,9 +57,10 @@ void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* ac
   }
 }
 
-void ReplayBuffer::sampleJoint(int batch, int legs, std::mt19937_64& rng, float* obs,
-                               float* joint_act, float* reward, float* next_obs_all,
-                               float* not_done) const {
+void ReplayBuffer::sampleJoint(int batch, int legs, const std::vector<int>& offsets,
+                               std::mt19937_64& rng, float* obs, float* joint_act, float* reward,
+                               float* next_obs_all, float* not_done) const {
+  const int seen = static_cast<int>(offsets.size());
   if (size_ < legs || size_ % legs != 0 || capacity_ % legs != 0) {
     throw std::logic_error("ReplayBuffer::sampleJoint needs whole steps of " +
                            std::to_string(legs) + " rows");
@@ -72,11 +73,11 @@ void ReplayBuffer::sampleJoint(int batch, int legs, std::mt19937_64& rng, float*
     const std::int64_t i = base + leg;
     std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_],
                 obs_dim_ * sizeof(float));
-    for (int k = 0; k < legs; ++k) {
-      const std::int64_t j = base + (leg + k) % legs;
-      std::memcpy(joint_act + (static_cast<std::size_t>(b) * legs + k) * act_dim_,
+    for (int k = 0; k < seen; ++k) {
+      const std::int64_t j = base + ((leg + offsets[k]) % legs + legs) % legs;
+      std::memcpy(joint_act + (static_cast<std::size_t>(b) * seen + k) * act_dim_,
                   &act_[j * act_dim_], act_dim_ * sizeof(float));
-      std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * legs + k) * obs_dim_,
+      std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * seen + k) * obs_dim_,
                   &next_obs_[j * obs_dim_], obs_dim_ * sizeof(float));
     }
     reward[b] = reward_[i];

@@ -5,9 +5,9 @@
 namespace agsp::learner {
 
 Rollout::Rollout(const sim::AntEnvConfig& env, AgentKind kind,
-                 const predictor::DvPredictor* predictor, int seq_len)
+                 const predictor::DvPredictor* predictor, int seq_len, int neighbours)
     : env_(env),
-      agent_(env_.legs(), kind),
+      agent_(env_.legs(), kind, neighbours),
       predictor_(predictor),
       obs_(static_cast<std::size_t>(agent_.rows()) * agent_.obsDim()),
       env_action_(env_.actionDim()),

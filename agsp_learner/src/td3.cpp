@@ -159,6 +159,8 @@ struct Td3::Impl {
   MlpPass target_actor_pass, target_critic_pass, critic_pass, actor_pass, q1_pass;
 
   int joint;  // legs whose actions the critic sees (1: its own only)
+  int step_rows = 1;         // rows per env step in the buffer (joint > 1)
+  std::vector<int> offsets;  // joint > 1: the legs seen, as offsets from the own leg
   double termination_penalty = 0.0;
 
   explicit Impl(const Td3Config& c)
@@ -187,6 +189,10 @@ struct Td3::Impl {
     }
     const int b = c.batch;
     joint = c.joint_legs;
+    step_rows = c.step_rows > 0 ? c.step_rows : c.joint_legs;
+    offsets = c.joint_offsets;
+    if (offsets.empty())
+      for (int k = 0; k < joint; ++k) offsets.push_back(k);
     const int qin = c.obs_dim + c.act_dim * joint;
     obs = torch::zeros({b, c.obs_dim});
     next_obs = torch::zeros({b * joint, c.obs_dim});  // joint > 1: every leg's next obs, own first
@@ -207,6 +213,10 @@ struct Td3::Impl {
         c.joint_legs < 1) {
       throw std::invalid_argument("Td3Config: obs_dim, act_dim, batch, hidden and policy_delay must be positive");
     }
+    if (!c.joint_offsets.empty() &&
+        (static_cast<int>(c.joint_offsets.size()) != c.joint_legs || c.joint_offsets[0] != 0))
+      throw std::invalid_argument(
+          "Td3Config.joint_offsets: joint_legs offsets, the module's own leg (0) first");
     for (int h : c.hidden) {
       if (h <= 0) throw std::invalid_argument("Td3Config.hidden: layer sizes must be positive");
     }
@@ -319,7 +329,7 @@ Td3Losses Td3::update(const ReplayBuffer& buffer, std::mt19937_64& rng) {
     buffer.sample(m.cfg.batch, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(), m.reward.data_ptr<float>(),
                   m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
   } else {
-    buffer.sampleJoint(m.cfg.batch, m.joint, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(),
+    buffer.sampleJoint(m.cfg.batch, m.step_rows, m.offsets, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(),
                        m.reward.data_ptr<float>(), m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
   }
   std::normal_distribution<float> normal(0.0f, 1.0f);

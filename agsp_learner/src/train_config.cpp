@@ -75,6 +75,10 @@ const std::vector<Key>& keys() {
       {"critic", &C::critic, 0, 0, {"joint", "local"}, false,
        "module critic: joint sees the other legs' actions of the step (default; walks), local is "
        "the thesis's Q(o_i, a_i) (stayed standing on ant4, docs/experiments.md)"},
+      {"module_view", &C::module_view, 0, 0, {"full", "local"}, false,
+       "what a module observes: full (the body and every leg: the thesis's, tied to the leg count) or local (the body, its own leg and module_neighbours legs on each side: the same size on any body); a joint critic sees the same legs' actions"},
+      {"module_neighbours", &C::module_neighbours, 1, 16, {}, false,
+       "module_view local: legs observed on each side (2K+1 <= legs)"},
       {"eval_interval", &C::eval_interval, 1, 1e10, {}, false,
        "env steps between deterministic evaluations (and exports)"},
       {"eval_episodes", &C::eval_episodes, 0, 10000, {}, false, "episodes per evaluation"},
@@ -293,6 +297,13 @@ void validate(const TrainConfig& c) {
     throw std::invalid_argument("config key 'agsp_d_model' must be a multiple of agsp_heads (" +
                                 std::to_string(c.agsp_heads) + "), got " +
                                 std::to_string(c.agsp_d_model));
+  if (c.module_view == "local" && c.method == "centralized")
+    throw std::invalid_argument(
+        "config key 'module_view' must be full for method centralized (one agent sees the body)");
+  if (c.module_view == "local" && 2 * c.module_neighbours + 1 > c.legs)
+    throw std::invalid_argument("config key 'module_neighbours' (" +
+                                std::to_string(c.module_neighbours) + ") must have 2K+1 <= legs (" +
+                                std::to_string(c.legs) + ")");
   if (c.predictor_async && c.predictor != "agsp")
     throw std::invalid_argument(
         "config key 'predictor_async' must be false unless predictor is agsp");

@@ -167,7 +167,7 @@ struct Trainer::State {
                       ? predictor::makePredictor(predictorConfig(c),
                                                  predictor::TokenFeed::tokenDimFor(c.legs))
                       : nullptr),
-        rollout(ec, kind, predictor.get(), c.agsp_seq_len),
+        rollout(ec, kind, predictor.get(), c.agsp_seq_len, neighboursOf(c)),
         td3(td3Config(c, rollout.agent())),
         replay(c.replay_capacity / rollout.rows() * rollout.rows(), rollout.agent().obsDim(),
                rollout.agent().actDim()),
@@ -201,7 +201,11 @@ struct Trainer::State {
     t.noise_clip = c.noise_clip;
     t.policy_delay = c.policy_delay;
     t.seed = c.seed;
-    t.joint_legs = (c.critic == "joint" && a.kind() == AgentKind::kModules) ? a.rows() : 1;
+    if (c.critic == "joint" && a.kind() == AgentKind::kModules) {
+      t.joint_offsets = a.view().observedOffsets();  // full view: 0, 1, ..., N-1
+      t.joint_legs = static_cast<int>(t.joint_offsets.size());
+      t.step_rows = a.rows();
+    }
     return t;
   }
 
@@ -487,7 +491,7 @@ void Trainer::addStep(int env_id, const sim::AntState& state, const double* dv,
   ExternalEnv& x = s.external[env_id];
   if (!x.rollout)
     x.rollout = std::make_unique<Rollout>(s.env_config, s.agent().kind(), s.predictor.get(),
-                                          config_.agsp_seq_len);
+                                          config_.agsp_seq_len, neighboursOf(config_));
   Rollout& ro = *x.rollout;
   // A new episode, or a gap (a dropped message, a restarted learner): start a fresh window there.
   if (!x.running || state.step != x.next_step || state.step == 0) {
@@ -537,7 +541,8 @@ void Trainer::evaluateAndExport() {
   const Td3& td3 = s.td3;
   const EvalResult e = evaluate(
       s.env_config, kind, [&td3](const float* o, int rows, float* out) { td3.act(o, rows, out); },
-      config_.eval_episodes, evalSeed(config_.seed), config_.success_threshold, s.predictor.get());
+      config_.eval_episodes, evalSeed(config_.seed),
+      {config_.success_threshold, s.predictor.get(), nullptr, {}, neighboursOf(config_)});
   char row[512];
   std::snprintf(row, sizeof(row),
                 "%ld,%d,%.6f,%.6f,%.6f,%.6f,%.2f,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f",
@@ -612,18 +617,25 @@ void Trainer::exportPolicy(const std::string& dir) {
     << ",\n  \"activation\": \"relu\",\n  \"output\": \"tanh\",\n  \"weights\": \"policy.pt\""
     << ",\n  \"weights_fnv1a\": \""
     << leg_controller::checksumHex(leg_controller::fileChecksum(dir + "/policy.pt")) << "\""
-    << ",\n  \"obs_layout\": {\"body\": 11, \"per_leg\": 4, \"legs_observed\": " << config_.legs
+    << ",\n  \"obs_layout\": {\"body\": 11, \"per_leg\": 4, \"legs_observed\": "
+    << (s.agent().kind() == AgentKind::kModules ? s.agent().view().legsObserved() : config_.legs)
     << ", \"prediction\": " << (s.agent().kind() == AgentKind::kModules ? 3 : 0)
     << ", \"body_fields\": \"z, mount-frame quaternion wxyz, world linear velocity, mount-frame "
        "angular velocity\""
     << ", \"leg_fields\": \"hip angle, knee angle * knee_sign, hip velocity, knee velocity * "
        "knee_sign\""
     << ", \"leg_order\": \""
-    << (s.agent().kind() == AgentKind::kModules ? "own leg first, then clockwise" : "legs 0..N-1")
+    << (s.agent().kind() != AgentKind::kModules ? "legs 0..N-1"
+        : neighboursOf(config_) > 0
+            ? "own leg first, then the neighbours clockwise, then counter-clockwise"
+            : "own leg first, then clockwise")
     << "\"},\n  \"leg_angles_deg\": " << jsonList(angles)
     << ",\n  \"knee_sign\": " << jsonList(signs) << ",\n  \"ctrl_cost_mode\": \""
     << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
     << ",\n  \"seed\": " << config_.seed;
+  // Written for the local view only: full-view exports stay as they were (readers default).
+  if (neighboursOf(config_) > 0)
+    j << ",\n  \"module_view\": \"local\",\n  \"neighbours\": " << neighboursOf(config_);
   if (s.predictor) j << ",\n  \"predictor\": " << s.predictor->exportTo(dir);
   j << "\n}\n";
   // policy.json is the commit point: the weights it names were synced (data and rename) by

@@ -17,6 +17,7 @@
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/file_checksum.h"
+#include "agsp_leg_controller/leg_controller.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_sim/ant_env.h"
 #include "test_util.h"
@@ -164,9 +165,11 @@ TEST(Export, AnAgspRunEvaluatesWithItsPredictor) {
   agsp::sim::AntEnvConfig env;
   env.max_steps = 50;
   agsp::leg_controller::PolicyRuntime policy(d);
+  agsp::learner::EvalOptions options;
+  options.predictor = p.get();
   const auto r = agsp::learner::evaluate(
       env, agsp::learner::AgentKind::kModules,
-      [&](const float* o, int n, float* out) { policy.act(o, n, out); }, 1, 5, 1500.0, p.get());
+      [&](const float* o, int n, float* out) { policy.act(o, n, out); }, 1, 5, options);
   ASSERT_TRUE(r.has_prediction);
   EXPECT_GT(r.prediction.steps(), 0);
   EXPECT_TRUE(std::isfinite(r.prediction.normalizedError()));
@@ -255,4 +258,56 @@ TEST(Export, AnOlderRunsEvalCsvKeepsItsLayoutOnResume) {
   ASSERT_EQ(rows.size(), 4u);
   for (std::size_t i = 2; i < rows.size(); ++i)
     EXPECT_EQ(std::count(rows[i].begin(), rows[i].end(), ','), 14) << rows[i];
+}
+
+// module_view local end to end: the trainer learns with the local view (its joint critic sees
+// the observed legs' actions), the export says which view it needs, a leg module loads it, and
+// the same policy runs on a body it never saw (zero-shot, 4 -> 8 legs). A full-view export
+// keeps its old format (no module_view field) and reads as full; a bad field is refused by name.
+TEST(Export, ALocalViewPolicyRunsOnAnyLegCount) {
+  TrainConfig c = small();
+  c.steps = 400;
+  c.module_view = "local";
+  c.module_neighbours = 1;
+  const std::string d = freshDir("local_view");
+  Trainer t(c, d, false, nullptr);
+  t.run();
+  EXPECT_EQ(t.td3().config().obs_dim, 11 + 12 + 3);
+  EXPECT_EQ(t.td3().config().joint_offsets, (std::vector<int>{0, 1, -1}));
+  const auto info = agsp::leg_controller::readPolicyInfo(d);
+  EXPECT_EQ(info.module_view, "local");
+  EXPECT_EQ(info.neighbours, 1);
+  EXPECT_EQ(info.obs_dim, 26);
+  EXPECT_NO_THROW(agsp::leg_controller::LoadedPolicy::load(d, 3));
+  agsp::leg_controller::PolicyRuntime policy(d);
+  for (int legs : {4, 8}) {
+    agsp::sim::AntEnvConfig env = agsp::learner::evalSetup(d, legs).env;
+    env.max_steps = 30;
+    agsp::learner::EvalOptions o;
+    o.neighbours = info.neighbours;
+    const auto r = agsp::learner::evaluate(
+        env, agsp::learner::AgentKind::kModules,
+        [&](const float* obs, int rows, float* out) {
+          EXPECT_EQ(rows, legs);
+          policy.act(obs, rows, out);
+        },
+        1, 3, o);
+    EXPECT_GT(r.mean_length, 0.0) << legs;
+  }
+  // The full view's export is unchanged and reads as full.
+  TrainConfig f = small();
+  f.steps = 400;
+  const std::string full = freshDir("full_view");
+  Trainer(f, full, false, nullptr).run();
+  EXPECT_EQ(lines(full + "/policy.json").size(), lines(d + "/policy.json").size() - 2);
+  EXPECT_EQ(agsp::leg_controller::readPolicyInfo(full).module_view, "full");
+  std::string json = fileBytes(d + "/policy.json");
+  json.replace(json.find("\"local\""), 7, "\"ring\"");
+  std::ofstream(d + "/policy.json", std::ios::trunc) << json;
+  try {
+    agsp::leg_controller::readPolicyInfo(d);
+    ADD_FAILURE() << "module_view ring was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'module_view'"), std::string::npos) << e.what();
+  }
 }

@@ -122,7 +122,9 @@ TEST(ReplayBuffer, JointSamplesKeepEveryLegOfTheStepInTheLegsOrder) {
   }
   std::mt19937_64 rng(3);
   std::vector<float> o(50), a(50 * 2 * legs), r(50), n(50 * legs), d(50);
-  b.sampleJoint(50, legs, rng, o.data(), a.data(), r.data(), n.data(), d.data());
+  std::vector<int> all;
+  for (int k = 0; k < legs; ++k) all.push_back(k);
+  b.sampleJoint(50, legs, all, rng, o.data(), a.data(), r.data(), n.data(), d.data());
   for (int i = 0; i < 50; ++i) {
     const int step = static_cast<int>(o[i]) / 10, leg = static_cast<int>(o[i]) % 10;
     EXPECT_EQ(r[i], static_cast<float>(step));
@@ -132,9 +134,21 @@ TEST(ReplayBuffer, JointSamplesKeepEveryLegOfTheStepInTheLegsOrder) {
       EXPECT_EQ(n[i * legs + k], 1000 + step * 10 + j);
     }
   }
+  // A local view's critic: the own leg, then one neighbour on each side (offsets 0, +1, -1).
+  const std::vector<int> local = {0, 1, -1};
+  std::vector<float> al(50 * 2 * 3), nl(50 * 3);
+  b.sampleJoint(50, legs, local, rng, o.data(), al.data(), r.data(), nl.data(), d.data());
+  for (int i = 0; i < 50; ++i) {
+    const int step = static_cast<int>(o[i]) / 10, leg = static_cast<int>(o[i]) % 10;
+    for (int k = 0; k < 3; ++k) {
+      const int j = (leg + local[k] + legs) % legs;
+      EXPECT_EQ(al[(i * 3 + k) * 2], step * 10 + j);
+      EXPECT_EQ(nl[i * 3 + k], 1000 + step * 10 + j);
+    }
+  }
   ReplayBuffer odd(10, 1, 2);
   std::vector<float> x(3), y(6);
   odd.addRows(3, x.data(), y.data(), 0.0f, x.data(), false);
-  EXPECT_THROW(odd.sampleJoint(1, 4, rng, o.data(), a.data(), r.data(), n.data(), d.data()),
+  EXPECT_THROW(odd.sampleJoint(1, 4, all, rng, o.data(), a.data(), r.data(), n.data(), d.data()),
                std::logic_error);
 }

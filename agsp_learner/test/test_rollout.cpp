@@ -184,16 +184,18 @@ TEST(Rollout, TheEvaluatorFailsTheGivenLegsFromTheGivenStep) {
   agsp::learner::LegFailure f;
   f.legs = {1, 3};
   f.at_step = 5;
-  const auto failed = agsp::learner::evaluate(cfg, kind, full, 2, 7, 1500.0, nullptr, nullptr, f);
+  agsp::learner::EvalOptions o;
+  o.failure = f;
+  const auto failed = agsp::learner::evaluate(cfg, kind, full, 2, 7, o);
   ASSERT_EQ(intact.mean_length, 20.0);
   ASSERT_EQ(failed.mean_length, 20.0);
   EXPECT_DOUBLE_EQ(intact.mean_ctrl, 20 * 0.5 * 8);
   EXPECT_DOUBLE_EQ(failed.mean_ctrl, 5 * 0.5 * 8 + 15 * 0.5 * 4);  // both episodes alike
-  f.fault = agsp::sim::LegFault::kLocked;
-  EXPECT_THROW(agsp::learner::evaluate(cfg, kind, full, 1, 7, 1500.0, nullptr, nullptr, f),
+  o.failure.fault = agsp::sim::LegFault::kLocked;
+  EXPECT_THROW(agsp::learner::evaluate(cfg, kind, full, 1, 7, o),
                std::logic_error);  // the model has no locks
   cfg.model.lockable_joints = true;
-  const auto locked = agsp::learner::evaluate(cfg, kind, full, 2, 7, 1500.0, nullptr, nullptr, f);
+  const auto locked = agsp::learner::evaluate(cfg, kind, full, 2, 7, o);
   EXPECT_DOUBLE_EQ(locked.mean_ctrl, failed.mean_ctrl);
   EXPECT_NE(locked.mean_return, failed.mean_return);  // held joints move the body otherwise
 }

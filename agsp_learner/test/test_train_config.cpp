@@ -137,7 +137,10 @@ TEST(TrainConfig, AbsurdValuesAreRefusedBeforeAllocation) {
            {"replay_capacity: 1000000000000\n", "replay_capacity"},
            {"steps: 99999999999999999999\n", "steps"},
            {"legs: 4294967300\n", "legs"},
-           {"gamma: 0\n", "gamma"}}) {
+           {"gamma: 0\n", "gamma"},
+           {"module_view: ring\n", "module_view"},
+           {"module_view: local\nmodule_neighbours: 2\n", "module_neighbours"},
+           {"module_view: local\nmethod: centralized\n", "module_view"}}) {
     std::ofstream(f) << text;
     TrainConfig c;
     try {

@@ -23,10 +23,11 @@ std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, 
     g[i].angle_rad = info.leg_angles_deg[i] * 3.14159265358979323846 / 180.0;
     g[i].knee_sign = info.knee_sign[i];
   }
-  p->view = std::make_unique<ModuleView>(g);
+  p->view = std::make_unique<ModuleView>(g, info.neighbours);
   if (info.obs_dim != p->view->obsDim() || info.act_dim != ModuleView::kActionDimPerLeg) {
     throw std::runtime_error(path + ": obs_dim " + std::to_string(info.obs_dim) + " / act_dim " + std::to_string(info.act_dim) +
-                             " do not fit a " + std::to_string(info.legs) + "-leg module (" + std::to_string(p->view->obsDim()) + " / 2)");
+                             " do not fit a " + std::to_string(info.legs) + "-leg module with the " + info.module_view +
+                             " module view (" + std::to_string(p->view->obsDim()) + " / 2)");
   }
   return p;
 }

@@ -6,10 +6,23 @@
 
 namespace agsp::leg_controller {
 
-ModuleView::ModuleView(const std::vector<LegGeometry>& legs) : legs_(legs) {
+ModuleView::ModuleView(const std::vector<LegGeometry>& legs, int neighbours)
+    : legs_(legs), neighbours_(neighbours) {
   const int n = static_cast<int>(legs_.size());
   if (n < 4 || n % 2 != 0) {
     throw std::invalid_argument("ModuleView: the leg count must be even and >= 4, got " + std::to_string(n));
+  }
+  if (neighbours < 0 || 2 * neighbours + 1 > n) {
+    throw std::invalid_argument("ModuleView: " + std::to_string(neighbours) +
+                                " neighbours on each side need 2K+1 <= " + std::to_string(n) +
+                                " legs");
+  }
+  for (int k = 0; k < n; ++k) all_offsets_.push_back(k);
+  if (neighbours == 0) {
+    offsets_ = all_offsets_;
+  } else {
+    for (int k = 0; k <= neighbours; ++k) offsets_.push_back(k);
+    for (int k = 1; k <= neighbours; ++k) offsets_.push_back(-k);
   }
   for (int i = 0; i < n; ++i) {
     if (legs_[i].knee_sign != 1.0 && legs_[i].knee_sign != -1.0) {
@@ -52,10 +65,11 @@ void ModuleView::writeBody(const RobotState& s, double ch, double sh, float* out
   out[10] = static_cast<float>(om[2]);
 }
 
-void ModuleView::writeJoints(const RobotState& s, int first_leg, float* out) const {
+void ModuleView::writeJoints(const RobotState& s, int first_leg, const std::vector<int>& offsets,
+                             float* out) const {
   const int n = legs();
-  for (int k = 0; k < n; ++k) {
-    const int j = (first_leg + k) % n;
+  for (std::size_t k = 0; k < offsets.size(); ++k) {
+    const int j = ((first_leg + offsets[k]) % n + n) % n;
     const double sign = legs_[j].knee_sign;
     out[4 * k + 0] = static_cast<float>(s.hip_angle[j]);
     out[4 * k + 1] = static_cast<float>(sign * s.knee_angle[j]);
@@ -71,8 +85,8 @@ void ModuleView::legObservation(const RobotState& s, int leg, const double* dv, 
   }
   checkState(s);
   writeBody(s, cos_half_[leg], sin_half_[leg], out);
-  writeJoints(s, leg, out + kBodyDim);
-  float* p = out + kBodyDim + kJointDimPerLeg * legs();
+  writeJoints(s, leg, offsets_, out + kBodyDim);
+  float* p = out + kBodyDim + kJointDimPerLeg * legsObserved();
   for (int k = 0; k < kPredictionDim; ++k) p[k] = dv ? static_cast<float>(dv[k]) : 0.0f;
 }
 
@@ -83,7 +97,7 @@ void ModuleView::allLegObservations(const RobotState& s, const double* dv, float
 void ModuleView::centralizedObservation(const RobotState& s, float* out) const {
   checkState(s);
   writeBody(s, 1.0, 0.0, out);
-  writeJoints(s, 0, out + kBodyDim);
+  writeJoints(s, 0, all_offsets_, out + kBodyDim);
 }
 
 void ModuleView::legActionToEnv(int leg, double hip, double knee, double* env_action) const {

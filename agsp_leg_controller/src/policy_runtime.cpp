@@ -70,6 +70,19 @@ PolicyInfo readPolicyInfo(const std::string& path) {
   info.weights_path = (slash == std::string::npos ? std::string(".") : json.substr(0, slash)) + "/" + weights;
   if (root["weights_fnv1a"])
     info.weights_fnv1a = field<std::string>(root, "weights_fnv1a", json, "16 hex digits");
+  if (root["module_view"]) {
+    info.module_view = field<std::string>(root, "module_view", json, "full | local");
+    if (info.module_view == "local") {
+      info.neighbours = field<int>(root, "neighbours", json, "an integer >= 1");
+      if (info.neighbours < 1 || 2 * info.neighbours + 1 > info.legs)
+        throw std::runtime_error(json + ": field 'neighbours' is " +
+                                 std::to_string(info.neighbours) +
+                                 " (expected >= 1 with 2 * neighbours + 1 <= legs)");
+    } else if (info.module_view != "full") {
+      throw std::runtime_error(json + ": field 'module_view' is '" + info.module_view +
+                               "' (expected full | local)");
+    }
+  }
   if (info.legs < 4 || info.legs % 2 || static_cast<int>(info.leg_angles_deg.size()) != info.legs ||
       static_cast<int>(info.knee_sign.size()) != info.legs) {
     throw std::runtime_error(json + ": legs, leg_angles_deg and knee_sign disagree");

@@ -170,3 +170,31 @@ TEST(ModuleView, LegActionsMapToEnvActionsWithKneeSign) {
   view.envToLegActions(env, back);
   for (int k = 0; k < 8; ++k) EXPECT_FLOAT_EQ(back[k], legs[k]);
 }
+
+// The local view: the body block, the own leg, K neighbours clockwise then K counter-clockwise,
+// the prediction; the same size on every body, each value the full view's of that leg.
+TEST(ModuleView, TheLocalViewObservesTheOwnLegAndItsNeighboursOnAnyBody) {
+  EXPECT_EQ(ModuleView(layout(4), 1).obsDim(), 11 + 12 + 3);
+  EXPECT_EQ(ModuleView(layout(8), 1).obsDim(), 11 + 12 + 3);
+  EXPECT_EQ(ModuleView(layout(8), 2).obsDim(), 11 + 20 + 3);
+  EXPECT_EQ(ModuleView(layout(8), 2).observedOffsets(), (std::vector<int>{0, 1, 2, -1, -2}));
+  EXPECT_EQ(ModuleView(layout(4)).observedOffsets(), (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(ModuleView(layout(8), 2).centralizedObsDim(), 43);  // the centralized view is whole
+  EXPECT_THROW(ModuleView(layout(4), 2), std::invalid_argument);  // 2K+1 > N
+  EXPECT_THROW(ModuleView(layout(4), -1), std::invalid_argument);
+  std::mt19937_64 rng(5);
+  for (int n : {4, 8}) {
+    const ModuleView full(layout(n)), local(layout(n), 1);
+    const RobotState s = randomState(n, rng);
+    const double dv[3] = {0.1, -0.2, 0.3};
+    for (int leg = 0; leg < n; ++leg) {
+      std::vector<float> f(full.obsDim()), l(local.obsDim());
+      full.legObservation(s, leg, dv, f.data());
+      local.legObservation(s, leg, dv, l.data());
+      for (int k = 0; k < 11 + 8; ++k) EXPECT_EQ(l[k], f[k]) << n << " " << leg << " " << k;
+      // Leg i-1 is the full view's last leg block (offset N-1).
+      for (int k = 0; k < 4; ++k) EXPECT_EQ(l[19 + k], f[11 + 4 * (n - 1) + k]) << n << " " << leg;
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(l[23 + k], f[11 + 4 * n + k]);
+    }
+  }
+}

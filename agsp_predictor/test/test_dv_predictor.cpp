@@ -150,12 +150,16 @@ TEST(DvPredictor, EveryKindTrainsExportsAndReloads) {
     interval(*p, c.interval);
     EXPECT_TRUE(p->ready());
     p->predict(probe.data(), dv);
-    if (kind == "kalman") EXPECT_NEAR(dv[0], truth0, 1e-2);  // the law is linear
+    if (kind == "kalman") {
+      EXPECT_NEAR(dv[0], truth0, 1e-2);  // the law is linear
+    }
     if (kind == "agsp") {
       EXPECT_EQ(p->updates(), c.updates);
       EXPECT_TRUE(std::isfinite(p->lastLoss()));
     }
-    if (kind == "zero") EXPECT_EQ(dv[0], 0.0f);
+    if (kind == "zero") {
+      EXPECT_EQ(dv[0], 0.0f);
+    }
     if (p->exportFile().empty()) continue;  // naive kinds have no weights to export
     const std::string dir = freshDir("export_" + kind);
     writePolicyJson(dir, p->exportTo(dir));

@@ -9,7 +9,8 @@
 namespace agsp::learner {
 
 /// \brief The module view for the legs of a sim model (mount angles and knee signs).
-leg_controller::ModuleView makeModuleView(const std::vector<sim::LegInfo>& legs);
+leg_controller::ModuleView makeModuleView(const std::vector<sim::LegInfo>& legs,
+                                          int neighbours = 0);
 
 /// \brief Copies the sim's raw state into the module view's input (no allocation once sized).
 void toRobotState(const sim::AntState& in, leg_controller::RobotState* out);
@@ -25,7 +26,8 @@ AgentKind agentKindOf(const std::string& method);
 /// mapping of `rows() x actDim()` policy actions to the env's action vector.
 class AgentInterface {
  public:
-  AgentInterface(const std::vector<sim::LegInfo>& legs, AgentKind kind);
+  /// \brief `neighbours`: the modules' view (ModuleView: 0 full, K local).
+  AgentInterface(const std::vector<sim::LegInfo>& legs, AgentKind kind, int neighbours = 0);
   AgentKind kind() const { return kind_; }
   int rows() const { return kind_ == AgentKind::kModules ? view_.legs() : 1; }
   int obsDim() const { return kind_ == AgentKind::kModules ? view_.obsDim() : view_.centralizedObsDim(); }

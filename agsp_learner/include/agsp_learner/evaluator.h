@@ -41,16 +41,19 @@ struct LegFailure {
   sim::LegFault fault = sim::LegFault::kLimp;
 };
 
+/// \brief What an evaluation runs besides the policy.
+struct EvalOptions {
+  double success_threshold = 1500.0;  ///< an episode below this return is a failure
+  /// Method agsp: fills the modules' dV slots (zeros without) and its accuracy is measured.
+  const predictor::DvPredictor* predictor = nullptr;
+  std::ostream* trace = nullptr;  ///< agsp: CSV of the first episode, true and predicted dV
+  LegFailure failure;             ///< legs that fail in every episode (the env zeroes or holds them)
+  int neighbours = 0;             ///< the policy's module view (ModuleView): 0 full, K local
+};
+
 /// \brief Runs `episodes` episodes from randomized starts (seeds seed, seed+1, ...) without
-/// exploration noise. Without a predictor the predicted-dV slots of module observations stay
-/// zero; with one (method agsp) they carry its prediction and its accuracy is measured.
-/// Episodes run through the suite's one rollout loop (Rollout).
-/// `trace` (agsp only): CSV of the first episode, true and predicted world-frame dV per step.
-/// `failure`: legs that fail in every episode (the policy still commands them; the env zeroes
-/// or holds them).
+/// exploration noise, through the suite's one rollout loop (Rollout).
 EvalResult evaluate(const sim::AntEnvConfig& env_config, AgentKind kind, const ActFn& act,
-                    int episodes, std::uint64_t seed, double success_threshold = 1500.0,
-                    const predictor::DvPredictor* predictor = nullptr,
-                    std::ostream* trace = nullptr, const LegFailure& failure = {});
+                    int episodes, std::uint64_t seed, const EvalOptions& options = {});
 
 }  // namespace agsp::learner

@@ -28,13 +28,14 @@ class ReplayBuffer {
   void sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward,
               float* next_obs, float* not_done) const;
 
-  /// \brief For a critic that sees all legs: rows are stored `legs` per env step (addRows with
-  /// rows == legs, capacity a multiple of legs). Draws a step and a leg uniformly and writes the
-  /// leg's obs, the step's actions in the leg's order (own first, then i+1, ... mod legs:
-  /// batch x legs*act_dim), reward, not_done, and every leg's next obs in the same order
-  /// (batch*legs x obs_dim).
-  void sampleJoint(int batch, int legs, std::mt19937_64& rng, float* obs, float* joint_act,
-                   float* reward, float* next_obs_all, float* not_done) const;
+  /// \brief For a critic that sees other legs: rows are stored `legs` per env step (addRows with
+  /// rows == legs, capacity a multiple of legs). Draws a step and a leg i uniformly and writes
+  /// i's obs, the actions of legs i + offsets[k] (mod legs) in that order (batch x
+  /// K*act_dim, K = offsets.size(); offsets 0, 1, ..., legs-1: own first, then i+1, ...),
+  /// reward, not_done, and those legs' next obs in the same order (batch*K x obs_dim).
+  void sampleJoint(int batch, int legs, const std::vector<int>& offsets, std::mt19937_64& rng,
+                   float* obs, float* joint_act, float* reward, float* next_obs_all,
+                   float* not_done) const;
 
   std::int64_t size() const { return size_; }
   std::int64_t capacity() const { return capacity_; }

@@ -21,9 +21,10 @@ namespace agsp::learner {
 /// (zeros without a predictor, or while it is not ready).
 class Rollout {
  public:
-  /// \brief `predictor` (may be null) must outlive the rollout; `seq_len` is its window.
+  /// \brief `predictor` (may be null) must outlive the rollout; `seq_len` is its window;
+  /// `neighbours` the modules' view (ModuleView: 0 full, K local).
   Rollout(const sim::AntEnvConfig& env, AgentKind kind, const predictor::DvPredictor* predictor,
-          int seq_len);
+          int seq_len, int neighbours = 0);
 
   /// \brief Starts an episode from env seed `seed`.
   void reset(std::uint64_t seed);

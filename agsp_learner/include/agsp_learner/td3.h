@@ -35,6 +35,11 @@ struct Td3Config {
   /// target uses the target actor on every leg's next observation, and the actor step varies
   /// only the own action (a centralized critic for decentralized actors; needs sampleJoint).
   int joint_legs = 1;
+  /// With joint_legs > 1: rows per env step in the buffer (0: joint_legs) and the legs the critic
+  /// sees as offsets from the module's own leg (empty: 0, 1, ..., joint_legs - 1); a local
+  /// module view's critic sees its observed legs (ModuleView::observedOffsets).
+  int step_rows = 0;
+  std::vector<int> joint_offsets;
 };
 
 /// \brief Losses of one update.

@@ -43,6 +43,8 @@ struct TrainConfig {
   /// the step (centralized critic, decentralized actors); "local" = Q(o_i, a_i) as in the
   /// thesis. Ignored by the centralized method.
   std::string critic = "joint";
+  std::string module_view = "full";  ///< full | local (ModuleView)
+  int module_neighbours = 1;         ///< local view: legs observed on each side
   // Schedule
   long eval_interval = 10000;       ///< env steps between deterministic evaluations
   int eval_episodes = 5;
@@ -70,6 +72,11 @@ struct TrainConfig {
 /// \brief Throws std::invalid_argument naming the key and the values it takes (every numeric
 /// key is checked finite and in its documented range before anything is allocated).
 void validate(const TrainConfig& c);
+
+/// \brief The modules' view as ModuleView takes it: 0 full, K local.
+inline int neighboursOf(const TrainConfig& c) {
+  return c.module_view == "local" ? c.module_neighbours : 0;
+}
 
 /// \brief Overrides fields from a YAML file; unknown keys and malformed values are errors
 /// that name the key and the expected form.

@@ -37,6 +37,10 @@ struct RobotState {
 /// next leg's angle wraps past 180 it gains 360 degrees and q becomes -q, the same rotation. The sign is not canonicalized on
 /// purpose: forcing w >= 0 would make a rearward leg's input jump whenever the torso yaws.)
 /// Leg actions (hip, knee) use the same normalized knee sign.
+///
+/// The local view (`neighbours` K >= 1) observes only the own leg and K neighbours on each
+/// side: legs i, i+1, ..., i+K, then i-1, ..., i-K (11 + 4(2K+1) + 3 values), so its size and
+/// meaning do not depend on the leg count and one actor can run on any body with 2K+1 <= N.
 class ModuleView {
  public:
   static constexpr int kBodyDim = 11;
@@ -44,11 +48,19 @@ class ModuleView {
   static constexpr int kPredictionDim = 3;
   static constexpr int kActionDimPerLeg = 2;
 
-  /// \brief Throws std::invalid_argument for an odd or < 4 leg count or a knee sign not +-1.
-  explicit ModuleView(const std::vector<LegGeometry>& legs);
+  /// \brief `neighbours` 0: the full view (every leg); K >= 1: the local view. Throws
+  /// std::invalid_argument for an odd or < 4 leg count, a knee sign not +-1, or 2K+1 > N.
+  explicit ModuleView(const std::vector<LegGeometry>& legs, int neighbours = 0);
 
   int legs() const { return static_cast<int>(legs_.size()); }
-  int obsDim() const { return kBodyDim + kJointDimPerLeg * legs() + kPredictionDim; }
+  /// \brief 0: full view; K: the local view's neighbours on each side.
+  int neighbours() const { return neighbours_; }
+  /// \brief Legs in a module's observation, as offsets from its own leg (mod N): 0, 1, ..., N-1
+  /// for the full view, 0, 1, ..., K, -1, ..., -K for the local one. A joint critic sees the
+  /// actions of the same legs in the same order.
+  const std::vector<int>& observedOffsets() const { return offsets_; }
+  int legsObserved() const { return static_cast<int>(offsets_.size()); }
+  int obsDim() const { return kBodyDim + kJointDimPerLeg * legsObserved() + kPredictionDim; }
   int centralizedObsDim() const { return kBodyDim + kJointDimPerLeg * legs(); }
   int envActionDim() const { return kActionDimPerLeg * legs(); }
   const std::vector<LegGeometry>& geometry() const { return legs_; }
@@ -70,9 +82,12 @@ class ModuleView {
  private:
   void checkState(const RobotState& s) const;
   void writeBody(const RobotState& s, double c, double sn, float* out) const;
-  void writeJoints(const RobotState& s, int first_leg, float* out) const;
+  void writeJoints(const RobotState& s, int first_leg, const std::vector<int>& offsets,
+                   float* out) const;
 
   std::vector<LegGeometry> legs_;
+  int neighbours_ = 0;
+  std::vector<int> offsets_, all_offsets_;
   std::vector<double> cos_half_, sin_half_, cos_, sin_;
 };
 

@@ -16,6 +16,10 @@ struct PolicyInfo {
   std::vector<int> hidden;
   std::vector<double> leg_angles_deg;  ///< mount angles in leg order
   std::vector<double> knee_sign;
+  /// The module view it was trained with: "full" (every leg; exports without the field) or
+  /// "local" with `neighbours` legs on each side (ModuleView), which runs on any leg count.
+  std::string module_view = "full";
+  int neighbours = 0;
   long env_steps = 0;            ///< training steps when exported
   std::string weights_path;      ///< absolute path of the weights file
   /// The weights file's checksum (leg_controller::checksumHex) as exported; empty in exports
