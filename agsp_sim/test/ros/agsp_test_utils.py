@@ -77,6 +77,18 @@ def wait_for_subscribers(pub, n=1, timeout=20.0):
     return pub.get_num_connections() >= n
 
 
+def episode_reaching(msgs, steps, start=0):
+    """The states of the first whole episode after msgs[start] (from its step 0) that reached
+    `steps` steps, or None."""
+    later = msgs[start:]
+    for k, s0 in enumerate(later):
+        if s0.step == 0:
+            ep = [x for x in later[k:] if x.episode == s0.episode]
+            if any(x.step >= steps for x in ep):
+                return ep
+    return None
+
+
 def horizontal_distance(a, b):
     return math.hypot(a.torso_pose.position.x - b.torso_pose.position.x,
                       a.torso_pose.position.y - b.torso_pose.position.y)

@@ -24,18 +24,10 @@ class ClosedLoop(unittest.TestCase):
         self.assertIsNotNone(commands.wait_for(lambda m: len(m) > 0, 60.0), 'no LegCommand at all')
         start = len(states.snapshot())
 
-        def episode_reaching(msgs):
-            later = msgs[start:]
-            for k, s0 in enumerate(later):
-                if s0.step == 0:
-                    ep = [x for x in later[k:] if x.episode == s0.episode]
-                    if any(x.step >= steps for x in ep):
-                        return ep
-            return None
-
-        got = states.wait_for(lambda m: episode_reaching(m) is not None, timeout=90.0)
+        got = states.wait_for(lambda m: u.episode_reaching(m, steps, start) is not None,
+                              timeout=90.0)
         self.assertIsNotNone(got, 'no episode reached %d lock-step steps' % steps)
-        ep = episode_reaching(got)
+        ep = u.episode_reaching(got, steps, start)
         first, last = ep[0], [x for x in ep if x.step >= steps][0]
         self.assertEqual(last.legs, legs)
         self.assertGreater(u.horizontal_distance(first, last), 0.02, 'the torso did not move')

@@ -20,18 +20,10 @@ class DisabledLeg(unittest.TestCase):
         states = u.Collector('/env0/state', AntState)
         diagnostics = u.Collector('/diagnostics', DiagnosticArray)
 
-        def episode_reaching(msgs):
-            for k, s0 in enumerate(msgs):
-                if s0.step == 0:
-                    ep = [x for x in msgs[k:] if x.episode == s0.episode]
-                    if any(x.step >= STEPS for x in ep):
-                        return ep
-            return None
-
         # 5 s per step if the sim waited for the dead leg: 80 steps would take minutes.
-        got = states.wait_for(lambda m: episode_reaching(m) is not None, timeout=60.0)
+        got = states.wait_for(lambda m: u.episode_reaching(m, STEPS) is not None, timeout=60.0)
         self.assertIsNotNone(got, 'no episode reached %d steps' % STEPS)
-        ep = episode_reaching(got)
+        ep = u.episode_reaching(got, STEPS)
         # A state's last_action is the action of the step into it: step s + 1 shows step s's.
         before = [x for x in ep if 1 <= x.step <= FROM]
         after = [x for x in ep if FROM < x.step <= STEPS]
