@@ -28,7 +28,7 @@ predictor::PairSet collectPairs(leg_controller::PolicyRuntime& policy, const Pai
   const auto none = predictor::makePredictor(zero, predictor::TokenFeed::tokenDimFor(info.legs));
   const predictor::DvPredictor* p = run_predictor ? run_predictor : none.get();
   const int seq_len = p->windowSize() / p->tokenDim();
-  Rollout r(cfg, agentKindOf(info.method), p, seq_len);
+  Rollout r(cfg, agentKindOf(info.method), p, seq_len, info.neighbours);
   std::vector<float> act(static_cast<std::size_t>(r.rows()) * r.agent().actDim());
   std::mt19937_64 rng(rollout.seed);
   std::normal_distribution<float> g(0.0f, 1.0f);
