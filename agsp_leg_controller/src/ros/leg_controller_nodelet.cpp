@@ -274,7 +274,11 @@ class LegControllerNodelet : public nodelet::Nodelet {
       auto p = LoadedPolicy::load(path, controller_->options().leg);
       LoadedPolicy::requirePredictionInput(p->runtime->info(), use_prediction_, path);
       if (legs_ > 0 && p->runtime->info().legs != legs_) {
-        throw std::runtime_error(path + " is a " + std::to_string(p->runtime->info().legs) + "-leg policy, this controller has ~legs " + std::to_string(legs_));
+        // A local-view policy would fit any body, but its leg geometry comes from the policy
+        // file: running it on another leg count is agsp_eval --legs N's (the sim's geometry).
+        throw std::runtime_error(path + " is a " + std::to_string(p->runtime->info().legs) + "-leg policy (" + p->runtime->info().module_view +
+                                 " module view), this controller has ~legs " + std::to_string(legs_) +
+                                 (p->runtime->info().neighbours > 0 ? ": the controller takes the leg geometry from the policy, so it runs only on that body; evaluate other bodies with agsp_eval --legs N" : ""));
       }
       controller_->setPolicy(std::move(p));
       return true;
