@@ -13,20 +13,19 @@
 #include <vector>
 
 #include "agsp_learner/evaluator.h"
-#include "agsp_learner/trainer.h"
 #include "agsp_learner/td3.h"
+#include "agsp_learner/trainer.h"
 #include "agsp_leg_controller/policy_runtime.h"
 #include "agsp_msgs/cli_args.h"
-
 
 int main(int argc, char** argv) {
   const char* usage =
       "usage: agsp_eval --run DIR [--episodes 100] [--seed S] [--legs N] [--dv-trace FILE.csv] "
       "[--json] [--disable-leg K[,K2...] [--at STEP] [--lock-leg]]";
   try {
-    agsp::cli::Args args(
-        argc, argv, {"run", "episodes", "seed", "legs", "dv-trace", "disable-leg", "at"},
-        {"json", "help", "lock-leg"});
+    agsp::cli::Args args(argc, argv,
+                         {"run", "episodes", "seed", "legs", "dv-trace", "disable-leg", "at"},
+                         {"json", "help", "lock-leg"});
     if (args.has("help")) {
       std::cout << usage << "\n";
       return 0;
@@ -61,9 +60,9 @@ int main(int argc, char** argv) {
     const bool local = info.neighbours > 0;
     if (legs != info.legs && (!local || 2 * info.neighbours + 1 > legs)) {
       std::cerr << "agsp_eval: error: the policy in " << args.str("run") << " was trained for "
-                << info.legs << " legs with the " << info.module_view
-                << " module view; --legs " << legs << " needs a local-view policy with 2K+1 <= "
-                << legs << " (module_view: local)\n";
+                << info.legs << " legs with the " << info.module_view << " module view; --legs "
+                << legs << " needs a local-view policy with 2K+1 <= " << legs
+                << " (module_view: local)\n";
       return 1;
     }
     if (legs != info.legs && info.method == "agsp") {
@@ -145,11 +144,10 @@ int main(int argc, char** argv) {
         "\"mean_length\": %.2f, \"success_threshold\": %g, \"failures\": {\"torso_below_range\": "
         "%d, \"torso_above_range\": %d, \"non_finite\": %d, \"low_return\": %d}%s%s}\n",
         args.str("run").c_str(), info.method.c_str(), legs, info.legs, info.module_view.c_str(),
-        info.env_steps, r.episodes, seed,
-        r.mean_return, r.std_return, r.min_return, r.max_return, r.failure_rate,
-        r.early_termination_rate, r.mean_forward_velocity, r.mean_forward, r.mean_healthy,
-        r.mean_ctrl, r.mean_contact, r.mean_length, success_threshold, r.below_range,
-        r.above_range, r.non_finite, r.low_return, failed.c_str(), pred.c_str());
+        info.env_steps, r.episodes, seed, r.mean_return, r.std_return, r.min_return, r.max_return,
+        r.failure_rate, r.early_termination_rate, r.mean_forward_velocity, r.mean_forward,
+        r.mean_healthy, r.mean_ctrl, r.mean_contact, r.mean_length, success_threshold,
+        r.below_range, r.above_range, r.non_finite, r.low_return, failed.c_str(), pred.c_str());
     return 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "agsp_eval: error: " << e.what() << "\n" << usage << "\n";

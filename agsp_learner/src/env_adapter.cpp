@@ -4,8 +4,7 @@
 
 namespace agsp::learner {
 
-leg_controller::ModuleView makeModuleView(const std::vector<sim::LegInfo>& legs,
-                                          int neighbours) {
+leg_controller::ModuleView makeModuleView(const std::vector<sim::LegInfo>& legs, int neighbours) {
   constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
   std::vector<leg_controller::LegGeometry> geometry;
   for (const auto& leg : legs) geometry.push_back({leg.angle_deg * kDegToRad, leg.knee_sign});

@@ -329,8 +329,9 @@ Td3Losses Td3::update(const ReplayBuffer& buffer, std::mt19937_64& rng) {
     buffer.sample(m.cfg.batch, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(), m.reward.data_ptr<float>(),
                   m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
   } else {
-    buffer.sampleJoint(m.cfg.batch, m.step_rows, m.offsets, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(),
-                       m.reward.data_ptr<float>(), m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
+    buffer.sampleJoint(m.cfg.batch, m.step_rows, m.offsets, rng, m.obs.data_ptr<float>(),
+                       m.act.data_ptr<float>(), m.reward.data_ptr<float>(),
+                       m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
   }
   std::normal_distribution<float> normal(0.0f, 1.0f);
   float* n = m.noise.data_ptr<float>();

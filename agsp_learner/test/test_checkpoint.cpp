@@ -33,9 +33,9 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
-    c.method = (m == "kalman" || m == "async")  ? "agsp"
+    c.method = (m == "kalman" || m == "async")     ? "agsp"
                : (m == "local" || m == "lagrange") ? "baseline"
-                                                       : m;
+                                                   : m;
     if (m == "lagrange") {
       c.termination_penalty = 5;
       c.termination_rate_target = 0.1;

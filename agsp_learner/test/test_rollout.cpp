@@ -90,8 +90,8 @@ TEST(TokenFeed, TokensAreHeadingInvariant) {
       agsp::predictor::TokenFeed b(view, 5);
       b.start(robotOf(s));
       for (std::size_t i = 0; i < a.window().size(); ++i)
-        EXPECT_NEAR(a.window()[i], b.window()[i], 1e-5) << "yaw " << yaw << " sign " << sign
-                                                         << " element " << i;
+        EXPECT_NEAR(a.window()[i], b.window()[i], 1e-5)
+            << "yaw " << yaw << " sign " << sign << " element " << i;
     }
   }
 }

@@ -186,8 +186,8 @@ TEST(TrainConfig, TheKeyTableDocumentsEveryKeyAndNamesDifferences) {
 
 // The tools' number options: the whole value must parse, finite, at least the minimum.
 TEST(CliArgs, IndexListsAreDistinctAndInRange) {
-  const char* argv[] = {"tool", "--a", "3", "--b", "1,5,0", "--c", "1,1", "--d", "8",
-                        "--e",  "2,",  "--f", "x", "--g", "-1", "--h", "1.5"};
+  const char* argv[] = {"tool", "--a", "3",   "--b", "1,5,0", "--c", "1,1", "--d", "8",
+                        "--e",  "2,",  "--f", "x",   "--g",   "-1",  "--h", "1.5"};
   const agsp::cli::Args a(17, const_cast<char**>(argv), {"a", "b", "c", "d", "e", "f", "g", "h"},
                           {});
   EXPECT_EQ(a.indices("a", 8), std::vector<int>({3}));

@@ -25,9 +25,11 @@ std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, 
   }
   p->view = std::make_unique<ModuleView>(g, info.neighbours);
   if (info.obs_dim != p->view->obsDim() || info.act_dim != ModuleView::kActionDimPerLeg) {
-    throw std::runtime_error(path + ": obs_dim " + std::to_string(info.obs_dim) + " / act_dim " + std::to_string(info.act_dim) +
-                             " do not fit a " + std::to_string(info.legs) + "-leg module with the " + info.module_view +
-                             " module view (" + std::to_string(p->view->obsDim()) + " / 2)");
+    throw std::runtime_error(path + ": obs_dim " + std::to_string(info.obs_dim) + " / act_dim " +
+                             std::to_string(info.act_dim) + " do not fit a " +
+                             std::to_string(info.legs) + "-leg module with the " +
+                             info.module_view + " module view (" +
+                             std::to_string(p->view->obsDim()) + " / 2)");
   }
   return p;
 }

@@ -179,7 +179,7 @@ TEST(ModuleView, TheLocalViewObservesTheOwnLegAndItsNeighboursOnAnyBody) {
   EXPECT_EQ(ModuleView(layout(8), 2).obsDim(), 11 + 20 + 3);
   EXPECT_EQ(ModuleView(layout(8), 2).observedOffsets(), (std::vector<int>{0, 1, 2, -1, -2}));
   EXPECT_EQ(ModuleView(layout(4)).observedOffsets(), (std::vector<int>{0, 1, 2, 3}));
-  EXPECT_EQ(ModuleView(layout(8), 2).centralizedObsDim(), 43);  // the centralized view is whole
+  EXPECT_EQ(ModuleView(layout(8), 2).centralizedObsDim(), 43);    // the centralized view is whole
   EXPECT_THROW(ModuleView(layout(4), 2), std::invalid_argument);  // 2K+1 > N
   EXPECT_THROW(ModuleView(layout(4), -1), std::invalid_argument);
   std::mt19937_64 rng(5);

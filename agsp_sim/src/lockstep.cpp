@@ -42,8 +42,7 @@ LockstepProtocol::LockstepProtocol(const LockstepConfig& config, LockstepShell* 
   for (int leg : config.disabled_legs) {
     if (leg < 0 || leg >= config.legs || disabled_[static_cast<std::size_t>(leg)])
       throw std::invalid_argument("LockstepProtocol: disabled leg " + std::to_string(leg) +
-                                  " repeats or is not in [0, " + std::to_string(config.legs) +
-                                  ")");
+                                  " repeats or is not in [0, " + std::to_string(config.legs) + ")");
     disabled_[static_cast<std::size_t>(leg)] = 1;
   }
   if (config.disabled_legs.size() >= n)

@@ -1,8 +1,7 @@
 #pragma once
-#include <iosfwd>
-
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
 #include <vector>
 
 #include "agsp_learner/env_adapter.h"
@@ -47,8 +46,8 @@ struct EvalOptions {
   /// Method agsp: fills the modules' dV slots (zeros without) and its accuracy is measured.
   const predictor::DvPredictor* predictor = nullptr;
   std::ostream* trace = nullptr;  ///< agsp: CSV of the first episode, true and predicted dV
-  LegFailure failure;             ///< legs that fail in every episode (the env zeroes or holds them)
-  int neighbours = 0;             ///< the policy's module view (ModuleView): 0 full, K local
+  LegFailure failure;  ///< legs that fail in every episode (the env zeroes or holds them)
+  int neighbours = 0;  ///< the policy's module view (ModuleView): 0 full, K local
 };
 
 /// \brief Runs `episodes` episodes from randomized starts (seeds seed, seed+1, ...) without

@@ -34,9 +34,9 @@ struct RobotState {
 /// yawed by one leg spacing and whose legs are relabelled by one gives leg i+1 exactly the
 /// observation leg i had: modules are interchangeable and one shared actor serves all. (Up to
 /// the quaternion's sign: mount angles live in (-180, 180] degrees, so at the one step where the
-/// next leg's angle wraps past 180 it gains 360 degrees and q becomes -q, the same rotation. The sign is not canonicalized on
-/// purpose: forcing w >= 0 would make a rearward leg's input jump whenever the torso yaws.)
-/// Leg actions (hip, knee) use the same normalized knee sign.
+/// next leg's angle wraps past 180 it gains 360 degrees and q becomes -q, the same rotation. The
+/// sign is not canonicalized on purpose: forcing w >= 0 would make a rearward leg's input jump
+/// whenever the torso yaws.) Leg actions (hip, knee) use the same normalized knee sign.
 ///
 /// The local view (`neighbours` K >= 1) observes only the own leg and K neighbours on each
 /// side: legs i, i+1, ..., i+K, then i-1, ..., i-K (11 + 4(2K+1) + 3 values), so its size and

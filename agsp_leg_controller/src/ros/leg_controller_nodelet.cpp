@@ -276,9 +276,14 @@ class LegControllerNodelet : public nodelet::Nodelet {
       if (legs_ > 0 && p->runtime->info().legs != legs_) {
         // A local-view policy would fit any body, but its leg geometry comes from the policy
         // file: running it on another leg count is agsp_eval --legs N's (the sim's geometry).
-        throw std::runtime_error(path + " is a " + std::to_string(p->runtime->info().legs) + "-leg policy (" + p->runtime->info().module_view +
-                                 " module view), this controller has ~legs " + std::to_string(legs_) +
-                                 (p->runtime->info().neighbours > 0 ? ": the controller takes the leg geometry from the policy, so it runs only on that body; evaluate other bodies with agsp_eval --legs N" : ""));
+        throw std::runtime_error(
+            path + " is a " + std::to_string(p->runtime->info().legs) + "-leg policy (" +
+            p->runtime->info().module_view + " module view), this controller has ~legs " +
+            std::to_string(legs_) +
+            (p->runtime->info().neighbours > 0
+                 ? ": the controller takes the leg geometry from the policy, so it runs only on "
+                   "that body; evaluate other bodies with agsp_eval --legs N"
+                 : ""));
       }
       controller_->setPolicy(std::move(p));
       return true;
@@ -294,7 +299,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
     try {
       controller_->setExplorationNoise(u->exploration_noise);
     } catch (const std::invalid_argument& e) {
-      NODELET_ERROR_THROTTLE(1.0, "leg %d: policy update's %s: keeping %g", controller_->options().leg, e.what(), controller_->explorationNoise());
+      NODELET_ERROR_THROTTLE(1.0, "leg %d: policy update's %s: keeping %g",
+                             controller_->options().leg, e.what(), controller_->explorationNoise());
     }
     loader_->request(u->policy_dir);
   }

@@ -3,8 +3,8 @@
 #include <agsp_msgs/LegCommand.h>
 #include <agsp_msgs/PredictedDv.h>
 #include <agsp_msgs/Reset.h>
-#include <agsp_msgs/Transition.h>
 #include <agsp_msgs/TrainingStatus.h>
+#include <agsp_msgs/Transition.h>
 #include <agsp_msgs/TransitionAck.h>
 #include <agsp_msgs/params.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
@@ -110,7 +110,8 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
     // step ~disabled_from_step of every episode, and the sim does not wait for its controller.
     const int n = lc.legs;
     lc.disabled_legs = P::get<std::vector<int>>(
-        pnh, "disabled_legs", {}, "a list of distinct leg indices in [0, " + std::to_string(n) + "), not every leg",
+        pnh, "disabled_legs", {},
+        "a list of distinct leg indices in [0, " + std::to_string(n) + "), not every leg",
         [n](const std::vector<int>& v) {
           std::vector<char> seen(static_cast<std::size_t>(n), 0);
           for (int k : v) {
