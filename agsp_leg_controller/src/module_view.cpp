@@ -7,7 +7,7 @@
 namespace agsp::leg_controller {
 
 ModuleView::ModuleView(const std::vector<LegGeometry>& legs, int neighbours)
-    : legs_(legs), neighbours_(neighbours) {
+    : legs_(legs) {
   const int n = static_cast<int>(legs_.size());
   if (n < 4 || n % 2 != 0) {
     throw std::invalid_argument("ModuleView: the leg count must be even and >= 4, got " + std::to_string(n));

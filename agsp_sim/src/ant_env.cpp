@@ -91,12 +91,11 @@ AntEnv::AntEnv(const AntEnvConfig& config) : config_(config) {
     hip_qvel_.push_back(model_->jnt_dofadr[hip]);
     knee_qvel_.push_back(model_->jnt_dofadr[knee]);
     shin_body_.push_back(requireId(model_, mjOBJ_BODY, "shin_" + std::to_string(leg.index)));
-    lock_eq_.push_back(config_.model.lockable_joints
-                           ? requireId(model_, mjOBJ_EQUALITY, leg.hip_joint + "_lock")
-                           : -1);
-    if (lock_eq_.back() >= 0 &&
-        requireId(model_, mjOBJ_EQUALITY, leg.knee_joint + "_lock") != lock_eq_.back() + 1)
-      throw std::runtime_error("generated model: the knee lock must follow the hip lock");
+    if (config_.model.lockable_joints)
+      lock_eq_.push_back({requireId(model_, mjOBJ_EQUALITY, leg.hip_joint + "_lock"),
+                          requireId(model_, mjOBJ_EQUALITY, leg.knee_joint + "_lock")});
+    else
+      lock_eq_.push_back({-1, -1});
   }
   faults_.assign(n, LegFault::kNone);
   if (model_->nu != 2 * n) throw std::runtime_error("generated model has the wrong actuator count");
@@ -153,31 +152,29 @@ const AntState& AntEnv::resetTo(const std::vector<double>& qpos, const std::vect
 }
 
 void AntEnv::repairAllLegs() {
-  std::fill(faults_.begin(), faults_.end(), LegFault::kNone);
-  for (int eq : lock_eq_)
-    if (eq >= 0) model_->eq_active[eq] = model_->eq_active[eq + 1] = 0;
+  for (int leg = 0; leg < numLegs(); ++leg) setLegFault(leg, LegFault::kNone);
 }
 
 void AntEnv::setLegFault(int leg, LegFault fault) {
   if (leg < 0 || leg >= numLegs())
     throw std::invalid_argument("AntEnv::setLegFault: leg " + std::to_string(leg) +
                                 " is not in [0, " + std::to_string(numLegs()) + ")");
-  const int eq = lock_eq_[leg];
-  if (fault == LegFault::kLocked && eq < 0)
+  const std::array<int, 2>& eq = lock_eq_[leg];
+  if (fault == LegFault::kLocked && eq[0] < 0)
     throw std::logic_error(
         "AntEnv::setLegFault: locking a leg needs a model with AntModelSpec::lockable_joints");
-  if (eq >= 0) {
+  if (eq[0] >= 0) {
     const bool lock = fault == LegFault::kLocked;
-    if (lock && faults_[leg] != LegFault::kLocked) {
-      // Held where the leg is now: the equality's offset from the joint's reference angle.
-      const int adr[2] = {hip_qpos_[leg], knee_qpos_[leg]};
-      for (int k = 0; k < 2; ++k) {
-        mjtNum* coef = model_->eq_data + (eq + k) * mjNEQDATA;
+    const int adr[2] = {hip_qpos_[leg], knee_qpos_[leg]};
+    for (int k = 0; k < 2; ++k) {
+      if (lock && faults_[leg] != LegFault::kLocked) {
+        // Held where the joint is now: the equality's offset from its reference angle.
+        mjtNum* coef = model_->eq_data + eq[k] * mjNEQDATA;
         std::fill(coef, coef + mjNEQDATA, 0.0);
         coef[0] = data_->qpos[adr[k]] - model_->qpos0[adr[k]];
       }
+      model_->eq_active[eq[k]] = lock ? 1 : 0;
     }
-    model_->eq_active[eq] = model_->eq_active[eq + 1] = lock ? 1 : 0;
   }
   faults_[leg] = fault;
 }

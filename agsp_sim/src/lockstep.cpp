@@ -26,6 +26,15 @@ const char* toString(EpisodeEnd end) {
   return "?";
 }
 
+bool validDisabledLegs(const std::vector<int>& disabled, int legs) {
+  std::vector<char> seen(static_cast<std::size_t>(std::max(legs, 0)), 0);
+  for (int leg : disabled) {
+    if (leg < 0 || leg >= legs || seen[static_cast<std::size_t>(leg)]) return false;
+    seen[static_cast<std::size_t>(leg)] = 1;
+  }
+  return static_cast<int>(disabled.size()) < legs;
+}
+
 LockstepProtocol::LockstepProtocol(const LockstepConfig& config, LockstepShell* shell)
     : config_(config), shell_(shell) {
   if (config.legs < 1) throw std::invalid_argument("LockstepProtocol: legs must be >= 1");
@@ -38,15 +47,11 @@ LockstepProtocol::LockstepProtocol(const LockstepConfig& config, LockstepShell* 
     throw std::invalid_argument("LockstepProtocol: learner_lag and max_episodes must be >= 0");
   if (!shell) throw std::invalid_argument("LockstepProtocol: no shell");
   const std::size_t n = static_cast<std::size_t>(config.legs);
+  if (!validDisabledLegs(config.disabled_legs, config.legs))
+    throw std::invalid_argument("LockstepProtocol: disabled_legs must be distinct legs in [0, " +
+                                std::to_string(config.legs) + "), not every leg");
   disabled_.assign(n, 0);
-  for (int leg : config.disabled_legs) {
-    if (leg < 0 || leg >= config.legs || disabled_[static_cast<std::size_t>(leg)])
-      throw std::invalid_argument("LockstepProtocol: disabled leg " + std::to_string(leg) +
-                                  " repeats or is not in [0, " + std::to_string(config.legs) + ")");
-    disabled_[static_cast<std::size_t>(leg)] = 1;
-  }
-  if (config.disabled_legs.size() >= n)
-    throw std::invalid_argument("LockstepProtocol: every leg is disabled");
+  for (int leg : config.disabled_legs) disabled_[static_cast<std::size_t>(leg)] = 1;
   if (config.disabled_from_step < 0)
     throw std::invalid_argument("LockstepProtocol: disabled_from_step must be >= 0");
   have_.assign(n, 0);

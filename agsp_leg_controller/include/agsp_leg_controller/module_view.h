@@ -53,8 +53,6 @@ class ModuleView {
   explicit ModuleView(const std::vector<LegGeometry>& legs, int neighbours = 0);
 
   int legs() const { return static_cast<int>(legs_.size()); }
-  /// \brief 0: full view; K: the local view's neighbours on each side.
-  int neighbours() const { return neighbours_; }
   /// \brief Legs in a module's observation, as offsets from its own leg (mod N): 0, 1, ..., N-1
   /// for the full view, 0, 1, ..., K, -1, ..., -K for the local one. A joint critic sees the
   /// actions of the same legs in the same order.
@@ -86,7 +84,6 @@ class ModuleView {
                    float* out) const;
 
   std::vector<LegGeometry> legs_;
-  int neighbours_ = 0;
   std::vector<int> offsets_, all_offsets_;
   std::vector<double> cos_half_, sin_half_, cos_, sin_;
 };

@@ -160,7 +160,7 @@ class AntEnv {
   AntState state_;
   std::vector<double> last_action_;
   std::vector<LegFault> faults_;
-  std::vector<int> lock_eq_;  // per leg: the hip's joint equality (the knee's is next), or -1
+  std::vector<std::array<int, 2>> lock_eq_;  // per leg: hip and knee joint equality, or -1
   std::mt19937_64 rng_;
   bool done_ = true;
   int bad_warnings_ = 0;

@@ -25,6 +25,10 @@ struct LockstepConfig {
   int disabled_from_step = 0;
 };
 
+/// \brief Whether `disabled` is a valid LockstepConfig::disabled_legs for `legs` legs: distinct
+/// indices in [0, legs), not every leg.
+bool validDisabledLegs(const std::vector<int>& disabled, int legs);
+
 /// \brief A state as the sim publishes it.
 struct PublishedState {
   AntState state;

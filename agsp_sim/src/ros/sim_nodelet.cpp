@@ -112,14 +112,7 @@ class SimNodelet : public nodelet::Nodelet, private LockstepShell {
     lc.disabled_legs = P::get<std::vector<int>>(
         pnh, "disabled_legs", {},
         "a list of distinct leg indices in [0, " + std::to_string(n) + "), not every leg",
-        [n](const std::vector<int>& v) {
-          std::vector<char> seen(static_cast<std::size_t>(n), 0);
-          for (int k : v) {
-            if (k < 0 || k >= n || seen[static_cast<std::size_t>(k)]) return false;
-            seen[static_cast<std::size_t>(k)] = 1;
-          }
-          return static_cast<int>(v.size()) < n;
-        });
+        [n](const std::vector<int>& v) { return validDisabledLegs(v, n); });
     lc.disabled_from_step = P::get<int>(pnh, "disabled_from_step", 0, "an integer >= 0",
                                         [](const int& v) { return v >= 0; });
     lc.seed = seed + 7919ULL * static_cast<std::uint64_t>(env_id_);
