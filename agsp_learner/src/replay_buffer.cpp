@@ -21,10 +21,11 @@ ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim)
   act_.assign(capacity * act_dim, 0.0f);
   reward_.assign(capacity, 0.0f);
   not_done_.assign(capacity, 0.0f);
+  cost_.assign(capacity, 0.0f);
 }
 
 void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float reward,
-                           const float* next_obs, bool terminal) {
+                           const float* next_obs, bool terminal, float cost) {
   for (int r = 0; r < rows; ++r) {
     const std::int64_t i = next_;
     std::memcpy(&obs_[i * obs_dim_], obs + static_cast<std::size_t>(r) * obs_dim_,
@@ -35,13 +36,14 @@ void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float r
                 act_dim_ * sizeof(float));
     reward_[i] = reward;
     not_done_[i] = terminal ? 0.0f : 1.0f;
+    cost_[i] = cost;
     next_ = (next_ + 1) % capacity_;
     size_ = std::min(size_ + 1, capacity_);
   }
 }
 
 void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward,
-                          float* next_obs, float* not_done) const {
+                          float* next_obs, float* not_done, float* cost) const {
   if (size_ == 0) throw std::logic_error("ReplayBuffer::sample on an empty buffer");
   std::uniform_int_distribution<std::int64_t> pick(0, size_ - 1);
   for (int b = 0; b < batch; ++b) {
@@ -54,12 +56,13 @@ void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* ac
                 act_dim_ * sizeof(float));
     reward[b] = reward_[i];
     not_done[b] = not_done_[i];
+    if (cost) cost[b] = cost_[i];
   }
 }
 
 void ReplayBuffer::sampleJoint(int batch, int legs, const std::vector<int>& offsets,
                                std::mt19937_64& rng, float* obs, float* joint_act, float* reward,
-                               float* next_obs_all, float* not_done) const {
+                               float* next_obs_all, float* not_done, float* cost) const {
   const int seen = static_cast<int>(offsets.size());
   if (size_ < legs || size_ % legs != 0 || capacity_ % legs != 0) {
     throw std::logic_error("ReplayBuffer::sampleJoint needs whole steps of " +
@@ -82,11 +85,13 @@ void ReplayBuffer::sampleJoint(int batch, int legs, const std::vector<int>& offs
     }
     reward[b] = reward_[i];
     not_done[b] = not_done_[i];
+    if (cost) cost[b] = cost_[i];
   }
 }
 
 namespace {
-constexpr std::uint32_t kMagic = 0x41475252;  // "AGRR"
+constexpr std::uint32_t kMagic = 0x41475243;        // "AGRC": with the cost column
+constexpr std::uint32_t kMagicNoCost = 0x41475252;  // "AGRR": before it (loads with cost 0)
 
 }  // namespace
 
@@ -99,12 +104,13 @@ void ReplayBuffer::save(std::ostream& out) const {
   binary::putArray(out, act_.data(), static_cast<std::size_t>(size_ * act_dim_));
   binary::putArray(out, reward_.data(), static_cast<std::size_t>(size_));
   binary::putArray(out, not_done_.data(), static_cast<std::size_t>(size_));
+  binary::putArray(out, cost_.data(), static_cast<std::size_t>(size_));
 }
 
 void ReplayBuffer::load(std::istream& in) {
   std::int64_t head[5];
   binary::getArray(in, head, 5);
-  if (!in || head[0] != kMagic)
+  if (!in || (head[0] != kMagic && head[0] != kMagicNoCost))
     throw std::runtime_error("replay buffer data is corrupt (bad header)");
   if (head[1] != capacity_ || head[2] != obs_dim_ || head[3] != act_dim_ || head[4] < 0 ||
       head[4] > capacity_) {
@@ -124,6 +130,10 @@ void ReplayBuffer::load(std::istream& in) {
   binary::getArray(in, act_.data(), static_cast<std::size_t>(size_ * act_dim_));
   binary::getArray(in, reward_.data(), static_cast<std::size_t>(size_));
   binary::getArray(in, not_done_.data(), static_cast<std::size_t>(size_));
+  if (head[0] == kMagic)
+    binary::getArray(in, cost_.data(), static_cast<std::size_t>(size_));
+  else
+    std::fill(cost_.begin(), cost_.end(), 0.0f);
   if (!in) throw std::runtime_error("replay buffer data is truncated");
 }
 

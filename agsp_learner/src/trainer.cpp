@@ -44,8 +44,9 @@ constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
 // current prediction; 6: the n-step queues (n_step, since removed); 7: the termination penalty
-// (it adapts with termination_rate_target); 8: no n-step queues.
-constexpr std::uint32_t kCheckpointVersion = 8;
+// (it adapts with termination_rate_target); 8: no n-step queues; 9: the ceiling cost (it adapts
+// with ceiling_cost_target) and the current episode's steps above the range.
+constexpr std::uint32_t kCheckpointVersion = 9;
 const char* kMetricsHeader =
     "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,"
     "updates_per_s\n";
@@ -113,6 +114,7 @@ std::string jsonList(const std::vector<double>& v) {
 // Running sums of the current episode.
 struct EpisodeStats {
   double ret = 0, forward = 0, healthy = 0, ctrl = 0, contact = 0;
+  std::int64_t above = 0;  // steps that ended above the healthy range (ceiling as a cost)
   // The env step this trainer first saw of the episode: an external episode joined after a gap or
   // a resume starts late, and its row counts only the steps whose rewards it summed.
   int first_step = 0;
@@ -132,7 +134,7 @@ struct ExternalEnv {
 };
 
 struct Trainer::State {
-  sim::AntEnvConfig env_config;
+  sim::AntEnvConfig env_config;  // the task's (evaluations); training envs may lift the ceiling
   // Method agsp: the predictor (trained here) that fills the rollout's dV slots.
   std::unique_ptr<predictor::DvPredictor> predictor;
   Rollout rollout;
@@ -167,7 +169,7 @@ struct Trainer::State {
                       ? predictor::makePredictor(predictorConfig(c),
                                                  predictor::TokenFeed::tokenDimFor(c.legs))
                       : nullptr),
-        rollout(ec, kind, predictor.get(), c.agsp_seq_len, neighboursOf(c)),
+        rollout(trainingEnvConfig(c, ec), kind, predictor.get(), c.agsp_seq_len, neighboursOf(c)),
         td3(td3Config(c, rollout.agent())),
         replay(c.replay_capacity / rollout.rows() * rollout.rows(), rollout.agent().obsDim(),
                rollout.agent().actDim()),
@@ -176,6 +178,13 @@ struct Trainer::State {
         next_obs(obs.size()),
         act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()) {
     td3.setTerminationPenalty(c.termination_penalty);
+    td3.setCostWeight(ceilingIsCost(c) ? c.ceiling_cost : 0.0);
+  }
+
+  // With the ceiling as a cost, training episodes run on above it (the cost is the trainer's).
+  static sim::AntEnvConfig trainingEnvConfig(const TrainConfig& c, sim::AntEnvConfig e) {
+    if (ceilingIsCost(c)) e.healthy_z_max = std::numeric_limits<double>::infinity();
+    return e;
   }
 
   AgentInterface& agent() { return rollout.agent(); }
@@ -400,9 +409,17 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
   State& s = *s_;
   const TrainConfig& c = config_;
   // Truncation bootstraps, termination does not (the termination penalty is Td3's, applied to
-  // the terminal transitions of each batch).
+  // the terminal transitions of each batch). A step that ends above the task's ceiling costs 1
+  // (weighed by Td3's cost weight, the ceiling cost): only when the ceiling is a cost.
+  const bool above = ceilingIsCost(c) && next.position[2] > s.env_config.healthy_z_max;
   s.replay.addRows(s.rollout.rows(), s.obs.data(), s.act.data(), static_cast<float>(r.reward),
-                   s.next_obs.data(), r.terminated);
+                   s.next_obs.data(), r.terminated, above ? 1.0f : 0.0f);
+  ep.above += above ? 1 : 0;
+  // The adaptive ceiling cost: dual ascent on "share of training steps above <= target".
+  if (c.ceiling_cost_target > 0 && s.env_steps >= c.warmup_steps) {
+    const double step = c.ceiling_cost_lr * ((above ? 1.0 : 0.0) - c.ceiling_cost_target);
+    s.td3.setCostWeight(std::max(0.0, s.td3.costWeight() + step));
+  }
   s.obs.swap(s.next_obs);
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
@@ -466,6 +483,8 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
                     r.terminated ? sim::endCauseName(r.cause) : "", rate, eta);
       *log_ << line;
       if (c.termination_rate_target > 0) *log_ << "  penalty " << s.td3.terminationPenalty();
+      if (ceilingIsCost(c))
+        *log_ << "  above " << ep.above << "  ceiling cost " << s.td3.costWeight();
       *log_ << std::endl;
     }
     ++s.episode;
@@ -702,6 +721,8 @@ void Trainer::checkpoint() {
   const double* dv = s.rollout.prediction() ? s.rollout.prediction() : kNoPrediction;
   for (int k = 0; k < 3; ++k) binary::put(o, dv[k]);
   binary::put(o, s.td3.terminationPenalty());  // version 7
+  binary::put(o, s.td3.costWeight());          // version 9
+  binary::put(o, s.ep.above);
   binary::put(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) writeFailed(o, tmp, path);
@@ -813,6 +834,12 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     binary::get(in, penalty);
     // Td3 refuses a negative or non-finite value; the function-try-block names the file.
     if (in) s.td3.setTerminationPenalty(penalty);
+  }
+  if (version >= 9) {
+    double weight = 0;
+    binary::get(in, weight);
+    binary::get(in, s.ep.above);
+    if (in) s.td3.setCostWeight(weight);
   }
   binary::get(in, magic);
   if (!in || magic != kCheckpointMagic)

@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <random>
+#include <string>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -151,4 +154,45 @@ TEST(ReplayBuffer, JointSamplesKeepEveryLegOfTheStepInTheLegsOrder) {
   odd.addRows(3, x.data(), y.data(), 0.0f, x.data(), false);
   EXPECT_THROW(odd.sampleJoint(1, 4, all, rng, o.data(), a.data(), r.data(), n.data(), d.data()),
                std::logic_error);
+}
+
+// The per-step cost is its own column: sampled beside the reward (which it leaves alone), saved
+// and loaded; a dump from before the column (magic "AGRR", no costs) loads with cost 0.
+TEST(ReplayBuffer, KeepsEachStepsCostApartFromItsReward) {
+  ReplayBuffer b(10, 1, 1);
+  for (int i = 0; i < 10; ++i) {
+    const float o = static_cast<float>(i), a = 0.0f;
+    b.addRows(1, &o, &a, o, &o, false, i % 2 == 0 ? 1.0f : 0.0f);
+  }
+  std::mt19937_64 rng(2);
+  std::vector<float> o(50), a(50), r(50), no(50), d(50), cost(50, -1.0f);
+  b.sample(50, rng, o.data(), a.data(), r.data(), no.data(), d.data(), cost.data());
+  for (int i = 0; i < 50; ++i) {
+    EXPECT_EQ(r[i], o[i]);
+    EXPECT_EQ(cost[i], static_cast<int>(o[i]) % 2 == 0 ? 1.0f : 0.0f) << o[i];
+  }
+  // The cost draws nothing from the generator: with and without it, the same rows.
+  std::mt19937_64 r1(4), r2(4);
+  std::vector<float> o2(50);
+  b.sample(50, r1, o.data(), a.data(), r.data(), no.data(), d.data(), cost.data());
+  b.sample(50, r2, o2.data(), a.data(), r.data(), no.data(), d.data());
+  EXPECT_EQ(o, o2);
+
+  std::stringstream s;
+  b.save(s);
+  ReplayBuffer c(10, 1, 1);
+  c.load(s);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(c.cost(i), b.cost(i)) << i;
+
+  // The old layout: magic AGRR and no cost column at the end.
+  std::string old = s.str();
+  old.resize(old.size() - 10 * sizeof(float));
+  const std::int64_t magic = 0x41475252;
+  old.replace(0, sizeof(magic), reinterpret_cast<const char*>(&magic), sizeof(magic));
+  std::stringstream o_in(old);
+  c.load(o_in);
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_EQ(c.cost(i), 0.0f) << i;
+    EXPECT_EQ(c.reward(i), b.reward(i)) << i;
+  }
 }

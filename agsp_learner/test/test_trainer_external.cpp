@@ -281,3 +281,66 @@ TEST(TrainerExternal, TheTerminationPenaltyIsTheLearnersAndAdapts) {
     EXPECT_NEAR(ret, first_return, 1e-5);
   }
 }
+
+// The ceiling as a cost: a step whose next state is above the task's ceiling stores cost 1
+// (beside the env's reward, which it leaves alone); with a target share the cost weight moves
+// after every step by lr * (above - target), floored at 0.
+TEST(TrainerExternal, AStepAboveTheCeilingStoresACostAndTheWeightAdapts) {
+  TrainConfig c = small();
+  c.warmup_steps = 0;
+  c.ceiling_cost = 0.05;
+  c.ceiling_cost_target = 0.25;
+  c.ceiling_cost_lr = 0.1;
+  const std::string dir = freshDir("ceiling_cost");
+  Trainer t(c, dir, false, nullptr);
+  EXPECT_DOUBLE_EQ(t.td3().costWeight(), 0.05);
+  ExternalRun run(c);
+  run.env.reset(5);
+  const int legs = c.legs;
+  double want = 0.05;
+  std::vector<double> fed;
+  for (int k = 0; k < 12; ++k) {
+    const agsp::sim::AntState before = run.env.state();
+    for (double& v : run.a) v = 0.1;
+    const agsp::sim::StepResult r = run.env.step(run.a);
+    ASSERT_FALSE(r.terminated);
+    agsp::sim::AntState next = run.env.state();
+    const bool above = k == 3 || k == 4;
+    if (above) next.position[2] = 1.2;  // as a bound above the range would leave it
+    const double dv[3] = {0, 0, 0};
+    t.addStep(0, before, dv, run.a.data(), next, dv, r);
+    fed.push_back(r.reward);
+    want = std::max(0.0, want + 0.1 * ((above ? 1.0 : 0.0) - 0.25));
+    EXPECT_NEAR(t.td3().costWeight(), want, 1e-12) << k;
+  }
+  EXPECT_NEAR(want, 0.0, 1e-12);  // 0.05 -> 0 (floored at step 1), 0.15 after 3 and 4, floored again
+  const auto& b = t.replay();
+  ASSERT_EQ(b.size(), 12 * legs);
+  for (int k = 0; k < 12; ++k) {
+    for (int l = 0; l < legs; ++l) {
+      EXPECT_EQ(b.cost(k * legs + l), k == 3 || k == 4 ? 1.0f : 0.0f) << k;
+      EXPECT_EQ(b.reward(k * legs + l), static_cast<float>(fed[k])) << k;
+      EXPECT_EQ(b.notDone(k * legs + l), 1.0f) << k;
+    }
+  }
+}
+
+// Without the ceiling as a cost no step costs anything, wherever the torso is.
+TEST(TrainerExternal, WithoutTheCeilingCostNothingIsStored) {
+  TrainConfig c = small();
+  c.warmup_steps = 0;
+  const std::string dir = freshDir("no_ceiling_cost");
+  Trainer t(c, dir, false, nullptr);
+  ExternalRun run(c);
+  run.env.reset(5);
+  for (int k = 0; k < 5; ++k) {
+    const agsp::sim::AntState before = run.env.state();
+    const agsp::sim::StepResult r = run.env.step(run.a);
+    agsp::sim::AntState next = run.env.state();
+    next.position[2] = 1.2;
+    const double dv[3] = {0, 0, 0};
+    t.addStep(0, before, dv, run.a.data(), next, dv, r);
+  }
+  for (std::int64_t i = 0; i < t.replay().size(); ++i) EXPECT_EQ(t.replay().cost(i), 0.0f);
+  EXPECT_EQ(t.td3().costWeight(), 0.0);
+}

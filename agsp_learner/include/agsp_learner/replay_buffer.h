@@ -7,35 +7,40 @@
 
 namespace agsp::learner {
 
-/// \brief Preallocated ring buffer of transitions (o, a, r, o', not_done), float32.
+/// \brief Preallocated ring buffer of transitions (o, a, r, o', not_done, cost), float32.
 ///
 /// not_done multiplies the discounted target value of o' (TD3's target is r + gamma * w * Q'):
 /// 1, or 0 when the transition ended in a termination (a truncation still bootstraps).
 ///
 /// A-CTDE pools every module's transition of every step here: addRows() takes the N per-leg
 /// rows of one env step at once. Sampling is uniform over the stored rows, with replacement.
+/// cost is a step's constraint cost (1 when the torso ended the step above the healthy range in
+/// a training env that does not terminate there, else 0): Td3 weighs it with a multiplier that
+/// may change during a run, so the buffer keeps it apart from the env's reward.
 class ReplayBuffer {
  public:
   /// \brief Allocates capacity rows up front; throws std::invalid_argument on non-positive sizes.
   ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim);
 
   /// \brief Adds `rows` transitions; obs/next_obs are rows x obs_dim, act rows x act_dim.
-  /// All rows share the step's reward and terminal flag (the shared A-CTDE reward).
+  /// All rows share the step's reward, terminal flag and cost (the shared A-CTDE reward).
   void addRows(int rows, const float* obs, const float* act, float reward, const float* next_obs,
-               bool terminal);
+               bool terminal, float cost = 0.0f);
 
-  /// \brief Writes `batch` uniformly drawn rows into the preallocated output arrays.
+  /// \brief Writes `batch` uniformly drawn rows into the preallocated output arrays (cost may be
+  /// null; it draws nothing from rng).
   void sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward,
-              float* next_obs, float* not_done) const;
+              float* next_obs, float* not_done, float* cost = nullptr) const;
 
   /// \brief For a critic that sees other legs: rows are stored `legs` per env step (addRows with
   /// rows == legs, capacity a multiple of legs). Draws a step and a leg i uniformly and writes
   /// i's obs, the actions of legs i + offsets[k] (mod legs) in that order (batch x
   /// K*act_dim, K = offsets.size(); offsets 0, 1, ..., legs-1: own first, then i+1, ...),
-  /// reward, not_done, and those legs' next obs in the same order (batch*K x obs_dim).
+  /// reward, not_done, and those legs' next obs in the same order (batch*K x obs_dim); cost as
+  /// in sample().
   void sampleJoint(int batch, int legs, const std::vector<int>& offsets, std::mt19937_64& rng,
                    float* obs, float* joint_act, float* reward, float* next_obs_all,
-                   float* not_done) const;
+                   float* not_done, float* cost = nullptr) const;
 
   std::int64_t size() const { return size_; }
   std::int64_t capacity() const { return capacity_; }
@@ -47,16 +52,18 @@ class ReplayBuffer {
   const float* actRow(std::int64_t i) const { return &act_[i * act_dim_]; }
   float reward(std::int64_t i) const { return reward_[i]; }
   float notDone(std::int64_t i) const { return not_done_[i]; }
+  float cost(std::int64_t i) const { return cost_[i]; }
 
   /// \brief Binary dump of the stored rows (only size() rows are written).
   void save(std::ostream& out) const;
-  /// \brief Loads a dump of a buffer with the same dimensions; throws std::runtime_error otherwise.
+  /// \brief Loads a dump of a buffer with the same dimensions (a dump from before the cost column
+  /// loads with cost 0); throws std::runtime_error otherwise.
   void load(std::istream& in);
 
  private:
   std::int64_t capacity_;
   int obs_dim_, act_dim_;
-  std::vector<float> obs_, act_, reward_, next_obs_, not_done_;
+  std::vector<float> obs_, act_, reward_, next_obs_, not_done_, cost_;
   std::int64_t size_ = 0, next_ = 0;
 };
 
