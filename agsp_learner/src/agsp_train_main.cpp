@@ -1,9 +1,11 @@
 // agsp_train: TD3 training of the N-leg ant without ROS.
-//   agsp_train --legs N --method baseline|agsp|centralized --steps K --seed S --out DIR
+//   agsp_train --legs N[,N2...] --method baseline|agsp|centralized --steps K --seed S --out DIR
 //              [--config FILE.yaml] [--resume]
+//   (several leg counts: training on a mix of bodies, train_legs; evaluations on the first)
 //   agsp_train --config-keys   (every config key with its default, values and meaning)
 #include <fstream>
 #include <iostream>
+#include <vector>
 
 #include "agsp_learner/td3.h"
 #include "agsp_learner/trainer.h"
@@ -11,7 +13,7 @@
 
 int main(int argc, char** argv) {
   const char* usage =
-      "usage: agsp_train --legs N --method baseline|agsp|centralized --steps K --seed S --out DIR "
+      "usage: agsp_train --legs N[,N2...] --method baseline|agsp|centralized --steps K --seed S --out DIR "
       "[--config FILE.yaml] [--resume] | --config-keys";
   try {
     agsp::cli::Args args(argc, argv, {"legs", "method", "steps", "seed", "out", "config"},
@@ -31,7 +33,11 @@ int main(int argc, char** argv) {
     // Precedence: defaults (or the run's saved config when resuming) < --config < flags.
     if (resume && std::ifstream(out + "/config.yaml").good()) cfg = agsp::learner::loadRunConfig(out);
     if (args.has("config")) agsp::learner::applyYamlFile(args.str("config"), &cfg);
-    if (args.has("legs")) cfg.legs = static_cast<int>(args.integer("legs", 4));
+    if (args.has("legs")) {  // "4,6": a mix of bodies, evaluated on the first
+      const std::vector<int> legs = args.indices("legs", 65);
+      cfg.legs = legs.front();
+      cfg.train_legs = legs.size() > 1 ? legs : std::vector<int>{};
+    }
     if (args.has("method")) cfg.method = args.str("method");
     if (args.has("steps")) cfg.steps = args.integer("steps", 1, 10000000000L);
     if (args.has("seed")) cfg.seed = static_cast<std::uint64_t>(args.integer("seed", 0, 1000000000000000L));

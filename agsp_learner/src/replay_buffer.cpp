@@ -22,10 +22,15 @@ ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim)
   reward_.assign(capacity, 0.0f);
   not_done_.assign(capacity, 0.0f);
   cost_.assign(capacity, 0.0f);
+  step_.assign(capacity, -1);
+  step_legs_.assign(capacity, 0);
+  leg_.assign(capacity, 0);
 }
 
 void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float reward,
                            const float* next_obs, bool terminal, float cost) {
+  if (rows <= 0 || rows > capacity_ || rows > 32767)
+    throw std::invalid_argument("ReplayBuffer::addRows: rows must be in [1, capacity]");
   for (int r = 0; r < rows; ++r) {
     const std::int64_t i = next_;
     std::memcpy(&obs_[i * obs_dim_], obs + static_cast<std::size_t>(r) * obs_dim_,
@@ -37,9 +42,13 @@ void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float r
     reward_[i] = reward;
     not_done_[i] = terminal ? 0.0f : 1.0f;
     cost_[i] = cost;
+    step_[i] = steps_added_;
+    step_legs_[i] = static_cast<std::int16_t>(rows);
+    leg_[i] = static_cast<std::int16_t>(r);
     next_ = (next_ + 1) % capacity_;
     size_ = std::min(size_ + 1, capacity_);
   }
+  ++steps_added_;
 }
 
 void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward,
@@ -89,9 +98,50 @@ void ReplayBuffer::sampleJoint(int batch, int legs, const std::vector<int>& offs
   }
 }
 
+void ReplayBuffer::sampleJointMixed(int batch, const std::vector<int>& offsets,
+                                    std::mt19937_64& rng, float* obs, float* joint_act,
+                                    float* reward, float* next_obs_all, float* not_done,
+                                    float* cost) const {
+  if (size_ == 0) throw std::logic_error("ReplayBuffer::sampleJointMixed on an empty buffer");
+  const int seen = static_cast<int>(offsets.size());
+  std::uniform_int_distribution<std::int64_t> pick(0, size_ - 1);
+  const auto at = [this](std::int64_t i) { return ((i % capacity_) + capacity_) % capacity_; };
+  for (int b = 0; b < batch; ++b) {
+    std::int64_t i = 0, base = 0;
+    int legs = 0;
+    for (int tries = 0;; ++tries) {  // only the oldest step can be partly overwritten
+      i = pick(rng);
+      legs = step_legs_[i];
+      if (legs == 0)
+        throw std::logic_error(
+            "ReplayBuffer::sampleJointMixed: the buffer holds rows without their step record "
+            "(loaded from an older dump)");
+      base = i - leg_[i];
+      bool whole = true;
+      for (int k = 0; k < legs && whole; ++k) whole = step_[at(base + k)] == step_[i];
+      if (whole) break;
+      if (tries > 1000) throw std::logic_error("ReplayBuffer::sampleJointMixed: no whole step");
+    }
+    const int leg = leg_[i];
+    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_],
+                obs_dim_ * sizeof(float));
+    for (int k = 0; k < seen; ++k) {
+      const std::int64_t j = at(base + ((leg + offsets[k]) % legs + legs) % legs);
+      std::memcpy(joint_act + (static_cast<std::size_t>(b) * seen + k) * act_dim_,
+                  &act_[j * act_dim_], act_dim_ * sizeof(float));
+      std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * seen + k) * obs_dim_,
+                  &next_obs_[j * obs_dim_], obs_dim_ * sizeof(float));
+    }
+    reward[b] = reward_[i];
+    not_done[b] = not_done_[i];
+    if (cost) cost[b] = cost_[i];
+  }
+}
+
 namespace {
-constexpr std::uint32_t kMagic = 0x41475243;        // "AGRC": with the cost column
-constexpr std::uint32_t kMagicNoCost = 0x41475252;  // "AGRR": before it (loads with cost 0)
+constexpr std::uint32_t kMagic = 0x41475253;          // "AGRS": with the cost and the steps
+constexpr std::uint32_t kMagicNoSteps = 0x41475243;   // "AGRC": no step record
+constexpr std::uint32_t kMagicNoCost = 0x41475252;    // "AGRR": neither (cost 0, steps unknown)
 
 }  // namespace
 
@@ -105,12 +155,16 @@ void ReplayBuffer::save(std::ostream& out) const {
   binary::putArray(out, reward_.data(), static_cast<std::size_t>(size_));
   binary::putArray(out, not_done_.data(), static_cast<std::size_t>(size_));
   binary::putArray(out, cost_.data(), static_cast<std::size_t>(size_));
+  binary::put(out, steps_added_);
+  binary::putArray(out, step_.data(), static_cast<std::size_t>(size_));
+  binary::putArray(out, step_legs_.data(), static_cast<std::size_t>(size_));
+  binary::putArray(out, leg_.data(), static_cast<std::size_t>(size_));
 }
 
 void ReplayBuffer::load(std::istream& in) {
   std::int64_t head[5];
   binary::getArray(in, head, 5);
-  if (!in || (head[0] != kMagic && head[0] != kMagicNoCost))
+  if (!in || (head[0] != kMagic && head[0] != kMagicNoSteps && head[0] != kMagicNoCost))
     throw std::runtime_error("replay buffer data is corrupt (bad header)");
   if (head[1] != capacity_ || head[2] != obs_dim_ || head[3] != act_dim_ || head[4] < 0 ||
       head[4] > capacity_) {
@@ -130,10 +184,29 @@ void ReplayBuffer::load(std::istream& in) {
   binary::getArray(in, act_.data(), static_cast<std::size_t>(size_ * act_dim_));
   binary::getArray(in, reward_.data(), static_cast<std::size_t>(size_));
   binary::getArray(in, not_done_.data(), static_cast<std::size_t>(size_));
-  if (head[0] == kMagic)
+  if (head[0] != kMagicNoCost)
     binary::getArray(in, cost_.data(), static_cast<std::size_t>(size_));
   else
     std::fill(cost_.begin(), cost_.end(), 0.0f);
+  if (head[0] == kMagic) {
+    binary::get(in, steps_added_);
+    binary::getArray(in, step_.data(), static_cast<std::size_t>(size_));
+    binary::getArray(in, step_legs_.data(), static_cast<std::size_t>(size_));
+    binary::getArray(in, leg_.data(), static_cast<std::size_t>(size_));
+    for (std::int64_t i = 0; in && i < size_; ++i) {
+      if (step_legs_[i] < 1 || leg_[i] < 0 || leg_[i] >= step_legs_[i] || step_[i] < 0 ||
+          step_[i] >= steps_added_) {
+        size_ = next_ = 0;
+        throw std::runtime_error("replay buffer data is corrupt (step record of row " +
+                                 std::to_string(i) + ")");
+      }
+    }
+  } else {  // unknown steps: sampleJointMixed refuses them
+    steps_added_ = 0;
+    std::fill(step_.begin(), step_.end(), -1);
+    std::fill(step_legs_.begin(), step_legs_.end(), 0);
+    std::fill(leg_.begin(), leg_.end(), 0);
+  }
   if (!in) throw std::runtime_error("replay buffer data is truncated");
 }
 

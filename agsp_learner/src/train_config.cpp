@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <functional>
@@ -30,6 +31,7 @@ struct Key {
   std::vector<std::string> choices;  // strings: the allowed values
   bool min_open = false;             // (min, max] instead of [min, max]
   std::string doc;
+  bool empty_ok = false;             // lists: [] allowed
 };
 
 constexpr double kBig = 1e12;
@@ -40,6 +42,9 @@ const std::vector<Key>& keys() {
   // clang-format off
   static const std::vector<Key> k = {
       {"legs", &C::legs, 4, 64, {}, false, "leg count (even): 4 as in gym Ant-v2, 8, ..."},
+      {"train_legs", &C::train_legs, 4, 64, {}, false,
+       "a mix of bodies (agsp_train --legs 4,6): each training episode draws one; legs among them (evaluations, export); one actor, one pooled buffer; needs module_view local and method baseline; []: legs only",
+       true},
       {"method", &C::method, 0, 0, {"baseline", "agsp", "centralized"}, false,
        "baseline (A-CTDE modules), agsp (modules + the global state predictor) or centralized"},
       {"steps", &C::steps, 1, 1e10, {}, false, "env steps in total"},
@@ -71,11 +76,11 @@ const std::vector<Key>& keys() {
       {"termination_penalty_lr", &C::termination_penalty_lr, 0, 1e6, {}, false,
        "step of the adaptive penalty per training episode (with termination_rate_target > 0)"},
       {"ceiling_cost_target", &C::ceiling_cost_target, 0, 1, {}, false,
-       "r in (0, 1): ceiling_cost is a Lagrange multiplier for 'share of training steps that end above the healthy range <= r', moved after every env step past the warm-up by ceiling_cost_lr * (above - r), floored at 0; 0: it stays fixed"},
+       "r in (0, 1): ceiling_cost adapts, a Lagrange multiplier for 'share of training steps above the range <= r' (+ ceiling_cost_lr * (above - r) per env step past the warm-up, floored at 0); 0: fixed"},
       {"ceiling_cost", &C::ceiling_cost, 0, 1e6, {}, false,
-       "> 0 or with ceiling_cost_target > 0: training episodes run on above the healthy range (evaluations still end there, as the task's) and every training step that ends above it costs ceiling_cost off its TD3 target (the buffer stores the cost apart from the env's reward); with ceiling_cost_target > 0 its starting value"},
+       "> 0 (or a target): training episodes run on above the healthy range (evaluations still end there) and each training step that ends above it costs this off its TD3 target (stored apart from the reward); with a target its start"},
       {"ceiling_cost_lr", &C::ceiling_cost_lr, 0, 1e6, {}, false,
-       "step of the ceiling cost per env step (with ceiling_cost_target > 0)"},
+       "the ceiling cost's step per env step (with a target)"},
       {"replay_capacity", &C::replay_capacity, 1, 1e8, {}, false,
        "transitions kept (N per env step with modules)"},
       {"critic", &C::critic, 0, 0, {"joint", "local"}, false,
@@ -154,7 +159,8 @@ std::string describe(const Key& k) {
         } else if constexpr (std::is_same_v<T, std::string>) {
           for (std::size_t i = 0; i < k.choices.size(); ++i) s << (i ? "|" : "") << k.choices[i];
         } else if constexpr (std::is_same_v<T, std::vector<int>>) {
-          s << "a non-empty list of integers in [" << k.min << ", " << k.max << "]";
+          s << (k.empty_ok ? "a list" : "a non-empty list") << " of integers in [" << k.min << ", "
+            << k.max << "]";
         } else if constexpr (std::is_integral_v<T>) {
           s << "an integer in [" << k.min << ", " << k.max << "]";
         } else {
@@ -184,7 +190,7 @@ void checkKey(const Key& k, const TrainConfig& c) {
           for (const auto& choice : k.choices) ok = ok || v == choice;
           if (!ok) bad(k, "'" + v + "'");
         } else if constexpr (std::is_same_v<T, std::vector<int>>) {
-          if (v.empty()) bad(k, "[]");
+          if (v.empty() && !k.empty_ok) bad(k, "[]");
           for (int h : v)
             if (!inRange(k, h)) bad(k, std::to_string(h));
         } else if constexpr (!std::is_same_v<T, bool>) {
@@ -310,6 +316,28 @@ void validate(const TrainConfig& c) {
     throw std::invalid_argument("config key 'module_neighbours' (" +
                                 std::to_string(c.module_neighbours) + ") must have 2K+1 <= legs (" +
                                 std::to_string(c.legs) + ")");
+  if (!c.train_legs.empty()) {
+    const auto& t = c.train_legs;
+    for (int l : t)
+      if (l % 2 != 0)
+        throw std::invalid_argument("config key 'train_legs' must hold even leg counts, got " +
+                                    std::to_string(l));
+    if (std::find(t.begin(), t.end(), c.legs) == t.end())
+      throw std::invalid_argument("config key 'train_legs' must include legs (" +
+                                  std::to_string(c.legs) + ")");
+    if (std::set<int>(t.begin(), t.end()).size() != t.size())
+      throw std::invalid_argument("config key 'train_legs' lists a leg count twice");
+    if (t.size() > 1 && (c.module_view != "local" || c.method != "baseline"))
+      throw std::invalid_argument(
+          "config key 'train_legs' with several bodies needs module_view local and method "
+          "baseline (a full view and the predictor's tokens are tied to one leg count)");
+    const int fewest = *std::min_element(t.begin(), t.end());
+    if (c.module_view == "local" && 2 * c.module_neighbours + 1 > fewest)
+      throw std::invalid_argument("config key 'module_neighbours' (" +
+                                  std::to_string(c.module_neighbours) +
+                                  ") must have 2K+1 <= the fewest train_legs (" +
+                                  std::to_string(fewest) + ")");
+  }
   if (c.ceiling_cost_target >= 1)
     throw std::invalid_argument("config key 'ceiling_cost_target' must be in [0, 1), got " +
                                 std::to_string(c.ceiling_cost_target));

@@ -45,8 +45,9 @@ constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
 // current prediction; 6: the n-step queues (n_step, since removed); 7: the termination penalty
 // (it adapts with termination_rate_target); 8: no n-step queues; 9: the ceiling cost (it adapts
-// with ceiling_cost_target) and the current episode's steps above the range.
-constexpr std::uint32_t kCheckpointVersion = 9;
+// with ceiling_cost_target) and the current episode's steps above the range; 10: the current
+// episode's body (train_legs).
+constexpr std::uint32_t kCheckpointVersion = 10;
 const char* kMetricsHeader =
     "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,"
     "updates_per_s\n";
@@ -137,7 +138,10 @@ struct Trainer::State {
   sim::AntEnvConfig env_config;  // the task's (evaluations); training envs may lift the ceiling
   // Method agsp: the predictor (trained here) that fills the rollout's dV slots.
   std::unique_ptr<predictor::DvPredictor> predictor;
-  Rollout rollout;
+  // One rollout per training body (trainingBodies); the current episode's is ro(), the one
+  // evaluations and exports use (`legs`) home().
+  std::vector<std::unique_ptr<Rollout>> rollouts;
+  std::size_t body = 0, home_body = 0;
   Td3 td3;
   ReplayBuffer replay;
   std::mt19937_64 rng;
@@ -169,14 +173,18 @@ struct Trainer::State {
                       ? predictor::makePredictor(predictorConfig(c),
                                                  predictor::TokenFeed::tokenDimFor(c.legs))
                       : nullptr),
-        rollout(trainingEnvConfig(c, ec), kind, predictor.get(), c.agsp_seq_len, neighboursOf(c)),
-        td3(td3Config(c, rollout.agent())),
-        replay(c.replay_capacity / rollout.rows() * rollout.rows(), rollout.agent().obsDim(),
-               rollout.agent().actDim()),
+        rollouts(makeRollouts(c, ec, kind, predictor.get())),
+        home_body(homeBody(c)),
+        td3(td3Config(c, home().agent())),
+        // One body: whole steps fill the ring (sampleJoint). A mix: steps may straddle its end.
+        replay(rollouts.size() > 1 ? c.replay_capacity
+                                   : c.replay_capacity / home().rows() * home().rows(),
+               home().agent().obsDim(), home().agent().actDim()),
         rng(c.seed),
-        obs(rollout.observation().size()),
+        obs(home().observation().size()),
         next_obs(obs.size()),
-        act(static_cast<std::size_t>(rollout.rows()) * rollout.agent().actDim()) {
+        act(static_cast<std::size_t>(home().rows()) * home().agent().actDim()) {
+    body = home_body;
     td3.setTerminationPenalty(c.termination_penalty);
     td3.setCostWeight(ceilingIsCost(c) ? c.ceiling_cost : 0.0);
   }
@@ -187,8 +195,34 @@ struct Trainer::State {
     return e;
   }
 
-  AgentInterface& agent() { return rollout.agent(); }
-  sim::AntEnv& env() { return rollout.env(); }
+  Rollout& ro() { return *rollouts[body]; }
+  Rollout& home() { return *rollouts[home_body]; }
+  AgentInterface& agent() { return ro().agent(); }
+  sim::AntEnv& env() { return ro().env(); }
+
+  static std::vector<std::unique_ptr<Rollout>> makeRollouts(const TrainConfig& c,
+                                                            sim::AntEnvConfig ec, AgentKind kind,
+                                                            const predictor::DvPredictor* p) {
+    std::vector<std::unique_ptr<Rollout>> r;
+    for (int legs : trainingBodies(c)) {
+      ec.model.legs = legs;
+      r.push_back(std::make_unique<Rollout>(trainingEnvConfig(c, ec), kind, p, c.agsp_seq_len,
+                                            neighboursOf(c)));
+    }
+    return r;
+  }
+  static std::size_t homeBody(const TrainConfig& c) {
+    const std::vector<int> b = trainingBodies(c);
+    return static_cast<std::size_t>(std::find(b.begin(), b.end(), c.legs) - b.begin());
+  }
+
+  // The current episode's body: its rollout and its observation and action sizes.
+  void setBody(std::size_t b) {
+    body = b;
+    obs.resize(ro().observation().size());
+    next_obs.resize(obs.size());
+    act.resize(static_cast<std::size_t>(ro().rows()) * ro().agent().actDim());
+  }
 
   // A window's newest token and finished pair into the predictor (after a reset or a step).
   void feedPredictor(const predictor::TokenFeed& f, bool pair) {
@@ -214,6 +248,7 @@ struct Trainer::State {
       t.joint_offsets = a.view().observedOffsets();  // full view: 0, 1, ..., N-1
       t.joint_legs = static_cast<int>(t.joint_offsets.size());
       t.step_rows = a.rows();
+      t.mixed_steps = trainingBodies(c).size() > 1;
     }
     return t;
   }
@@ -375,13 +410,15 @@ void Trainer::run() {
   std::ofstream metrics(dir_ + "/metrics.csv", std::ios::app);
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   std::normal_distribution<float> normal(0.0f, 1.0f);
-  const int rows = s.rollout.rows();
 
   while (s.env_steps < c.steps && s.env_steps < stop_at) {
     if (!s.running) {
-      s.rollout.reset(sim::episodeSeed(c.seed, s.episode));
-      if (s.predictor) s.feedPredictor(*s.rollout.feed(), false);
-      std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.obs.begin());
+      // A mix of bodies: each episode draws its own (one body draws nothing).
+      if (s.rollouts.size() > 1)
+        s.setBody(std::uniform_int_distribution<std::size_t>(0, s.rollouts.size() - 1)(s.rng));
+      s.ro().reset(sim::episodeSeed(c.seed, s.episode));
+      if (s.predictor) s.feedPredictor(*s.ro().feed(), false);
+      std::copy(s.ro().observation().begin(), s.ro().observation().end(), s.obs.begin());
       s.running = true;
       s.ep = EpisodeStats{};
       s.ep.wall_start = s.wall();
@@ -390,16 +427,16 @@ void Trainer::run() {
     if (s.env_steps < c.warmup_steps) {
       for (auto& a : s.act) a = uniform(s.rng);
     } else {
-      s.td3.act(s.obs.data(), rows, s.act.data());
+      s.td3.act(s.obs.data(), s.ro().rows(), s.act.data());
       for (auto& a : s.act)
         a = std::clamp(a + static_cast<float>(c.exploration_noise) * normal(s.rng), -1.0f, 1.0f);
     }
-    const sim::StepResult r = s.rollout.step(s.act.data());
-    if (s.predictor && !r.non_finite) s.feedPredictor(*s.rollout.feed(), true);
+    const sim::StepResult r = s.ro().step(s.act.data());
+    if (s.predictor && !r.non_finite) s.feedPredictor(*s.ro().feed(), true);
     // A diverged step keeps the rollout's observation: the terminal transition stores its own
     // observation as the next one (never bootstrapped, but NaN * 0 would still poison the
     // critic).
-    std::copy(s.rollout.observation().begin(), s.rollout.observation().end(), s.next_obs.begin());
+    std::copy(s.ro().observation().begin(), s.ro().observation().end(), s.next_obs.begin());
     finishStep(s.env().state(), r, s.ep, metrics);
   }
 }
@@ -412,7 +449,7 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
   // the terminal transitions of each batch). A step that ends above the task's ceiling costs 1
   // (weighed by Td3's cost weight, the ceiling cost): only when the ceiling is a cost.
   const bool above = ceilingIsCost(c) && next.position[2] > s.env_config.healthy_z_max;
-  s.replay.addRows(s.rollout.rows(), s.obs.data(), s.act.data(), static_cast<float>(r.reward),
+  s.replay.addRows(static_cast<int>(s.obs.size()) / s.replay.obsDim(), s.obs.data(), s.act.data(), static_cast<float>(r.reward),
                    s.next_obs.data(), r.terminated, above ? 1.0f : 0.0f);
   ep.above += above ? 1 : 0;
   // The adaptive ceiling cost: dual ascent on "share of training steps above <= target".
@@ -483,6 +520,7 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
                     r.terminated ? sim::endCauseName(r.cause) : "", rate, eta);
       *log_ << line;
       if (c.termination_rate_target > 0) *log_ << "  penalty " << s.td3.terminationPenalty();
+      if (s.rollouts.size() > 1) *log_ << "  legs " << s.ro().env().legs().size();
       if (ceilingIsCost(c))
         *log_ << "  above " << ep.above << "  ceiling cost " << s.td3.costWeight();
       *log_ << std::endl;
@@ -624,7 +662,7 @@ void Trainer::exportPolicy(const std::string& dir) {
   requireFiniteWeights("export");
   s.td3.exportActor(dir + "/policy.pt");
   std::vector<double> angles, signs;
-  for (const auto& leg : s.env().legs()) {
+  for (const auto& leg : s.home().env().legs()) {
     angles.push_back(leg.angle_deg);
     signs.push_back(leg.knee_sign);
   }
@@ -652,6 +690,10 @@ void Trainer::exportPolicy(const std::string& dir) {
     << ",\n  \"knee_sign\": " << jsonList(signs) << ",\n  \"ctrl_cost_mode\": \""
     << config_.ctrl_cost_mode << "\",\n  \"env_steps\": " << s.env_steps
     << ",\n  \"seed\": " << config_.seed;
+  if (!config_.train_legs.empty()) {  // trained on a mix of bodies
+    const std::vector<double> bodies(config_.train_legs.begin(), config_.train_legs.end());
+    j << ",\n  \"trained_legs\": " << jsonList(bodies);
+  }
   // Written for the local view only: full-view exports stay as they were (readers default).
   if (neighboursOf(config_) > 0)
     j << ",\n  \"module_view\": \"local\",\n  \"neighbours\": " << neighboursOf(config_);
@@ -708,7 +750,7 @@ void Trainer::checkpoint() {
   binary::put(o, static_cast<std::uint8_t>(s.predictor ? 1 : 0));
   if (s.predictor) {
     s.predictor->save(o);
-    s.rollout.feed()->save(o);
+    s.ro().feed()->save(o);
     binary::put(o, static_cast<std::uint64_t>(fs::file_size(dir_ + "/prediction.csv")));
   }
   // Saved, not recomputed on resume: at a schedule point its dV came from the predictor before
@@ -718,11 +760,12 @@ void Trainer::checkpoint() {
   binary::put(o, s.input_cursor);
   // Version 5: the current prediction (the one in the observation's dV slots).
   static constexpr double kNoPrediction[3] = {0, 0, 0};
-  const double* dv = s.rollout.prediction() ? s.rollout.prediction() : kNoPrediction;
+  const double* dv = s.ro().prediction() ? s.ro().prediction() : kNoPrediction;
   for (int k = 0; k < 3; ++k) binary::put(o, dv[k]);
   binary::put(o, s.td3.terminationPenalty());  // version 7
   binary::put(o, s.td3.costWeight());          // version 9
   binary::put(o, s.ep.above);
+  binary::put(o, static_cast<std::uint32_t>(s.body));  // version 10
   binary::put(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) writeFailed(o, tmp, path);
@@ -799,14 +842,15 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     throw std::runtime_error(path + ": predictor state mismatch");
   if (s.predictor) {
     s.predictor->load(in);
-    s.rollout.feed()->load(in);
+    s.ro().feed()->load(in);
     binary::get(in, sizes.prediction);
   }
   std::vector<float> obs;
   if (version >= 3) {
     std::uint64_t n = 0;
     binary::get(in, n);
-    if (!in || n != s.obs.size())
+    // Checked against the episode's body below (version 10 stores it after).
+    if (!in || n > 64u * static_cast<std::uint64_t>(s.replay.obsDim()))
       throw std::runtime_error(path + ": observation size mismatch (corrupt checkpoint)");
     obs.resize(n);
     binary::getArray(in, obs.data(), n);
@@ -816,7 +860,7 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   if (version >= 5)
     for (double& v : dv) binary::get(in, v);
   if (version == 6 || version == 7) {  // run()'s and each external env's n-step queue
-    const auto rows = static_cast<std::size_t>(s.rollout.rows());
+    const auto rows = static_cast<std::size_t>(s.ro().rows());
     skipEmptyNStepQueue(in, rows * s.replay.obsDim(), path);
     std::uint32_t externals = 0;
     binary::get(in, externals);
@@ -841,6 +885,16 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     binary::get(in, s.ep.above);
     if (in) s.td3.setCostWeight(weight);
   }
+  if (version >= 10) {
+    std::uint32_t body = 0;
+    binary::get(in, body);
+    if (in && body >= s.rollouts.size())
+      throw std::runtime_error(path + ": episode body " + std::to_string(body) +
+                               " out of range (corrupt checkpoint)");
+    if (in) s.setBody(body);
+  }
+  if (version >= 3 && obs.size() != s.obs.size())
+    throw std::runtime_error(path + ": observation size mismatch (corrupt checkpoint)");
   binary::get(in, magic);
   if (!in || magic != kCheckpointMagic)
     throw std::runtime_error(path + " is truncated (no trailer)");
@@ -848,11 +902,11 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     s.env().restore(std::vector<char>(snap.begin(), snap.end()));
     if (version >= 3) {
       // Exact: the saved prediction (version 5) is the one in the observation's dV slots.
-      s.rollout.restoreObservation(obs, dv);
+      s.ro().restoreObservation(obs, dv);
       s.obs = std::move(obs);
     } else {  // older checkpoints: exact unless they fall on a schedule point
-      s.rollout.refresh();
-      s.obs = s.rollout.observation();
+      s.ro().refresh();
+      s.obs = s.ro().observation();
     }
   }
   return sizes;

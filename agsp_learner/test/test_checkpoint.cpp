@@ -28,14 +28,19 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // observation the next action sees was predicted before that step's training or hand-over.
   // "lagrange": the adaptive termination penalty (its value at the checkpoint goes on).
   for (const char* method : {"baseline", "centralized", "agsp", "kalman", "local", "async",
-                             "agsp@600", "async@600", "kalman@600", "lagrange", "ceiling"}) {
+                             "agsp@600", "async@600", "kalman@600", "lagrange", "ceiling", "mixed"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
     c.method = (m == "kalman" || m == "async")                         ? "agsp"
-               : (m == "local" || m == "lagrange" || m == "ceiling") ? "baseline"
-                                                                       : m;
+               : (m == "local" || m == "lagrange" || m == "ceiling" || m == "mixed")
+                   ? "baseline"
+                   : m;
+    if (m == "mixed") {  // a mix of bodies: the episode's body goes on at the resume
+      c.module_view = "local";
+      c.train_legs = {4, 6};
+    }
     if (m == "ceiling") {  // the adaptive ceiling cost (its value at the checkpoint goes on)
       c.ceiling_cost = 0.5;
       c.ceiling_cost_target = 0.01;
@@ -220,11 +225,11 @@ TEST(Trainer, AVersion7CheckpointWithEmptyNStepQueuesResumes) {
     penalty = t.td3().terminationPenalty();
     obs_dim = t.td3().config().obs_dim;
   }
-  const std::string v9 = fileBytes(path);
+  const std::string v10 = fileBytes(path);
   const auto v7 = [&](std::int32_t pending) {
-    // v9 ends with penalty (8 bytes), ceiling cost (8), steps above (8), trailer magic (4),
-    // checksum (8): the queues go before the penalty, version 7 has no ceiling cost.
-    std::string f = v9.substr(0, v9.size() - 36);
+    // v10 ends with penalty (8 bytes), ceiling cost (8), steps above (8), body (4), trailer
+    // magic (4), checksum (8): the queues go before the penalty; version 7 has none after it.
+    std::string f = v10.substr(0, v10.size() - 40);
     const std::uint32_t queue_magic = 0x4147534e, externals = 0, version = 7;
     const int rows = 4;  // ant4's modules
     const std::int32_t head[5] = {1, rows, obs_dim, 2, pending};
@@ -232,8 +237,8 @@ TEST(Trainer, AVersion7CheckpointWithEmptyNStepQueuesResumes) {
     f.append(reinterpret_cast<const char*>(head), sizeof(head));
     f.append(static_cast<std::size_t>(rows * obs_dim) * sizeof(float), '\0');
     f.append(reinterpret_cast<const char*>(&externals), 4);
-    f.append(v9, v9.size() - 36, 8);  // penalty
-    f.append(v9, v9.size() - 12, 4);  // trailer magic
+    f.append(v10, v10.size() - 40, 8);  // penalty
+    f.append(v10, v10.size() - 12, 4);  // trailer magic
     f.replace(4, 4, reinterpret_cast<const char*>(&version), 4);
     const std::uint64_t h = agsp::leg_controller::bytesChecksum(f);
     f.append(reinterpret_cast<const char*>(&h), 8);

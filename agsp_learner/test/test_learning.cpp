@@ -10,6 +10,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agsp_learner/evaluator.h"
@@ -112,4 +113,48 @@ TEST(Trainer, WithTheCeilingAsACostTrainingEpisodesRunOnAboveTheRange) {
       EXPECT_EQ(costly, 0);
     }
   }
+}
+
+// Training on a mix of bodies: episodes draw their leg count, one pooled buffer keeps every
+// step with its own legs, one actor acts on both, and evaluations and the export use `legs`.
+TEST(Trainer, AMixOfBodiesPoolsStepsOfEveryLegCount) {
+  TrainConfig c = small();
+  c.module_view = "local";
+  c.train_legs = {4, 6};
+  c.steps = 1500;
+  c.replay_capacity = 20000;  // every row of the run
+  const std::string dir = freshDir("mixed_bodies");
+  Trainer t(c, dir, false, nullptr);
+  t.run();
+  const auto& b = t.replay();
+  std::int64_t rows4 = 0, rows6 = 0;
+  for (std::int64_t i = 0; i < b.size(); ++i) {
+    ASSERT_TRUE(b.stepLegs(i) == 4 || b.stepLegs(i) == 6) << i;
+    (b.stepLegs(i) == 4 ? rows4 : rows6) += 1;
+  }
+  EXPECT_EQ(rows4 / 4 + rows6 / 6, 1500);  // one step of either body per env step
+  EXPECT_GT(rows4, 0);
+  EXPECT_GT(rows6, 0);
+  const YAML::Node policy = YAML::LoadFile(dir + "/policy.json");
+  EXPECT_EQ(policy["legs"].as<int>(), 4);
+  EXPECT_EQ(policy["trained_legs"].as<std::vector<int>>(), (std::vector<int>{4, 6}));
+  EXPECT_EQ(policy["leg_angles_deg"].size(), 4u);  // the home body's geometry
+  // Refused by name: a mix needs the local view and the baseline method.
+  for (const auto& [key, value] : {std::pair<std::string, std::string>{"module_view", "full"},
+                                   {"method", "agsp"}}) {
+    TrainConfig bad = c;
+    if (key == "module_view") bad.module_view = value;
+    if (key == "method") bad.method = value;
+    try {
+      agsp::learner::validate(bad);
+      ADD_FAILURE() << key;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("train_legs"), std::string::npos) << e.what();
+    }
+  }
+  TrainConfig missing = c;
+  missing.train_legs = {6, 8};  // legs (4) not among them
+  EXPECT_THROW(agsp::learner::validate(missing), std::invalid_argument);
+  missing.train_legs = {4, 5};
+  EXPECT_THROW(agsp::learner::validate(missing), std::invalid_argument);
 }

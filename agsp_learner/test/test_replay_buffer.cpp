@@ -184,9 +184,20 @@ TEST(ReplayBuffer, KeepsEachStepsCostApartFromItsReward) {
   c.load(s);
   for (int i = 0; i < 10; ++i) EXPECT_EQ(c.cost(i), b.cost(i)) << i;
 
-  // The old layout: magic AGRR and no cost column at the end.
+  // The old layouts: AGRC without the step record at the end, AGRR without the cost column too.
+  const std::size_t record = sizeof(std::int64_t) * 11 + sizeof(std::int16_t) * 20;
+  std::string no_steps = s.str();
+  no_steps.resize(no_steps.size() - record);
+  const std::int64_t magic_c = 0x41475243;
+  no_steps.replace(0, sizeof(magic_c), reinterpret_cast<const char*>(&magic_c), sizeof(magic_c));
+  std::stringstream c_in(no_steps);
+  c.load(c_in);
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_EQ(c.cost(i), b.cost(i)) << i;
+    EXPECT_EQ(c.stepLegs(i), 0) << i;  // unknown
+  }
   std::string old = s.str();
-  old.resize(old.size() - 10 * sizeof(float));
+  old.resize(old.size() - record - 10 * sizeof(float));
   const std::int64_t magic = 0x41475252;
   old.replace(0, sizeof(magic), reinterpret_cast<const char*>(&magic), sizeof(magic));
   std::stringstream o_in(old);
@@ -195,4 +206,55 @@ TEST(ReplayBuffer, KeepsEachStepsCostApartFromItsReward) {
     EXPECT_EQ(c.cost(i), 0.0f) << i;
     EXPECT_EQ(c.reward(i), b.reward(i)) << i;
   }
+}
+
+// Steps of different leg counts in one ring (training on a mix of bodies): a joint sample keeps
+// its step's legs, takes offsets modulo that step's count, and never uses a step the ring has
+// partly overwritten.
+TEST(ReplayBuffer, MixedStepsKeepTheirOwnLegs) {
+  ReplayBuffer b(23, 2, 1);  // not a multiple of 4 or 6: steps straddle the ring's end
+  std::vector<float> o(12), a(6), n(12);
+  for (int step = 0; step < 40; ++step) {
+    const int legs = step % 3 == 0 ? 6 : 4;
+    for (int l = 0; l < legs; ++l) {
+      o[2 * l] = static_cast<float>(step);  // obs: (step, leg)
+      o[2 * l + 1] = static_cast<float>(l);
+      n[2 * l] = static_cast<float>(step);
+      n[2 * l + 1] = static_cast<float>(l);
+      a[l] = static_cast<float>(100 * legs + l);  // action: legs and leg
+    }
+    b.addRows(legs, o.data(), a.data(), static_cast<float>(step), n.data(), false);
+  }
+  const std::vector<int> offsets = {0, 1, -1};
+  std::mt19937_64 rng(3);
+  const int batch = 400;
+  std::vector<float> so(batch * 2), sa(batch * 3), sr(batch), sn(batch * 3 * 2), sd(batch);
+  b.sampleJointMixed(batch, offsets, rng, so.data(), sa.data(), sr.data(), sn.data(), sd.data());
+  for (int k = 0; k < batch; ++k) {
+    const int step = static_cast<int>(so[2 * k]), leg = static_cast<int>(so[2 * k + 1]);
+    const int legs = step % 3 == 0 ? 6 : 4;
+    EXPECT_EQ(sr[k], static_cast<float>(step));
+    EXPECT_GE(step, 36);  // 23 rows: steps 36-39 whole, 35 partly overwritten
+    for (int j = 0; j < 3; ++j) {
+      const int want = ((leg + offsets[j]) % legs + legs) % legs;
+      EXPECT_EQ(sa[3 * k + j], static_cast<float>(100 * legs + want)) << step << " " << leg;
+      EXPECT_EQ(sn[(3 * k + j) * 2], static_cast<float>(step));  // the same step's next obs
+      EXPECT_EQ(sn[(3 * k + j) * 2 + 1], static_cast<float>(want));
+    }
+  }
+  // The record survives a dump; a dump without it is refused by the mixed sampler.
+  std::stringstream s;
+  b.save(s);
+  ReplayBuffer c(23, 2, 1);
+  c.load(s);
+  for (std::int64_t i = 0; i < b.size(); ++i) {
+    EXPECT_EQ(c.stepLegs(i), b.stepLegs(i));
+    EXPECT_EQ(c.legInStep(i), b.legInStep(i));
+  }
+  std::mt19937_64 r1(9), r2(9);
+  std::vector<float> so2(batch * 2), sa2(batch * 3);
+  b.sampleJointMixed(batch, offsets, r1, so.data(), sa.data(), sr.data(), sn.data(), sd.data());
+  c.sampleJointMixed(batch, offsets, r2, so2.data(), sa2.data(), sr.data(), sn.data(), sd.data());
+  EXPECT_EQ(so, so2);
+  EXPECT_EQ(sa, sa2);
 }

@@ -42,6 +42,15 @@ class ReplayBuffer {
                    float* obs, float* joint_act, float* reward, float* next_obs_all,
                    float* not_done, float* cost = nullptr) const;
 
+  /// \brief sampleJoint for a buffer of steps with different leg counts (training on a mix of
+  /// bodies): draws a stored row uniformly among those whose step is still whole (the ring may
+  /// have overwritten the first rows of the oldest one) and takes its step's legs from the
+  /// rows' own record; offsets are taken modulo that step's leg count. Throws
+  /// std::logic_error on a buffer loaded from a dump without that record.
+  void sampleJointMixed(int batch, const std::vector<int>& offsets, std::mt19937_64& rng,
+                        float* obs, float* joint_act, float* reward, float* next_obs_all,
+                        float* not_done, float* cost = nullptr) const;
+
   std::int64_t size() const { return size_; }
   std::int64_t capacity() const { return capacity_; }
   std::int64_t next() const { return next_; }  ///< slot the next row goes to
@@ -53,18 +62,25 @@ class ReplayBuffer {
   float reward(std::int64_t i) const { return reward_[i]; }
   float notDone(std::int64_t i) const { return not_done_[i]; }
   float cost(std::int64_t i) const { return cost_[i]; }
+  /// \brief Row i's step: its leg count (0: unknown, a dump from before the record) and index.
+  int stepLegs(std::int64_t i) const { return step_legs_[i]; }
+  int legInStep(std::int64_t i) const { return leg_[i]; }
 
   /// \brief Binary dump of the stored rows (only size() rows are written).
   void save(std::ostream& out) const;
   /// \brief Loads a dump of a buffer with the same dimensions (a dump from before the cost column
-  /// loads with cost 0); throws std::runtime_error otherwise.
+  /// loads with cost 0, one from before the step record with unknown steps); throws
+  /// std::runtime_error otherwise.
   void load(std::istream& in);
 
  private:
   std::int64_t capacity_;
   int obs_dim_, act_dim_;
   std::vector<float> obs_, act_, reward_, next_obs_, not_done_, cost_;
-  std::int64_t size_ = 0, next_ = 0;
+  // Each row's step: a running step number (whole-step check), its leg count and the row's leg.
+  std::vector<std::int64_t> step_;
+  std::vector<std::int16_t> step_legs_, leg_;
+  std::int64_t size_ = 0, next_ = 0, steps_added_ = 0;
 };
 
 }  // namespace agsp::learner

@@ -40,6 +40,9 @@ struct Td3Config {
   /// module view's critic sees its observed legs (ModuleView::observedOffsets).
   int step_rows = 0;
   std::vector<int> joint_offsets;
+  /// With joint_legs > 1: the buffer holds steps of different leg counts (a mix of bodies;
+  /// ReplayBuffer::sampleJointMixed), step_rows is unused.
+  bool mixed_steps = false;
 };
 
 /// \brief Losses of one update.

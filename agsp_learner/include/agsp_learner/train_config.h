@@ -16,6 +16,9 @@ namespace agsp::learner {
 struct TrainConfig {
   // Run
   int legs = 4;
+  /// Bodies training episodes draw from (each episode one, uniformly; `legs` among them, the
+  /// body evaluations run on and the policy is exported for); empty: `legs` only.
+  std::vector<int> train_legs;
   std::string method = "baseline";  ///< baseline | agsp | centralized
   long steps = 300000;              ///< env steps in total
   std::uint64_t seed = 0;
@@ -83,6 +86,11 @@ void validate(const TrainConfig& c);
 /// \brief The modules' view as ModuleView takes it: 0 full, K local.
 inline int neighboursOf(const TrainConfig& c) {
   return c.module_view == "local" ? c.module_neighbours : 0;
+}
+
+/// \brief The bodies training episodes draw from: train_legs, or {legs}.
+inline std::vector<int> trainingBodies(const TrainConfig& c) {
+  return c.train_legs.empty() ? std::vector<int>{c.legs} : c.train_legs;
 }
 
 /// \brief True when training envs run on above the healthy range (the ceiling is a cost).
