@@ -51,6 +51,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_ant_model test/test_ant_model.cpp)
   target_include_directories(test_ant_model PRIVATE ${urdfdom_INCLUDE_DIRS})
   target_link_libraries(test_ant_model GTest::gtest_main agsp_sim_core mujoco::mujoco ${urdfdom_LIBRARIES})
+  target_compile_definitions(test_ant_model PRIVATE AGSP_SIM_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   catkin_add_gtest(test_ant_env test/test_ant_env.cpp)
   target_link_libraries(test_ant_env GTest::gtest_main agsp_sim_core mujoco::mujoco)
   # No ROS include path or library: the protocol and its headers must build without them.
@@ -69,7 +70,7 @@ if(CATKIN_ENABLE_TESTING)
   # the nodelets and nodes of every package, so run them after the whole workspace is built.
   find_package(rostest REQUIRED)
   foreach(t closed_loop_4 closed_loop_8 safety bag_learner rviz_config sim_diagnostics truncation
-          plausibility sim_time_stamps ros_training disabled_leg)
+          plausibility sim_time_stamps ros_training disabled_leg zero_shot)
     add_rostest(test/ros/${t}.test)
   endforeach()
 endif()

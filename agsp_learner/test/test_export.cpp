@@ -294,11 +294,35 @@ TEST(Export, ALocalViewPolicyRunsOnAnyLegCount) {
         1, 3, o);
     EXPECT_GT(r.mean_length, 0.0) << legs;
   }
-  // The full view's export is unchanged and reads as full.
+  // A leg controller given the robot's geometry runs it on that body (here the 8-leg ant's):
+  // the module view is the robot's, leg 7 exists, the observation is still 26 values.
+  const auto geometry = [](int legs) {
+    agsp::sim::AntEnvConfig e;
+    e.model.legs = legs;
+    const agsp::sim::AntEnv env(e);
+    std::vector<agsp::leg_controller::LegGeometry> g;
+    for (const auto& l : env.legs())
+      g.push_back({l.angle_deg * 3.14159265358979323846 / 180.0, l.knee_sign});
+    return g;
+  };
+  const auto on8 = agsp::leg_controller::LoadedPolicy::load(d, 7, geometry(8));
+  EXPECT_EQ(on8->view->legs(), 8);
+  EXPECT_EQ(on8->view->obsDim(), 26);
+  EXPECT_THROW(agsp::leg_controller::LoadedPolicy::load(d, 8, geometry(8)), std::runtime_error);
+  // The full view's export is unchanged and reads as full; it runs only on its own body.
   TrainConfig f = small();
   f.steps = 400;
   const std::string full = freshDir("full_view");
   Trainer(f, full, false, nullptr).run();
+  EXPECT_EQ(agsp::leg_controller::LoadedPolicy::load(full, 3, geometry(4))->view->legs(), 4);
+  try {
+    agsp::leg_controller::LoadedPolicy::load(full, 0, geometry(8));
+    ADD_FAILURE() << "a full-view 4-leg policy was accepted on 8 legs";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("runs only on the body it was trained on"),
+              std::string::npos)
+        << e.what();
+  }
   EXPECT_EQ(lines(full + "/policy.json").size(), lines(d + "/policy.json").size() - 2);
   EXPECT_EQ(agsp::leg_controller::readPolicyInfo(full).module_view, "full");
   std::string json = fileBytes(d + "/policy.json");

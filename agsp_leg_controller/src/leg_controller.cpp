@@ -8,26 +8,43 @@
 
 namespace agsp::leg_controller {
 
-std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, int leg) {
+std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, int leg,
+                                                       const std::vector<LegGeometry>& robot) {
   auto p = std::make_shared<LoadedPolicy>();
   p->runtime = std::make_unique<PolicyRuntime>(path);
   const PolicyInfo& info = p->runtime->info();
   if (info.centralized()) {
     throw std::runtime_error(path + ": a centralized policy cannot run in a leg module (method " + info.method + ")");
   }
-  if (leg < 0 || leg >= info.legs) {
-    throw std::runtime_error(path + ": leg_index " + std::to_string(leg) + " but the policy has " + std::to_string(info.legs) + " legs");
-  }
   std::vector<LegGeometry> g(info.legs);
   for (int i = 0; i < info.legs; ++i) {
     g[i].angle_rad = info.leg_angles_deg[i] * 3.14159265358979323846 / 180.0;
     g[i].knee_sign = info.knee_sign[i];
   }
+  if (!robot.empty()) {
+    bool same = robot.size() == g.size();
+    for (std::size_t i = 0; same && i < g.size(); ++i)
+      same = std::abs(robot[i].angle_rad - g[i].angle_rad) < 1e-6 &&
+             robot[i].knee_sign == g[i].knee_sign;
+    if (!same && (info.neighbours == 0 || info.method == "agsp"))
+      throw std::runtime_error(
+          path + ": a " + std::to_string(info.legs) + "-leg " + info.method + " policy (" +
+          info.module_view + " module view" + (info.method == "agsp" ? ", whole-body predictor" : "") +
+          ") runs only on the body it was trained on; this robot has " +
+          std::to_string(robot.size()) +
+          " legs of another geometry (a local-view baseline policy runs on any body)");
+    g = robot;
+  }
+  if (leg < 0 || leg >= static_cast<int>(g.size())) {
+    throw std::runtime_error(path + ": leg_index " + std::to_string(leg) + " but the " +
+                             (robot.empty() ? "policy" : "robot") + " has " +
+                             std::to_string(g.size()) + " legs");
+  }
   p->view = std::make_unique<ModuleView>(g, info.neighbours);
   if (info.obs_dim != p->view->obsDim() || info.act_dim != ModuleView::kActionDimPerLeg) {
     throw std::runtime_error(path + ": obs_dim " + std::to_string(info.obs_dim) + " / act_dim " +
                              std::to_string(info.act_dim) + " do not fit a " +
-                             std::to_string(info.legs) + "-leg module with the " +
+                             std::to_string(g.size()) + "-leg module with the " +
                              info.module_view + " module view (" +
                              std::to_string(p->view->obsDim()) + " / 2)");
   }

@@ -4,7 +4,7 @@
        roslaunch agsp_sim eval.launch policy:=results/ant8/agsp/seed0 disabled_legs:=3,5 disabled_from_step:=200 -->
 <launch>
   <arg name="policy" doc="run directory (or policy.json) of a trained baseline or agsp run"/>
-  <arg name="legs" default="8" doc="number of legs of that policy"/>
+  <arg name="legs" default="8" doc="number of legs of the simulated body (a local-view baseline policy may come from another)"/>
   <arg name="method" default="agsp" doc="method of that policy: baseline | agsp (agsp starts the predictor)"/>
   <arg name="seed" default="0" doc="episode seed"/>
   <arg name="mode" default="free" doc="free (real-time factor) | lockstep (as fast as the controllers answer)"/>

@@ -5,8 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <memory>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include "agsp_sim/ant_env.h"
 #include "agsp_sim/ant_model.h"
@@ -212,6 +216,38 @@ TEST(AntModel, UrdfMatchesMjcf) {
         EXPECT_NEAR(cyl->length, 2 * m->geom_size[3 * g + 1], 1e-9) << link;
         EXPECT_NEAR(cyl->radius, m->geom_size[3 * g], 1e-12) << link;
       }
+    }
+  }
+}
+
+// config/geometry_N.yaml (the leg controllers' ~leg_angles_deg and ~knee_sign for the suite's
+// bodies) is the generator's layout: a change to one without the other fails here.
+TEST(AntModel, TheShippedGeometryFilesAreTheGeneratorsLayout) {
+  const auto list = [](const std::string& text, const std::string& key) {
+    const auto at = text.find("\n" + key + ": [");
+    EXPECT_NE(at, std::string::npos) << key;
+    std::string items = text.substr(at + key.size() + 4);
+    items = items.substr(0, items.find(']'));
+    std::vector<double> out;
+    std::stringstream s(items);
+    std::string item;
+    while (std::getline(s, item, ',')) out.push_back(std::stod(item));
+    return out;
+  };
+  for (int legs : {4, 6, 8}) {
+    std::ifstream in(std::string(AGSP_SIM_CONFIG_DIR) + "/geometry_" + std::to_string(legs) +
+                     ".yaml");
+    ASSERT_TRUE(in.good()) << legs;
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    agsp::sim::AntModelSpec spec;
+    spec.legs = legs;
+    const auto layout = agsp::sim::legLayout(spec);
+    const auto angles = list(text, "leg_angles_deg"), signs = list(text, "knee_sign");
+    ASSERT_EQ(angles.size(), layout.size()) << legs;
+    ASSERT_EQ(signs.size(), layout.size()) << legs;
+    for (std::size_t i = 0; i < layout.size(); ++i) {
+      EXPECT_NEAR(angles[i], layout[i].angle_deg, 1e-9) << legs << " leg " << i;
+      EXPECT_EQ(signs[i], layout[i].knee_sign) << legs << " leg " << i;
     }
   }
 }

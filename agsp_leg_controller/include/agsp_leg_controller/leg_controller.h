@@ -17,9 +17,15 @@ struct LoadedPolicy {
   std::unique_ptr<PolicyRuntime> runtime;
   std::unique_ptr<ModuleView> view;
   /// \brief Loads and checks a policy for leg `leg` of a decentralized controller: throws
-  /// std::runtime_error for a centralized policy, a leg index outside the policy's legs, or
+  /// std::runtime_error for a centralized policy, a leg index outside the body's legs, or
   /// an observation size other than the module view's (11 + 4N + 3).
-  static std::shared_ptr<const LoadedPolicy> load(const std::string& path, int leg);
+  ///
+  /// `robot`: the body's geometry (empty: the policy's own, the body it was trained on). A
+  /// local-view policy runs on any body with 2K+1 <= N legs; a full-view or an agsp policy
+  /// (its predictor reads whole-body tokens) only on its own body, so another geometry is
+  /// refused by name.
+  static std::shared_ptr<const LoadedPolicy> load(const std::string& path, int leg,
+                                                  const std::vector<LegGeometry>& robot = {});
   /// \brief Throws std::runtime_error unless the policy's method fits how the controller feeds
   /// its prediction slots: an agsp policy was trained on the AGSP prediction there (zeros only
   /// until the first prediction of an episode), a baseline policy on zeros, so running either

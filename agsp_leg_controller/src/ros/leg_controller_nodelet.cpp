@@ -79,6 +79,28 @@ class LegControllerNodelet : public nodelet::Nodelet {
     o.seed = static_cast<std::uint64_t>(P::get<int>(pnh, "seed", 0, "an integer >= 0", [](const int& v) { return v >= 0; })) * 1000 + o.leg;
     legs_ = P::get<int>(pnh, "legs", 0, "an even integer >= 4 (0: from the policy)", [](const int& v) { return v == 0 || (v >= 4 && v % 2 == 0); });
     use_prediction_ = P::get<bool>(pnh, "use_prediction", false, "true | false");
+    // The robot's leg geometry (both or neither): a local-view policy runs on this body whatever
+    // body it was trained on; without them the policy's own geometry is the body.
+    const std::vector<double> angles = P::get<std::vector<double>>(
+        pnh, "leg_angles_deg", {}, "a list of finite mount angles [deg], one per leg in leg order",
+        [](const std::vector<double>& v) {
+          return std::all_of(v.begin(), v.end(), [](double a) { return std::isfinite(a); });
+        });
+    const std::vector<double> signs = P::get<std::vector<double>>(
+        pnh, "knee_sign", {}, "a list of +1 / -1, one per leg in leg order",
+        [](const std::vector<double>& v) {
+          return std::all_of(v.begin(), v.end(), [](double k) { return k == 1.0 || k == -1.0; });
+        });
+    if (angles.size() != signs.size() || (!angles.empty() && angles.size() < 4) ||
+        (legs_ > 0 && !angles.empty() && static_cast<int>(angles.size()) != legs_))
+      throw P::ParamError(pnh.resolveName("leg_angles_deg") + " and " +
+                          pnh.resolveName("knee_sign") + " have " +
+                          std::to_string(angles.size()) + " and " +
+                          std::to_string(signs.size()) +
+                          " values: expected one per leg each (~legs " + std::to_string(legs_) +
+                          " when set), or neither");
+    for (std::size_t i = 0; i < angles.size(); ++i)
+      geometry_.push_back({angles[i] * 3.14159265358979323846 / 180.0, signs[i]});
     const auto finite_positive = [](const double& v) { return std::isfinite(v) && v > 0; };
     prediction_timeout_ =
         P::get<double>(pnh, "prediction_timeout", 0.05, "finite seconds > 0", finite_positive);
@@ -105,9 +127,11 @@ class LegControllerNodelet : public nodelet::Nodelet {
         });
     stamp_check_ = check == "on" ? StampCheck::kOn : check == "off" ? StampCheck::kOff : StampCheck::kAuto;
     const std::string policy = P::get<std::string>(pnh, "policy", "", "a run directory or policy.json");
-    if (legs_ > 0 && o.leg >= legs_) {
+    const int body_legs = legs_ > 0 ? legs_ : static_cast<int>(geometry_.size());
+    if (body_legs > 0 && o.leg >= body_legs) {
       throw P::ParamError(pnh.resolveName("leg_index") + " is " + std::to_string(o.leg) +
-                          ": expected an integer in [0, ~legs " + std::to_string(legs_) + ")");
+                          ": expected an integer in [0, " + std::to_string(body_legs) +
+                          ") (the robot's legs)");
     }
     controller_ = std::make_unique<LegController>(o);
     if (!policy.empty()) {
@@ -145,7 +169,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
   void onState(const agsp_msgs::AntState::ConstPtr& s) {
     const double now = ros::SteadyTime::now().toSec();
     timing_->heard(now);
-    const int expected = legs_ > 0 ? legs_ : (controller_->policy() ? controller_->policy()->runtime->info().legs : 0);
+    const int expected = legs_ > 0 ? legs_ : (controller_->policy() ? controller_->policy()->view->legs() : 0);
     const std::string err = agsp::msgs::validate(*s, expected);
     if (!err.empty()) {
       NODELET_ERROR_THROTTLE(1.0, "leg %d: rejected state (%s): zero torque", controller_->options().leg, err.c_str());
@@ -271,18 +295,18 @@ class LegControllerNodelet : public nodelet::Nodelet {
 
   bool load(const std::string& path, std::string* why) {
     try {
-      auto p = LoadedPolicy::load(path, controller_->options().leg);
+      auto p = LoadedPolicy::load(path, controller_->options().leg, geometry_);
       LoadedPolicy::requirePredictionInput(p->runtime->info(), use_prediction_, path);
-      if (legs_ > 0 && p->runtime->info().legs != legs_) {
-        // A local-view policy would fit any body, but its leg geometry comes from the policy
-        // file: running it on another leg count is agsp_eval --legs N's (the sim's geometry).
+      if (legs_ > 0 && p->view->legs() != legs_) {
+        // Without the robot's geometry the policy's is the body: a local-view policy of another
+        // leg count needs ~leg_angles_deg and ~knee_sign.
         throw std::runtime_error(
             path + " is a " + std::to_string(p->runtime->info().legs) + "-leg policy (" +
             p->runtime->info().module_view + " module view), this controller has ~legs " +
             std::to_string(legs_) +
             (p->runtime->info().neighbours > 0
-                 ? ": the controller takes the leg geometry from the policy, so it runs only on "
-                   "that body; evaluate other bodies with agsp_eval --legs N"
+                 ? ": set ~leg_angles_deg and ~knee_sign (the robot's geometry, e.g. the "
+                   "launch files' geometry:=) to run it on this body"
                  : ""));
       }
       controller_->setPolicy(std::move(p));
@@ -333,6 +357,7 @@ class LegControllerNodelet : public nodelet::Nodelet {
 
   std::unique_ptr<LegController> controller_;
   int legs_ = 0;
+  std::vector<LegGeometry> geometry_;  // the robot's (empty: the policy's)
   bool use_prediction_ = false;
   double prediction_timeout_ = 0.05, watchdog_timeout_ = 0.5;
   enum class StampCheck { kAuto, kOn, kOff };

@@ -11,6 +11,7 @@
   <arg name="prediction_timeout" default="0.05" doc="seconds to wait for the prediction of a state before using zeros"/>
   <arg name="policy_update_topic" doc="where new weights are announced"/>
   <arg name="disabled_legs" default="" doc="comma-separated legs that get no controller ('' = none)"/>
+  <arg name="geometry" default="" doc="YAML with the robot's leg_angles_deg and knee_sign ('' = the policy's body)"/>
   <node unless="$(eval str(arg('index')) in str(arg('disabled_legs')).replace(' ', '').split(','))" pkg="nodelet" type="nodelet" name="leg_$(arg index)" args="load agsp_leg_controller/LegControllerNodelet $(arg manager)" output="screen">
     <param name="leg_index" value="$(arg index)"/>
     <param name="legs" value="$(arg legs)"/>
@@ -20,6 +21,7 @@
     <param name="seed" value="$(arg seed)"/>
     <param name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
     <param name="prediction_timeout" value="$(arg prediction_timeout)"/>
+    <rosparam if="$(eval arg('geometry') != '')" command="load" file="$(arg geometry)"/>
     <remap from="policy_update" to="$(arg policy_update_topic)"/>
   </node>
   <include if="$(eval arg('index') + 1 &lt; arg('legs'))" file="$(dirname)/legs.launch.xml">
@@ -34,5 +36,6 @@
     <arg name="prediction_timeout" value="$(arg prediction_timeout)"/>
     <arg name="policy_update_topic" value="$(arg policy_update_topic)"/>
     <arg name="disabled_legs" value="$(arg disabled_legs)"/>
+    <arg name="geometry" value="$(arg geometry)"/>
   </include>
 </launch>

@@ -61,5 +61,7 @@
     <arg name="watchdog_timeout" value="$(arg watchdog_timeout)"/>
     <arg name="prediction_timeout" value="$(arg prediction_timeout)"/>
     <arg name="policy_update_topic" value="/learner/policy_update"/>
+    <!-- The sim's body: a local-view policy of another leg count runs on it. -->
+    <arg name="geometry" value="$(find agsp_sim)/config/geometry_$(arg legs).yaml"/>
   </include>
 </launch>
