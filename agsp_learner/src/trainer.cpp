@@ -727,6 +727,7 @@ void Trainer::checkpoint() {
   binary::put(o, s.env_steps);
   binary::put(o, s.episode);
   binary::put(o, static_cast<std::uint8_t>(s.running));
+  binary::put(o, static_cast<std::uint32_t>(s.body));  // version 10: before what depends on it
   for (double v : {s.ep.ret, s.ep.forward, s.ep.healthy, s.ep.ctrl, s.ep.contact,
                    s.ep.wall_start - s.wall()}) {
     binary::put(o, v);
@@ -765,7 +766,6 @@ void Trainer::checkpoint() {
   binary::put(o, s.td3.terminationPenalty());  // version 7
   binary::put(o, s.td3.costWeight());          // version 9
   binary::put(o, s.ep.above);
-  binary::put(o, static_cast<std::uint32_t>(s.body));  // version 10
   binary::put(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) writeFailed(o, tmp, path);
@@ -820,6 +820,14 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   std::uint8_t running = 0;
   binary::get(in, running);
   s.running = running != 0;
+  if (version >= 10) {  // the episode's body: its env, window and observation follow
+    std::uint32_t body = 0;
+    binary::get(in, body);
+    if (!in || body >= s.rollouts.size())
+      throw std::runtime_error(path + ": episode body " + std::to_string(body) +
+                               " out of range (corrupt checkpoint)");
+    s.setBody(body);
+  }
   double ep_wall_offset = 0;
   for (double* v :
        {&s.ep.ret, &s.ep.forward, &s.ep.healthy, &s.ep.ctrl, &s.ep.contact, &ep_wall_offset})
@@ -849,8 +857,7 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
   if (version >= 3) {
     std::uint64_t n = 0;
     binary::get(in, n);
-    // Checked against the episode's body below (version 10 stores it after).
-    if (!in || n > 64u * static_cast<std::uint64_t>(s.replay.obsDim()))
+    if (!in || n != s.obs.size())
       throw std::runtime_error(path + ": observation size mismatch (corrupt checkpoint)");
     obs.resize(n);
     binary::getArray(in, obs.data(), n);
@@ -885,16 +892,6 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     binary::get(in, s.ep.above);
     if (in) s.td3.setCostWeight(weight);
   }
-  if (version >= 10) {
-    std::uint32_t body = 0;
-    binary::get(in, body);
-    if (in && body >= s.rollouts.size())
-      throw std::runtime_error(path + ": episode body " + std::to_string(body) +
-                               " out of range (corrupt checkpoint)");
-    if (in) s.setBody(body);
-  }
-  if (version >= 3 && obs.size() != s.obs.size())
-    throw std::runtime_error(path + ": observation size mismatch (corrupt checkpoint)");
   binary::get(in, magic);
   if (!in || magic != kCheckpointMagic)
     throw std::runtime_error(path + " is truncated (no trailer)");

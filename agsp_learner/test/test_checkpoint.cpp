@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -227,9 +228,10 @@ TEST(Trainer, AVersion7CheckpointWithEmptyNStepQueuesResumes) {
   }
   const std::string v10 = fileBytes(path);
   const auto v7 = [&](std::int32_t pending) {
-    // v10 ends with penalty (8 bytes), ceiling cost (8), steps above (8), body (4), trailer
-    // magic (4), checksum (8): the queues go before the penalty; version 7 has none after it.
-    std::string f = v10.substr(0, v10.size() - 40);
+    // v10 ends with penalty (8 bytes), ceiling cost (8), steps above (8), trailer magic (4),
+    // checksum (8): the queues go before the penalty; version 7 has none after it, and no
+    // episode body (4 bytes after the running flag, byte 8 + 4 + config + 8 + 8 + 1).
+    std::string f = v10.substr(0, v10.size() - 36);
     const std::uint32_t queue_magic = 0x4147534e, externals = 0, version = 7;
     const int rows = 4;  // ant4's modules
     const std::int32_t head[5] = {1, rows, obs_dim, 2, pending};
@@ -237,9 +239,12 @@ TEST(Trainer, AVersion7CheckpointWithEmptyNStepQueuesResumes) {
     f.append(reinterpret_cast<const char*>(head), sizeof(head));
     f.append(static_cast<std::size_t>(rows * obs_dim) * sizeof(float), '\0');
     f.append(reinterpret_cast<const char*>(&externals), 4);
-    f.append(v10, v10.size() - 40, 8);  // penalty
+    f.append(v10, v10.size() - 36, 8);  // penalty
     f.append(v10, v10.size() - 12, 4);  // trailer magic
     f.replace(4, 4, reinterpret_cast<const char*>(&version), 4);
+    std::uint64_t config_size = 0;  // putString: an 8-byte length, then the text
+    std::memcpy(&config_size, f.data() + 8, 8);
+    f.erase(8 + 8 + config_size + 8 + 8 + 1, 4);
     const std::uint64_t h = agsp::leg_controller::bytesChecksum(f);
     f.append(reinterpret_cast<const char*>(&h), 8);
     std::ofstream(path, std::ios::binary | std::ios::trunc) << f;
