@@ -318,6 +318,9 @@ class LearnerNode {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "agsp_learner");
+  // Outlives the node object: if its constructor throws, its handles go, and with the last one
+  // roscpp shuts down and the FATAL line below would never be printed.
+  ros::NodeHandle keep_ros_up;
   try {
     agsp::learner::LearnerNode node;
     if (node.bagMode()) return node.runBag();

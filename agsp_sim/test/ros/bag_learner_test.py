@@ -75,6 +75,20 @@ class BagLearner(unittest.TestCase):
         self.assertEqual(p.returncode, 1, out)  # a clean error exit, not a crash
         self.assertRegex(out, r"cannot read bag|is corrupt after \d+ transitions")
 
+    def test_2a_what_only_the_sims_decide_is_refused_by_the_keys_name(self):
+        for i, (extra, key) in enumerate([('module_view: local\ntrain_legs: [4, 6]\n', 'train_legs'),
+                                          ('ceiling_cost_target: 0.001\n', 'ceiling_cost')]):
+            config = os.path.join(TMP, 'refused%d.yaml' % i)
+            with open(config, 'w') as f:
+                f.write(extra)
+            cmd = learner_cmd(os.path.join(TMP, 'refused_run%d' % i), N, name='refused_learner%d' % i)
+            cmd[cmd.index('_config:=' + CONFIG)] = '_config:=' + config
+            p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=120)
+            out = p.stdout.decode()
+            self.assertEqual(p.returncode, 1, out)
+            self.assertIn("config key", out)
+            self.assertIn(key, out)
+
     def test_2b_a_damaged_record_is_skipped_not_the_rest_of_the_bag(self):
         damaged_bag = os.path.join(TMP, 'one_damaged.bag')
         buf = io.BytesIO()
