@@ -65,12 +65,6 @@ int main(int argc, char** argv) {
                 << " (module_view: local)\n";
       return 1;
     }
-    if (legs != info.legs && info.method == "agsp") {
-      std::cerr << "agsp_eval: error: " << args.str("run") << " is an agsp policy: its predictor's "
-                << "tokens are tied to " << info.legs << " legs, --legs " << legs
-                << " has other tokens\n";
-      return 1;
-    }
     const agsp::learner::AgentInterface agent(probe.legs(), kind, info.neighbours);
     if (agent.obsDim() != info.obs_dim || agent.actDim() != info.act_dim) {
       std::cerr << "agsp_eval: error: the policy in " << args.str("run") << " has obs "
@@ -85,6 +79,13 @@ int main(int argc, char** argv) {
       if (!setup.config)
         throw std::runtime_error(args.str("run") + ": method agsp needs the run's config.yaml");
       predictor = agsp::learner::loadRunPredictor(setup.dir, *setup.config);
+      // Whole-body tokens are tied to the leg count; pooled ones (agsp_tokens) are not.
+      if (legs != info.legs && predictor->tokens() != "pooled") {
+        std::cerr << "agsp_eval: error: " << args.str("run") << " is an agsp policy whose "
+                  << "predictor reads whole-body tokens of " << info.legs << " legs; --legs "
+                  << legs << " needs one trained with agsp_tokens: pooled\n";
+        return 1;
+      }
     }
     // --dv-trace: true vs predicted dV of the first episode (agsp runs), for plots.
     std::unique_ptr<std::ofstream> trace;

@@ -12,7 +12,9 @@ Rollout::Rollout(const sim::AntEnvConfig& env, AgentKind kind,
       obs_(static_cast<std::size_t>(agent_.rows()) * agent_.obsDim()),
       env_action_(env_.actionDim()),
       leg_actions_(env_.actionDim()) {
-  if (predictor_) feed_ = std::make_unique<predictor::TokenFeed>(agent_.view(), seq_len);
+  if (predictor_)
+    feed_ = std::make_unique<predictor::TokenFeed>(agent_.view(), seq_len,
+                                                   predictor_->tokens() == "pooled");
 }
 
 void Rollout::predictAndObserve() {

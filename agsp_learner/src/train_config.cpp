@@ -43,7 +43,7 @@ const std::vector<Key>& keys() {
   static const std::vector<Key> k = {
       {"legs", &C::legs, 4, 64, {}, false, "leg count (even): 4 as in gym Ant-v2, 8, ..."},
       {"train_legs", &C::train_legs, 4, 64, {}, false,
-       "a mix of bodies (agsp_train --legs 4,6): each training episode draws one; legs among them (evaluations, export); one actor, one pooled buffer; needs module_view local and method baseline; []: legs only",
+       "a mix of bodies (agsp_train --legs 4,6): each training episode draws one; legs among them (evaluations, export); one actor, one pooled buffer; needs module_view local (and agsp_tokens pooled for agsp); []: legs only",
        true},
       {"method", &C::method, 0, 0, {"baseline", "agsp", "centralized"}, false,
        "baseline (A-CTDE modules), agsp (modules + the global state predictor) or centralized"},
@@ -102,6 +102,8 @@ const std::vector<Key>& keys() {
       {"agsp_objective", &C::agsp_objective, 0, 0, {"supervised", "rl"}, false,
        "supervised regression of dV, or the thesis's rl objective (reward = -normalized error)"},
       {"agsp_seq_len", &C::agsp_seq_len, 1, 64, {}, false, "steps per predictor window"},
+      {"agsp_tokens", &C::agsp_tokens, 0, 0, {"body", "pooled"}, false,
+       "predictor tokens: body (the whole body, 11 + 6N, tied to the leg count) or pooled (legs pooled by mount direction, 29 on any body: a mix of bodies, agsp zero-shot)"},
       {"agsp_d_model", &C::agsp_d_model, 1, 1024, {}, false,
        "transformer width (a multiple of agsp_heads)"},
       {"agsp_layers", &C::agsp_layers, 1, 32, {}, false, "encoder layers (thesis 8)"},
@@ -327,10 +329,13 @@ void validate(const TrainConfig& c) {
                                   std::to_string(c.legs) + ")");
     if (std::set<int>(t.begin(), t.end()).size() != t.size())
       throw std::invalid_argument("config key 'train_legs' lists a leg count twice");
-    if (t.size() > 1 && (c.module_view != "local" || c.method != "baseline"))
+    if (t.size() > 1 &&
+        (c.module_view != "local" || c.method == "centralized" ||
+         (c.method == "agsp" && c.agsp_tokens != "pooled")))
       throw std::invalid_argument(
-          "config key 'train_legs' with several bodies needs module_view local and method "
-          "baseline (a full view and the predictor's tokens are tied to one leg count)");
+          "config key 'train_legs' with several bodies needs module_view local and, for method "
+          "agsp, agsp_tokens pooled (a full view and whole-body tokens are tied to one leg "
+          "count)");
     const int fewest = *std::min_element(t.begin(), t.end());
     if (c.module_view == "local" && 2 * c.module_neighbours + 1 > fewest)
       throw std::invalid_argument("config key 'module_neighbours' (" +
@@ -429,6 +434,7 @@ predictor::PredictorConfig predictorConfig(const TrainConfig& c) {
   p.batch = c.agsp_batch;
   p.ema = c.agsp_ema;
   p.objective = c.agsp_objective;
+  p.tokens = c.agsp_tokens;
   p.interval = c.predictor_interval;
   p.updates = c.predictor_updates;
   p.buffer = c.predictor_buffer;

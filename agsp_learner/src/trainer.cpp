@@ -171,7 +171,8 @@ struct Trainer::State {
       : env_config(ec),
         predictor(c.method == "agsp"
                       ? predictor::makePredictor(predictorConfig(c),
-                                                 predictor::TokenFeed::tokenDimFor(c.legs))
+                                                 predictor::TokenFeed::tokenDimFor(
+                                                     c.legs, c.agsp_tokens == "pooled"))
                       : nullptr),
         rollouts(makeRollouts(c, ec, kind, predictor.get())),
         home_body(homeBody(c)),
@@ -290,11 +291,15 @@ std::unique_ptr<predictor::DvPredictor> loadRunPredictor(const std::string& run_
   if (e.config.kind != c.predictor)
     throw std::runtime_error(json + ": predictor.kind is " + e.config.kind +
                              ", the run's config has predictor " + c.predictor);
-  if (e.token_dim != predictor::TokenFeed::tokenDimFor(c.legs))
+  const bool pooled = c.agsp_tokens == "pooled";
+  if (e.config.tokens != c.agsp_tokens)
+    throw std::runtime_error(json + ": predictor.tokens is " + e.config.tokens +
+                             ", the run's config has agsp_tokens " + c.agsp_tokens);
+  if (e.token_dim != predictor::TokenFeed::tokenDimFor(c.legs, pooled))
     throw std::runtime_error(json + ": the predictor reads tokens of " +
                              std::to_string(e.token_dim) + " values; the run's " +
                              std::to_string(c.legs) + " legs make " +
-                             std::to_string(predictor::TokenFeed::tokenDimFor(c.legs)));
+                             std::to_string(predictor::TokenFeed::tokenDimFor(c.legs, pooled)));
   // Shapes alone do not tell 8 heads from 4: the exported architecture must be the config's.
   const predictor::PredictorConfig want = predictorConfig(c);
   for (const auto& [key, got, expected] :

@@ -139,7 +139,7 @@ TEST(Trainer, AMixOfBodiesPoolsStepsOfEveryLegCount) {
   EXPECT_EQ(policy["legs"].as<int>(), 4);
   EXPECT_EQ(policy["trained_legs"].as<std::vector<int>>(), (std::vector<int>{4, 6}));
   EXPECT_EQ(policy["leg_angles_deg"].size(), 4u);  // the home body's geometry
-  // Refused by name: a mix needs the local view and the baseline method.
+  // Refused by name: a mix needs the local view, and for agsp pooled tokens.
   for (const auto& [key, value] : {std::pair<std::string, std::string>{"module_view", "full"},
                                    {"method", "agsp"}}) {
     TrainConfig bad = c;
@@ -157,4 +157,47 @@ TEST(Trainer, AMixOfBodiesPoolsStepsOfEveryLegCount) {
   EXPECT_THROW(agsp::learner::validate(missing), std::invalid_argument);
   missing.train_legs = {4, 5};
   EXPECT_THROW(agsp::learner::validate(missing), std::invalid_argument);
+}
+
+// AGSP on a mix of bodies with pooled tokens: one predictor reads every body's windows (29
+// values per token), its export says so, and the policy with its predictor runs on 8 legs.
+TEST(Trainer, PooledTokensLetOnePredictorServeAMixOfBodies) {
+  TrainConfig c = small();
+  c.method = "agsp";
+  c.module_view = "local";
+  c.agsp_tokens = "pooled";
+  c.train_legs = {4, 6};
+  c.steps = 1000;
+  const std::string dir = freshDir("mixed_agsp_pooled");
+  Trainer t(c, dir, false, nullptr);
+  t.run();
+  ASSERT_NE(t.predictor(), nullptr);
+  EXPECT_EQ(t.predictor()->tokenDim(), 29);
+  EXPECT_EQ(t.predictor()->tokens(), "pooled");
+  const YAML::Node policy = YAML::LoadFile(dir + "/policy.json");
+  EXPECT_EQ(policy["predictor"]["tokens"].as<std::string>(), "pooled");
+  EXPECT_EQ(policy["predictor"]["token_dim"].as<int>(), 29);
+  const auto setup = agsp::learner::evalSetup(dir, 8);
+  const auto predictor = agsp::learner::loadRunPredictor(dir, *setup.config);
+  EXPECT_EQ(predictor->tokens(), "pooled");
+  agsp::leg_controller::PolicyRuntime actor(dir);
+  agsp::sim::AntEnvConfig env = setup.env;
+  env.max_steps = 20;
+  agsp::learner::EvalOptions o;
+  o.predictor = predictor.get();
+  o.neighbours = 1;
+  const auto r = agsp::learner::evaluate(
+      env, agsp::learner::AgentKind::kModules,
+      [&](const float* obs, int rows, float* out) { actor.act(obs, rows, out); }, 1, 3, o);
+  EXPECT_GT(r.mean_length, 0.0);
+  // A run whose config says body tokens does not load a pooled export.
+  TrainConfig body = *setup.config;
+  body.agsp_tokens = "body";
+  body.train_legs = {};
+  try {
+    agsp::learner::loadRunPredictor(dir, body);
+    ADD_FAILURE() << "a pooled export loaded for agsp_tokens body";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("agsp_tokens"), std::string::npos) << e.what();
+  }
 }

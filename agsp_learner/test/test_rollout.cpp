@@ -96,6 +96,49 @@ TEST(TokenFeed, TokensAreHeadingInvariant) {
   }
 }
 
+// Pooled tokens: the same body block as the whole-body token, then the legs' 6 values averaged
+// plain and times cos / sin of their mount angles: 29 values on 4, 6 and 8 legs.
+TEST(TokenFeed, PooledTokensHaveOneSizeForEveryBody) {
+  for (int legs : {4, 6, 8}) {
+    agsp::sim::AntEnvConfig cfg;
+    cfg.model.legs = legs;
+    agsp::sim::AntEnv env(cfg);
+    const auto view = agsp::learner::makeModuleView(env.legs());
+    agsp::predictor::TokenFeed body(view, 2), pooled(view, 2, true);
+    EXPECT_EQ(pooled.tokenDim(), 29) << legs;
+    EXPECT_EQ(agsp::predictor::TokenFeed::tokenDimFor(legs, true), 29);
+    EXPECT_TRUE(pooled.pooled());
+    const agsp::sim::AntState s0 = env.reset(3);
+    body.start(robotOf(s0));
+    pooled.start(robotOf(s0));
+    std::vector<float> act(2 * legs);
+    for (int k = 0; k < 2 * legs; ++k) act[k] = 0.1f * static_cast<float>(k % 7) - 0.3f;
+    std::vector<double> env_action(2 * legs);
+    view.legActionsToEnv(act.data(), env_action.data());
+    env.step(env_action);
+    body.advance(act.data(), robotOf(env.state()));
+    pooled.advance(act.data(), robotOf(env.state()));
+    const float* b = body.window().data() + body.tokenDim();  // the newest tokens
+    const float* p = pooled.window().data() + pooled.tokenDim();
+    for (int k = 0; k < 11; ++k) EXPECT_FLOAT_EQ(p[k], b[k]) << legs << " body " << k;
+    for (int k = 0; k < 6; ++k) {
+      double mean = 0, cm = 0, sm = 0;
+      for (int l = 0; l < legs; ++l) {
+        const double f = k < 4 ? b[11 + 4 * l + k] : act[2 * l + k - 4];
+        const double th = env.legs()[l].angle_deg * M_PI / 180.0;
+        mean += f / legs;
+        cm += std::cos(th) * f / legs;
+        sm += std::sin(th) * f / legs;
+      }
+      EXPECT_NEAR(p[11 + k], mean, 1e-5) << legs << " " << k;
+      EXPECT_NEAR(p[17 + k], cm, 1e-5) << legs << " " << k;
+      EXPECT_NEAR(p[23 + k], sm, 1e-5) << legs << " " << k;
+    }
+    // The same targets: pooling changes the input, not what is predicted.
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(pooled.lastTarget()[k], body.lastTarget()[k]);
+  }
+}
+
 namespace {
 
 // A deterministic "policy" for rollouts: a fixed function of the observation.

@@ -34,6 +34,8 @@ void validate(const PredictorConfig& c) {
     fail("predictor", "agsp|kalman|zero|last", "'" + c.kind + "'");
   if (c.seq_len < 1 || c.seq_len > 64)
     fail("agsp_seq_len", "in [1, 64]", std::to_string(c.seq_len));
+  if (c.tokens != "body" && c.tokens != "pooled")
+    fail("agsp_tokens", "body|pooled", "'" + c.tokens + "'");
   if (c.objective != "supervised" && c.objective != "rl")
     fail("agsp_objective", "supervised|rl", "'" + c.objective + "'");
   if (c.interval < 1) fail("predictor_interval", ">= 1", std::to_string(c.interval));
@@ -79,6 +81,7 @@ class Scheduled : public DvPredictor {
   bool ready() const override { return ready_; }
   int tokenDim() const override { return token_dim_; }
   int windowSize() const override { return window_; }
+  const std::string& tokens() const override { return cfg_.tokens; }
   double lastLoss() const override { return last_loss_; }
   void observeToken(const float* token) override { tokens_.add(token); }
 
@@ -115,6 +118,7 @@ class Scheduled : public DvPredictor {
       << leg_controller::checksumHex(leg_controller::fileChecksum(dir + "/" + file))
       << "\", \"ready\": " << (ready_ ? "true" : "false") << ", \"token_dim\": " << token_dim_
       << ", \"seq_len\": " << cfg_.seq_len;
+    if (cfg_.tokens != "body") j << ", \"tokens\": \"" << cfg_.tokens << "\"";  // absent: body
     return j.str();
   }
   static std::string exportTail() {
@@ -358,8 +362,9 @@ class KalmanDvPredictor final : public Scheduled {
 class NaiveDvPredictor final : public DvPredictor {
  public:
   NaiveDvPredictor(const PredictorConfig& c, int token_dim)
-      : kind_(c.kind), token_dim_(token_dim), window_(token_dim * c.seq_len) {}
+      : kind_(c.kind), tokens_(c.tokens), token_dim_(token_dim), window_(token_dim * c.seq_len) {}
   const std::string& kind() const override { return kind_; }
+  const std::string& tokens() const override { return tokens_; }
   bool ready() const override { return true; }
   int tokenDim() const override { return token_dim_; }
   int windowSize() const override { return window_; }
@@ -380,11 +385,12 @@ class NaiveDvPredictor final : public DvPredictor {
   std::string exportTo(const std::string&) const override {
     return "{\"kind\": \"" + kind_ +
            "\", \"ready\": true, \"token_dim\": " + std::to_string(token_dim_) +
-           ", \"seq_len\": " + std::to_string(window_ / token_dim_) + "}";
+           ", \"seq_len\": " + std::to_string(window_ / token_dim_) +
+           (tokens_ != "body" ? ", \"tokens\": \"" + tokens_ + "\"" : std::string()) + "}";
   }
 
  private:
-  std::string kind_;
+  std::string kind_, tokens_;
   int token_dim_, window_;
   float last_[3] = {0.0f, 0.0f, 0.0f};
 };
@@ -400,7 +406,8 @@ std::unique_ptr<DvPredictor> makePredictor(const PredictorConfig& c, int token_d
 }
 
 bool accepts(const DvPredictor& p, const TokenFeed& feed) {
-  return feed.tokenDim() == p.tokenDim() && feed.windowSize() == p.windowSize();
+  return feed.tokenDim() == p.tokenDim() && feed.windowSize() == p.windowSize() &&
+         feed.pooled() == (p.tokens() == "pooled");
 }
 
 void predictWorld(const DvPredictor& p, const TokenFeed& feed, float* dv_world) {
@@ -408,7 +415,8 @@ void predictWorld(const DvPredictor& p, const TokenFeed& feed, float* dv_world) 
     throw std::invalid_argument("predictor: the feed's window (" +
                                 std::to_string(feed.windowSize()) +
                                 " values) is not the predictor's (" +
-                                std::to_string(p.windowSize()) + "): agsp_seq_len or legs differ");
+                                std::to_string(p.windowSize()) +
+                                "): agsp_seq_len, legs or agsp_tokens differ");
   }
   float heading[3];
   p.predict(feed.window().data(), heading);
@@ -478,6 +486,7 @@ ExportedPredictor loadExportedPredictor(const std::string& run_dir) {
   c.heads = field<int>(p, "heads", c.heads, json);
   c.expansion = field<int>(p, "expansion", c.expansion, json);
   c.objective = field<std::string>(p, "objective", c.objective, json);
+  c.tokens = field<std::string>(p, "tokens", "body", json);
   c.buffer = 1;  // predicts only: no pair buffer (ant8: ~240 MB at the training size)
   c.async = false;
   e.token_dim = field<int>(p, "token_dim", 0, json);

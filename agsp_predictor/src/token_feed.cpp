@@ -12,15 +12,22 @@
 
 namespace agsp::predictor {
 
-TokenFeed::TokenFeed(const leg_controller::ModuleView& view, int seq_len)
+TokenFeed::TokenFeed(const leg_controller::ModuleView& view, int seq_len, bool pooled)
     : view_(view),
-      token_dim_(tokenDimFor(view.legs())),
+      pooled_(pooled),
+      token_dim_(tokenDimFor(view.legs(), pooled)),
+      full_(pooled ? static_cast<std::size_t>(view.centralizedObsDim()) : 0),
       history_(seq_len, token_dim_),
       token_(token_dim_),
       last_window_(static_cast<std::size_t>(seq_len) * token_dim_) {}
 
 void TokenFeed::buildToken(const leg_controller::RobotState& s, const float* prev_actions) {
-  view_.centralizedObservation(s, token_.data());
+  if (pooled_) {
+    view_.centralizedObservation(s, full_.data());
+    std::copy_n(full_.data(), leg_controller::ModuleView::kBodyDim, token_.data());
+  } else {
+    view_.centralizedObservation(s, token_.data());
+  }
   // Heading frame: remove the torso's yaw from the orientation and the linear velocity, so the
   // same motion looks the same whichever way the ant happens to face.
   const auto& q = s.quaternion;
@@ -39,6 +46,28 @@ void TokenFeed::buildToken(const leg_controller::RobotState& s, const float* pre
   token_[5] = static_cast<float>(c * v[0] + sn * v[1]);
   token_[6] = static_cast<float>(-sn * v[0] + c * v[1]);
   token_[7] = static_cast<float>(v[2]);
+  if (pooled_) {
+    using leg_controller::ModuleView;
+    constexpr int joints = ModuleView::kJointDimPerLeg, per_leg = joints + ModuleView::kActionDimPerLeg;
+    float* mean = token_.data() + ModuleView::kBodyDim;
+    float *cos_m = mean + per_leg, *sin_m = cos_m + per_leg;
+    std::fill_n(mean, 3 * per_leg, 0.0f);
+    const int n = view_.legs();
+    for (int l = 0; l < n; ++l) {
+      const double th = view_.geometry()[l].angle_rad;
+      const float c = static_cast<float>(std::cos(th) / n), sn = static_cast<float>(std::sin(th) / n);
+      for (int k = 0; k < per_leg; ++k) {
+        const float f = k < joints ? full_[ModuleView::kBodyDim + joints * l + k]
+                        : prev_actions ? prev_actions[ModuleView::kActionDimPerLeg * l + k - joints]
+                                       : 0.0f;
+        mean[k] += f / n;
+        cos_m[k] += c * f;
+        sin_m[k] += sn * f;
+      }
+    }
+    velocity_ = s.linear_velocity;
+    return;
+  }
   float* a = token_.data() + view_.centralizedObsDim();
   if (prev_actions) {
     std::copy_n(prev_actions, view_.envActionDim(), a);

@@ -64,6 +64,7 @@ struct TrainConfig {
   std::string predictor = "agsp";             ///< agsp (transformer) | kalman (linear baseline)
   std::string agsp_objective = "supervised";  ///< supervised | rl (the thesis's)
   int agsp_seq_len = 5;
+  std::string agsp_tokens = "body";  ///< body | pooled (predictor::TokenFeed)
   int agsp_d_model = 32;
   int agsp_layers = 8;
   int agsp_heads = 8;

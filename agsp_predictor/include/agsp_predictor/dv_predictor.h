@@ -32,6 +32,9 @@ struct PredictorConfig {
   double kalman_forgetting = 1.0;
   double kalman_ridge = 1e-3;
   std::uint64_t seed = 0;
+  /// The tokens it reads (TokenFeed): body (the whole body, 11 + 6N values, tied to the leg
+  /// count) | pooled (the body and the legs pooled by mount direction: 29 values on any body).
+  std::string tokens = "body";
 };
 
 /// \brief Throws std::invalid_argument naming the field and the expected form.
@@ -54,6 +57,8 @@ class DvPredictor {
   /// \brief Token size and window size (tokens x token size) it reads.
   virtual int tokenDim() const = 0;
   virtual int windowSize() const = 0;
+  /// \brief The token layout it reads: body | pooled (PredictorConfig::tokens).
+  virtual const std::string& tokens() const = 0;
   /// \brief Heading-frame dV for `window`; zeros while not ready. Throws std::runtime_error if
   /// the result is not finite (diverged weights: never feed NaN to the modules).
   virtual void predict(const float* window, float* dv) const = 0;

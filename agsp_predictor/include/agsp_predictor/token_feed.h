@@ -21,21 +21,29 @@ namespace agsp::predictor {
 /// frame with step t's yaw. Without the heading frame a predictor has to learn the rotation by
 /// the ant's current heading and over-fits the headings of its training episodes.
 ///
+/// Pooled tokens (`pooled`) do not depend on the leg count: the same body block (11, heading
+/// frame), then each leg's 6 values (hip, knee, their velocities, the previous action's hip and
+/// knee; normalized knee sign) averaged over the legs plain, times cos and times sin of the leg's
+/// mount angle (18: a mean and the first Fourier moments around the body): 29 values on any
+/// body, so one predictor serves a mix of bodies and new leg counts.
+///
 /// The input is the leg controllers' RobotState, so the same feed serves the trainer, the
 /// evaluator and the predictor nodelet on a robot.
 class TokenFeed {
  public:
-  TokenFeed(const leg_controller::ModuleView& view, int seq_len);
+  TokenFeed(const leg_controller::ModuleView& view, int seq_len, bool pooled = false);
 
   int tokenDim() const { return token_dim_; }
   int seqLen() const { return history_.seqLen(); }
   int windowSize() const { return history_.seqLen() * token_dim_; }
   /// \brief Values per token for `legs` legs: 11 + 4N body and joints + 2N actions.
-  static int tokenDimFor(int legs) {
+  /// Pooled: 11 + 3 x 6 = 29 on any body.
+  static int tokenDimFor(int legs, bool pooled = false) {
     using leg_controller::ModuleView;
-    return ModuleView::kBodyDim +
-           (ModuleView::kJointDimPerLeg + ModuleView::kActionDimPerLeg) * legs;
+    constexpr int per_leg = ModuleView::kJointDimPerLeg + ModuleView::kActionDimPerLeg;
+    return ModuleView::kBodyDim + (pooled ? 3 * per_leg : per_leg * legs);
   }
+  bool pooled() const { return pooled_; }
   /// \brief Starts an episode at state s.
   void start(const leg_controller::RobotState& s);
   /// \brief After a step: leg_actions (N x 2, normalized) were applied and the robot is at
@@ -62,7 +70,9 @@ class TokenFeed {
   void buildToken(const leg_controller::RobotState& s, const float* prev_actions);
 
   const leg_controller::ModuleView& view_;
+  bool pooled_;
   int token_dim_;
+  std::vector<float> full_;  // pooled: the whole-body observation the token is pooled from
   TokenHistory history_;
   std::vector<float> token_, last_window_;
   std::array<float, 3> last_target_{}, last_target_world_{};

@@ -86,10 +86,12 @@ class PredictorNodelet : public nodelet::Nodelet {
       }
       auto view = std::make_shared<const leg_controller::ModuleView>(legs);
       ExportedPredictor e = loadExportedPredictor(dir);
-      if (e.token_dim != TokenFeed::tokenDimFor(legs_))
+      const bool pooled = e.config.tokens == "pooled";
+      if (e.token_dim != TokenFeed::tokenDimFor(legs_, pooled))
         throw std::runtime_error(dir + ": the predictor reads tokens of " +
                                  std::to_string(e.token_dim) + " values, " + std::to_string(legs_) +
-                                 " legs make " + std::to_string(TokenFeed::tokenDimFor(legs_)));
+                                 " legs make " +
+                                 std::to_string(TokenFeed::tokenDimFor(legs_, pooled)));
       std::shared_ptr<const Loaded> l(new Loaded{view, std::move(e.predictor), e.config.seq_len});
       std::atomic_store(&loaded_, l);
       return true;
@@ -136,7 +138,7 @@ class PredictorNodelet : public nodelet::Nodelet {
     }
     // A newly loaded export may want other tokens or geometry: a new window from this state on.
     if (l != feed_owner_) {
-      feed_ = std::make_unique<TokenFeed>(*l->view, l->seq_len);
+      feed_ = std::make_unique<TokenFeed>(*l->view, l->seq_len, l->predictor->tokens() == "pooled");
       feed_owner_ = l;
       running_ = false;
     }
