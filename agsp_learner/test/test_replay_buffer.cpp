@@ -251,6 +251,21 @@ TEST(ReplayBuffer, MixedStepsKeepTheirOwnLegs) {
     EXPECT_EQ(c.stepLegs(i), b.stepLegs(i));
     EXPECT_EQ(c.legInStep(i), b.legInStep(i));
   }
+  // A damaged record (a leg index beyond its step's legs) is refused on load, by the row.
+  std::string bytes = s.str();
+  const std::size_t legs_at = bytes.size() - 2 * 23 * sizeof(std::int16_t);  // step_legs, then leg
+  const std::int16_t bad = 9;
+  bytes.replace(legs_at + 23 * sizeof(std::int16_t), sizeof(bad),
+                reinterpret_cast<const char*>(&bad), sizeof(bad));
+  std::stringstream damaged(bytes);
+  ReplayBuffer d(23, 2, 1);
+  try {
+    d.load(damaged);
+    ADD_FAILURE() << "a damaged step record loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("step record of row 0"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(d.size(), 0);
   std::mt19937_64 r1(9), r2(9);
   std::vector<float> so2(batch * 2), sa2(batch * 3);
   b.sampleJointMixed(batch, offsets, r1, so.data(), sa.data(), sr.data(), sn.data(), sd.data());
