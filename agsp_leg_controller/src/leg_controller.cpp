@@ -26,13 +26,15 @@ std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, 
     for (std::size_t i = 0; same && i < g.size(); ++i)
       same = std::abs(robot[i].angle_rad - g[i].angle_rad) < 1e-6 &&
              robot[i].knee_sign == g[i].knee_sign;
-    if (!same && (info.neighbours == 0 || info.method == "agsp"))
+    const bool body_tokens = info.method == "agsp" && info.predictor_tokens != "pooled";
+    if (!same && (info.neighbours == 0 || body_tokens))
       throw std::runtime_error(
           path + ": a " + std::to_string(info.legs) + "-leg " + info.method + " policy (" +
-          info.module_view + " module view" + (info.method == "agsp" ? ", whole-body predictor" : "") +
+          info.module_view + " module view" + (body_tokens ? ", whole-body predictor tokens" : "") +
           ") runs only on the body it was trained on; this robot has " +
           std::to_string(robot.size()) +
-          " legs of another geometry (a local-view baseline policy runs on any body)");
+          " legs of another geometry (a local-view policy, with pooled predictor tokens for agsp, "
+          "runs on any body)");
     g = robot;
   }
   if (leg < 0 || leg >= static_cast<int>(g.size())) {

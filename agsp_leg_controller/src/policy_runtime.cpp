@@ -83,6 +83,15 @@ PolicyInfo readPolicyInfo(const std::string& path) {
                                "' (expected full | local)");
     }
   }
+  if (info.method == "agsp") {
+    info.predictor_tokens = "body";
+    if (root["predictor"] && root["predictor"]["tokens"]) {
+      info.predictor_tokens = root["predictor"]["tokens"].as<std::string>();
+      if (info.predictor_tokens != "body" && info.predictor_tokens != "pooled")
+        throw std::runtime_error(json + ": field 'predictor.tokens' is '" + info.predictor_tokens +
+                                 "' (expected body | pooled)");
+    }
+  }
   if (info.legs < 4 || info.legs % 2 || static_cast<int>(info.leg_angles_deg.size()) != info.legs ||
       static_cast<int>(info.knee_sign.size()) != info.legs) {
     throw std::runtime_error(json + ": legs, leg_angles_deg and knee_sign disagree");

@@ -6,7 +6,8 @@
      actuators have failed: disabled_legs:=3 (comma-separated) starts no controller for it;
      the others go on with the same policy (agsp_eval's disable-leg option measures that in the sim).
      The robot's leg geometry (geometry:=, default the suite's ant of that leg count) lets a
-     local-view baseline policy trained on another body run on this one. -->
+     local-view policy trained on another body run on this one (agsp: with pooled predictor
+     tokens, agsp_tokens pooled). -->
 <launch>
   <arg name="policy" doc="run directory (or policy.json) of a trained baseline or agsp run"/>
   <arg name="legs" default="8" doc="number of legs"/>
@@ -40,6 +41,7 @@
     <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_predictor/PredictorNodelet manager" output="screen">
       <param name="legs" value="$(arg legs)"/>
       <param name="policy" value="$(arg policy_path)"/>
+      <rosparam command="load" file="$(arg geometry_path)"/>
     </node>
     <include file="$(dirname)/include/legs.launch.xml">
       <arg name="index" value="0"/>

@@ -20,6 +20,9 @@ struct PolicyInfo {
   /// "local" with `neighbours` legs on each side (ModuleView), which runs on any leg count.
   std::string module_view = "full";
   int neighbours = 0;
+  /// An agsp policy's predictor tokens: "body" (whole-body, tied to the leg count; exports
+  /// without the field) or "pooled" (any body); empty for other methods.
+  std::string predictor_tokens;
   long env_steps = 0;            ///< training steps when exported
   std::string weights_path;      ///< absolute path of the weights file
   /// The weights file's checksum (leg_controller::checksumHex) as exported; empty in exports

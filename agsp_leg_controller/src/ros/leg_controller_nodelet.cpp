@@ -79,28 +79,9 @@ class LegControllerNodelet : public nodelet::Nodelet {
     o.seed = static_cast<std::uint64_t>(P::get<int>(pnh, "seed", 0, "an integer >= 0", [](const int& v) { return v >= 0; })) * 1000 + o.leg;
     legs_ = P::get<int>(pnh, "legs", 0, "an even integer >= 4 (0: from the policy)", [](const int& v) { return v == 0 || (v >= 4 && v % 2 == 0); });
     use_prediction_ = P::get<bool>(pnh, "use_prediction", false, "true | false");
-    // The robot's leg geometry (both or neither): a local-view policy runs on this body whatever
-    // body it was trained on; without them the policy's own geometry is the body.
-    const std::vector<double> angles = P::get<std::vector<double>>(
-        pnh, "leg_angles_deg", {}, "a list of finite mount angles [deg], one per leg in leg order",
-        [](const std::vector<double>& v) {
-          return std::all_of(v.begin(), v.end(), [](double a) { return std::isfinite(a); });
-        });
-    const std::vector<double> signs = P::get<std::vector<double>>(
-        pnh, "knee_sign", {}, "a list of +1 / -1, one per leg in leg order",
-        [](const std::vector<double>& v) {
-          return std::all_of(v.begin(), v.end(), [](double k) { return k == 1.0 || k == -1.0; });
-        });
-    if (angles.size() != signs.size() || (!angles.empty() && angles.size() < 4) ||
-        (legs_ > 0 && !angles.empty() && static_cast<int>(angles.size()) != legs_))
-      throw P::ParamError(pnh.resolveName("leg_angles_deg") + " and " +
-                          pnh.resolveName("knee_sign") + " have " +
-                          std::to_string(angles.size()) + " and " +
-                          std::to_string(signs.size()) +
-                          " values: expected one per leg each (~legs " + std::to_string(legs_) +
-                          " when set), or neither");
-    for (std::size_t i = 0; i < angles.size(); ++i)
-      geometry_.push_back({angles[i] * 3.14159265358979323846 / 180.0, signs[i]});
+    // The robot's leg geometry: a local-view policy runs on this body whatever body it was
+    // trained on; without it the policy's own geometry is the body.
+    geometry_ = readRobotGeometry(pnh, legs_);
     const auto finite_positive = [](const double& v) { return std::isfinite(v) && v > 0; };
     prediction_timeout_ =
         P::get<double>(pnh, "prediction_timeout", 0.05, "finite seconds > 0", finite_positive);

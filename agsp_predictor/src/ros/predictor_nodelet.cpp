@@ -49,6 +49,9 @@ class PredictorNodelet : public nodelet::Nodelet {
                             [](const int& v) { return v >= 4 && v % 2 == 0; });
     // The leg controllers' limits (same parameters): an implausible state gets no prediction.
     limits_ = leg_controller::readPlausibilityLimits(pnh);
+    // The robot's leg geometry (as the leg controllers'): a predictor with pooled tokens then
+    // runs on this body whatever body it was trained on.
+    geometry_ = leg_controller::readRobotGeometry(pnh, legs_);
     const std::string policy =
         P::get<std::string>(pnh, "policy", "", "a run directory of an agsp run");
     if (!policy.empty()) {
@@ -76,17 +79,22 @@ class PredictorNodelet : public nodelet::Nodelet {
       const leg_controller::PolicyInfo info = leg_controller::readPolicyInfo(dir);
       if (info.method != "agsp")
         throw std::runtime_error(dir + " is a '" + info.method + "' run: no predictor");
-      if (info.legs != legs_)
-        throw std::runtime_error(dir + " has " + std::to_string(info.legs) + " legs, ~legs is " +
-                                 std::to_string(legs_));
+      const bool pooled = info.predictor_tokens == "pooled";
+      if (info.legs != legs_ && !(pooled && !geometry_.empty()))
+        throw std::runtime_error(
+            dir + " has " + std::to_string(info.legs) + " legs, ~legs is " +
+            std::to_string(legs_) +
+            (pooled ? " (its pooled tokens fit any body: set ~leg_angles_deg and ~knee_sign)"
+                    : " (its whole-body tokens are tied to its leg count)"));
       std::vector<leg_controller::LegGeometry> legs(info.legs);
       for (int i = 0; i < info.legs; ++i) {
         legs[i].angle_rad = info.leg_angles_deg[i] * M_PI / 180.0;
         legs[i].knee_sign = info.knee_sign[i];
       }
+      // Pooled tokens are built on the robot's body; whole-body ones on the policy's (equal).
+      if (pooled && !geometry_.empty()) legs = geometry_;
       auto view = std::make_shared<const leg_controller::ModuleView>(legs);
       ExportedPredictor e = loadExportedPredictor(dir);
-      const bool pooled = e.config.tokens == "pooled";
       if (e.token_dim != TokenFeed::tokenDimFor(legs_, pooled))
         throw std::runtime_error(dir + ": the predictor reads tokens of " +
                                  std::to_string(e.token_dim) + " values, " + std::to_string(legs_) +
@@ -208,6 +216,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   };
 
   int legs_ = 8;
+  std::vector<leg_controller::LegGeometry> geometry_;  // the robot's (empty: the policy's)
   leg_controller::PlausibilityLimits limits_;
   std::mutex load_mutex_;
   std::shared_ptr<const Loaded> loaded_;  // std::atomic_load / store

@@ -48,6 +48,7 @@
   <node if="$(arg use_prediction)" pkg="nodelet" type="nodelet" name="predictor" args="load agsp_predictor/PredictorNodelet manager" output="screen" machine="$(arg machine)">
     <param name="legs" value="$(arg legs)"/>
     <param name="policy" value="$(arg policy)"/>
+    <rosparam command="load" file="$(find agsp_sim)/config/geometry_$(arg legs).yaml"/>
     <remap from="policy_update" to="/learner/policy_update"/>
   </node>
   <include file="$(dirname)/legs.launch.xml">

@@ -3,9 +3,12 @@
 #include <agsp_msgs/params.h>
 #include <ros/node_handle.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
+#include "agsp_leg_controller/module_view.h"
 #include "agsp_leg_controller/plausibility.h"
 
 namespace agsp::leg_controller {
@@ -35,6 +38,34 @@ inline PlausibilityLimits readPlausibilityLimits(const ros::NodeHandle& pnh) {
       pnh, "max_torso_height", l.max_torso_height, "finite metres above ~min_torso_height",
       [&l](const double& v) { return std::isfinite(v) && v > l.min_torso_height; });
   return l;
+}
+
+/// \brief Reads the robot's leg geometry, ~leg_angles_deg (mount angles, degrees) and
+/// ~knee_sign (+-1), one per leg in leg order, both or neither (empty: unset); `legs` > 0 is
+/// the count they must have. A malformed or mismatched one throws ParamError naming both.
+inline std::vector<LegGeometry> readRobotGeometry(const ros::NodeHandle& pnh, int legs) {
+  namespace P = agsp::params;
+  const std::vector<double> angles = P::get<std::vector<double>>(
+      pnh, "leg_angles_deg", {}, "a list of finite mount angles [deg], one per leg in leg order",
+      [](const std::vector<double>& v) {
+        return std::all_of(v.begin(), v.end(), [](double a) { return std::isfinite(a); });
+      });
+  const std::vector<double> signs = P::get<std::vector<double>>(
+      pnh, "knee_sign", {}, "a list of +1 / -1, one per leg in leg order",
+      [](const std::vector<double>& v) {
+        return std::all_of(v.begin(), v.end(), [](double k) { return k == 1.0 || k == -1.0; });
+      });
+  if (angles.size() != signs.size() || (!angles.empty() && angles.size() < 4) ||
+      (legs > 0 && !angles.empty() && static_cast<int>(angles.size()) != legs))
+    throw P::ParamError(pnh.resolveName("leg_angles_deg") + " and " +
+                        pnh.resolveName("knee_sign") + " have " + std::to_string(angles.size()) +
+                        " and " + std::to_string(signs.size()) +
+                        " values: expected one per leg each (~legs " + std::to_string(legs) +
+                        " when set), or neither");
+  std::vector<LegGeometry> g;
+  for (std::size_t i = 0; i < angles.size(); ++i)
+    g.push_back({angles[i] * 3.14159265358979323846 / 180.0, signs[i]});
+  return g;
 }
 
 }  // namespace agsp::leg_controller
