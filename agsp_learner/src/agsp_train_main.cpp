@@ -13,7 +13,8 @@
 
 int main(int argc, char** argv) {
   const char* usage =
-      "usage: agsp_train --legs N[,N2...] --method baseline|agsp|centralized --steps K --seed S --out DIR "
+      "usage: agsp_train --legs N[,N2...] --method baseline|agsp|centralized --steps K --seed S "
+      "--out DIR "
       "[--config FILE.yaml] [--resume] | --config-keys";
   try {
     agsp::cli::Args args(argc, argv, {"legs", "method", "steps", "seed", "out", "config"},

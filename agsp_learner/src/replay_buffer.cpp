@@ -139,9 +139,9 @@ void ReplayBuffer::sampleJointMixed(int batch, const std::vector<int>& offsets,
 }
 
 namespace {
-constexpr std::uint32_t kMagic = 0x41475253;          // "AGRS": with the cost and the steps
-constexpr std::uint32_t kMagicNoSteps = 0x41475243;   // "AGRC": no step record
-constexpr std::uint32_t kMagicNoCost = 0x41475252;    // "AGRR": neither (cost 0, steps unknown)
+constexpr std::uint32_t kMagic = 0x41475253;         // "AGRS": with the cost and the steps
+constexpr std::uint32_t kMagicNoSteps = 0x41475243;  // "AGRC": no step record
+constexpr std::uint32_t kMagicNoCost = 0x41475252;   // "AGRR": neither (cost 0, steps unknown)
 
 }  // namespace
 

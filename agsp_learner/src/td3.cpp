@@ -329,8 +329,9 @@ Td3Losses Td3::update(const ReplayBuffer& buffer, std::mt19937_64& rng) {
     throw std::invalid_argument("Td3::update: replay buffer dimensions differ from the networks'");
   }
   if (m.joint == 1) {
-    buffer.sample(m.cfg.batch, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(), m.reward.data_ptr<float>(),
-                  m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>(), m.cost.data_ptr<float>());
+    buffer.sample(m.cfg.batch, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(),
+                  m.reward.data_ptr<float>(), m.next_obs.data_ptr<float>(),
+                  m.not_done.data_ptr<float>(), m.cost.data_ptr<float>());
   } else if (m.cfg.mixed_steps) {
     buffer.sampleJointMixed(m.cfg.batch, m.offsets, rng, m.obs.data_ptr<float>(),
                             m.act.data_ptr<float>(), m.reward.data_ptr<float>(),

@@ -31,7 +31,7 @@ struct Key {
   std::vector<std::string> choices;  // strings: the allowed values
   bool min_open = false;             // (min, max] instead of [min, max]
   std::string doc;
-  bool empty_ok = false;             // lists: [] allowed
+  bool empty_ok = false;  // lists: [] allowed
 };
 
 constexpr double kBig = 1e12;
@@ -329,19 +329,17 @@ void validate(const TrainConfig& c) {
                                   std::to_string(c.legs) + ")");
     if (std::set<int>(t.begin(), t.end()).size() != t.size())
       throw std::invalid_argument("config key 'train_legs' lists a leg count twice");
-    if (t.size() > 1 &&
-        (c.module_view != "local" || c.method == "centralized" ||
-         (c.method == "agsp" && c.agsp_tokens != "pooled")))
+    if (t.size() > 1 && (c.module_view != "local" || c.method == "centralized" ||
+                         (c.method == "agsp" && c.agsp_tokens != "pooled")))
       throw std::invalid_argument(
           "config key 'train_legs' with several bodies needs module_view local and, for method "
           "agsp, agsp_tokens pooled (a full view and whole-body tokens are tied to one leg "
           "count)");
     const int fewest = *std::min_element(t.begin(), t.end());
     if (c.module_view == "local" && 2 * c.module_neighbours + 1 > fewest)
-      throw std::invalid_argument("config key 'module_neighbours' (" +
-                                  std::to_string(c.module_neighbours) +
-                                  ") must have 2K+1 <= the fewest train_legs (" +
-                                  std::to_string(fewest) + ")");
+      throw std::invalid_argument(
+          "config key 'module_neighbours' (" + std::to_string(c.module_neighbours) +
+          ") must have 2K+1 <= the fewest train_legs (" + std::to_string(fewest) + ")");
   }
   if (c.ceiling_cost_target >= 1)
     throw std::invalid_argument("config key 'ceiling_cost_target' must be in [0, 1), got " +

@@ -170,9 +170,9 @@ struct Trainer::State {
   State(const TrainConfig& c, const sim::AntEnvConfig& ec, AgentKind kind)
       : env_config(ec),
         predictor(c.method == "agsp"
-                      ? predictor::makePredictor(predictorConfig(c),
-                                                 predictor::TokenFeed::tokenDimFor(
-                                                     c.legs, c.agsp_tokens == "pooled"))
+                      ? predictor::makePredictor(
+                            predictorConfig(c),
+                            predictor::TokenFeed::tokenDimFor(c.legs, c.agsp_tokens == "pooled"))
                       : nullptr),
         rollouts(makeRollouts(c, ec, kind, predictor.get())),
         home_body(homeBody(c)),
@@ -454,8 +454,9 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
   // the terminal transitions of each batch). A step that ends above the task's ceiling costs 1
   // (weighed by Td3's cost weight, the ceiling cost): only when the ceiling is a cost.
   const bool above = ceilingIsCost(c) && next.position[2] > s.env_config.healthy_z_max;
-  s.replay.addRows(static_cast<int>(s.obs.size()) / s.replay.obsDim(), s.obs.data(), s.act.data(), static_cast<float>(r.reward),
-                   s.next_obs.data(), r.terminated, above ? 1.0f : 0.0f);
+  s.replay.addRows(static_cast<int>(s.obs.size()) / s.replay.obsDim(), s.obs.data(), s.act.data(),
+                   static_cast<float>(r.reward), s.next_obs.data(), r.terminated,
+                   above ? 1.0f : 0.0f);
   ep.above += above ? 1 : 0;
   // The adaptive ceiling cost: dual ascent on "share of training steps above <= target".
   if (c.ceiling_cost_target > 0 && s.env_steps >= c.warmup_steps) {

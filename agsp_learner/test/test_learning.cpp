@@ -78,7 +78,6 @@ TEST(Trainer, Ant4SmokeTrainingBeatsRandomPolicy) {
   EXPECT_EQ(lines(d + "/eval.csv").size(), 2u);
 }
 
-
 // With the ceiling as a cost, training episodes run on above the healthy range and each step
 // that ends above it stores cost 1; without it, the same random steps end episodes there.
 TEST(Trainer, WithTheCeilingAsACostTrainingEpisodesRunOnAboveTheRange) {
@@ -140,8 +139,8 @@ TEST(Trainer, AMixOfBodiesPoolsStepsOfEveryLegCount) {
   EXPECT_EQ(policy["trained_legs"].as<std::vector<int>>(), (std::vector<int>{4, 6}));
   EXPECT_EQ(policy["leg_angles_deg"].size(), 4u);  // the home body's geometry
   // Refused by name: a mix needs the local view, and for agsp pooled tokens.
-  for (const auto& [key, value] : {std::pair<std::string, std::string>{"module_view", "full"},
-                                   {"method", "agsp"}}) {
+  for (const auto& [key, value] :
+       {std::pair<std::string, std::string>{"module_view", "full"}, {"method", "agsp"}}) {
     TrainConfig bad = c;
     if (key == "module_view") bad.module_view = value;
     if (key == "method") bad.method = value;

@@ -4,9 +4,9 @@
 #include <cstdint>
 #include <cstring>
 #include <random>
-#include <string>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "agsp_learner/replay_buffer.h"

@@ -2,9 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <stdexcept>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include "agsp_learner/replay_buffer.h"

@@ -313,7 +313,8 @@ TEST(TrainerExternal, AStepAboveTheCeilingStoresACostAndTheWeightAdapts) {
     want = std::max(0.0, want + 0.1 * ((above ? 1.0 : 0.0) - 0.25));
     EXPECT_NEAR(t.td3().costWeight(), want, 1e-12) << k;
   }
-  EXPECT_NEAR(want, 0.0, 1e-12);  // 0.05 -> 0 (floored at step 1), 0.15 after 3 and 4, floored again
+  EXPECT_NEAR(want, 0.0,
+              1e-12);  // 0.05 -> 0 (floored at step 1), 0.15 after 3 and 4, floored again
   const auto& b = t.replay();
   ASSERT_EQ(b.size(), 12 * legs);
   for (int k = 0; k < 12; ++k) {

@@ -46,9 +46,8 @@ std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, 
   if (info.obs_dim != p->view->obsDim() || info.act_dim != ModuleView::kActionDimPerLeg) {
     throw std::runtime_error(path + ": obs_dim " + std::to_string(info.obs_dim) + " / act_dim " +
                              std::to_string(info.act_dim) + " do not fit a " +
-                             std::to_string(g.size()) + "-leg module with the " +
-                             info.module_view + " module view (" +
-                             std::to_string(p->view->obsDim()) + " / 2)");
+                             std::to_string(g.size()) + "-leg module with the " + info.module_view +
+                             " module view (" + std::to_string(p->view->obsDim()) + " / 2)");
   }
   return p;
 }

@@ -412,11 +412,10 @@ bool accepts(const DvPredictor& p, const TokenFeed& feed) {
 
 void predictWorld(const DvPredictor& p, const TokenFeed& feed, float* dv_world) {
   if (!accepts(p, feed)) {
-    throw std::invalid_argument("predictor: the feed's window (" +
-                                std::to_string(feed.windowSize()) +
-                                " values) is not the predictor's (" +
-                                std::to_string(p.windowSize()) +
-                                "): agsp_seq_len, legs or agsp_tokens differ");
+    throw std::invalid_argument(
+        "predictor: the feed's window (" + std::to_string(feed.windowSize()) +
+        " values) is not the predictor's (" + std::to_string(p.windowSize()) +
+        "): agsp_seq_len, legs or agsp_tokens differ");
   }
   float heading[3];
   p.predict(feed.window().data(), heading);

@@ -48,16 +48,18 @@ void TokenFeed::buildToken(const leg_controller::RobotState& s, const float* pre
   token_[7] = static_cast<float>(v[2]);
   if (pooled_) {
     using leg_controller::ModuleView;
-    constexpr int joints = ModuleView::kJointDimPerLeg, per_leg = joints + ModuleView::kActionDimPerLeg;
+    constexpr int joints = ModuleView::kJointDimPerLeg,
+                  per_leg = joints + ModuleView::kActionDimPerLeg;
     float* mean = token_.data() + ModuleView::kBodyDim;
     float *cos_m = mean + per_leg, *sin_m = cos_m + per_leg;
     std::fill_n(mean, 3 * per_leg, 0.0f);
     const int n = view_.legs();
     for (int l = 0; l < n; ++l) {
       const double th = view_.geometry()[l].angle_rad;
-      const float c = static_cast<float>(std::cos(th) / n), sn = static_cast<float>(std::sin(th) / n);
+      const float c = static_cast<float>(std::cos(th) / n),
+                  sn = static_cast<float>(std::sin(th) / n);
       for (int k = 0; k < per_leg; ++k) {
-        const float f = k < joints ? full_[ModuleView::kBodyDim + joints * l + k]
+        const float f = k < joints     ? full_[ModuleView::kBodyDim + joints * l + k]
                         : prev_actions ? prev_actions[ModuleView::kActionDimPerLeg * l + k - joints]
                                        : 0.0f;
         mean[k] += f / n;

@@ -46,8 +46,8 @@ struct TrainConfig {
   /// termination. ceiling_cost_target > 0: the cost adapts (a Lagrange multiplier for "share of
   /// such steps <= target").
   double ceiling_cost_target = 0;
-  double ceiling_cost = 0;       ///< fixed, or the multiplier's starting value
-  double ceiling_cost_lr = 1e-3; ///< its step per env step
+  double ceiling_cost = 0;          ///< fixed, or the multiplier's starting value
+  double ceiling_cost_lr = 1e-3;    ///< its step per env step
   long replay_capacity = 1000000;   ///< transitions (N per env step with A-CTDE)
   /// Module critics (baseline, agsp): "joint" = the critic also sees the other legs' actions of
   /// the step (centralized critic, decentralized actors); "local" = Q(o_i, a_i) as in the

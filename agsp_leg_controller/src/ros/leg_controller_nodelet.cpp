@@ -150,7 +150,8 @@ class LegControllerNodelet : public nodelet::Nodelet {
   void onState(const agsp_msgs::AntState::ConstPtr& s) {
     const double now = ros::SteadyTime::now().toSec();
     timing_->heard(now);
-    const int expected = legs_ > 0 ? legs_ : (controller_->policy() ? controller_->policy()->view->legs() : 0);
+    const int expected =
+        legs_ > 0 ? legs_ : (controller_->policy() ? controller_->policy()->view->legs() : 0);
     const std::string err = agsp::msgs::validate(*s, expected);
     if (!err.empty()) {
       NODELET_ERROR_THROTTLE(1.0, "leg %d: rejected state (%s): zero torque", controller_->options().leg, err.c_str());

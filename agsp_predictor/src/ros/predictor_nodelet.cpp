@@ -82,8 +82,7 @@ class PredictorNodelet : public nodelet::Nodelet {
       const bool pooled = info.predictor_tokens == "pooled";
       if (info.legs != legs_ && !(pooled && !geometry_.empty()))
         throw std::runtime_error(
-            dir + " has " + std::to_string(info.legs) + " legs, ~legs is " +
-            std::to_string(legs_) +
+            dir + " has " + std::to_string(info.legs) + " legs, ~legs is " + std::to_string(legs_) +
             (pooled ? " (its pooled tokens fit any body: set ~leg_angles_deg and ~knee_sign)"
                     : " (its whole-body tokens are tied to its leg count)"));
       std::vector<leg_controller::LegGeometry> legs(info.legs);

@@ -57,9 +57,9 @@ inline std::vector<LegGeometry> readRobotGeometry(const ros::NodeHandle& pnh, in
       });
   if (angles.size() != signs.size() || (!angles.empty() && angles.size() < 4) ||
       (legs > 0 && !angles.empty() && static_cast<int>(angles.size()) != legs))
-    throw P::ParamError(pnh.resolveName("leg_angles_deg") + " and " +
-                        pnh.resolveName("knee_sign") + " have " + std::to_string(angles.size()) +
-                        " and " + std::to_string(signs.size()) +
+    throw P::ParamError(pnh.resolveName("leg_angles_deg") + " and " + pnh.resolveName("knee_sign") +
+                        " have " + std::to_string(angles.size()) + " and " +
+                        std::to_string(signs.size()) +
                         " values: expected one per leg each (~legs " + std::to_string(legs) +
                         " when set), or neither");
   std::vector<LegGeometry> g;
