@@ -72,7 +72,6 @@ void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* ac
 void ReplayBuffer::sampleJoint(int batch, int legs, const std::vector<int>& offsets,
                                std::mt19937_64& rng, float* obs, float* joint_act, float* reward,
                                float* next_obs_all, float* not_done, float* cost) const {
-  const int seen = static_cast<int>(offsets.size());
   if (size_ < legs || size_ % legs != 0 || capacity_ % legs != 0) {
     throw std::logic_error("ReplayBuffer::sampleJoint needs whole steps of " +
                            std::to_string(legs) + " rows");
@@ -82,20 +81,28 @@ void ReplayBuffer::sampleJoint(int batch, int legs, const std::vector<int>& offs
   for (int b = 0; b < batch; ++b) {
     const std::int64_t base = pick_step(rng) * legs;
     const int leg = pick_leg(rng);
-    const std::int64_t i = base + leg;
-    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_],
-                obs_dim_ * sizeof(float));
-    for (int k = 0; k < seen; ++k) {
-      const std::int64_t j = base + ((leg + offsets[k]) % legs + legs) % legs;
-      std::memcpy(joint_act + (static_cast<std::size_t>(b) * seen + k) * act_dim_,
-                  &act_[j * act_dim_], act_dim_ * sizeof(float));
-      std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * seen + k) * obs_dim_,
-                  &next_obs_[j * obs_dim_], obs_dim_ * sizeof(float));
-    }
-    reward[b] = reward_[i];
-    not_done[b] = not_done_[i];
-    if (cost) cost[b] = cost_[i];
+    copyJoint(b, base, leg, legs, offsets, obs, joint_act, reward, next_obs_all, not_done, cost);
   }
+}
+
+void ReplayBuffer::copyJoint(int b, std::int64_t base, int leg, int legs,
+                             const std::vector<int>& offsets, float* obs, float* joint_act,
+                             float* reward, float* next_obs_all, float* not_done,
+                             float* cost) const {
+  const int seen = static_cast<int>(offsets.size());
+  const std::int64_t i = ringRow(base + leg);
+  std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_],
+              obs_dim_ * sizeof(float));
+  for (int k = 0; k < seen; ++k) {
+    const std::int64_t j = ringRow(base + ((leg + offsets[k]) % legs + legs) % legs);
+    std::memcpy(joint_act + (static_cast<std::size_t>(b) * seen + k) * act_dim_,
+                &act_[j * act_dim_], act_dim_ * sizeof(float));
+    std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * seen + k) * obs_dim_,
+                &next_obs_[j * obs_dim_], obs_dim_ * sizeof(float));
+  }
+  reward[b] = reward_[i];
+  not_done[b] = not_done_[i];
+  if (cost) cost[b] = cost_[i];
 }
 
 void ReplayBuffer::sampleJointMixed(int batch, const std::vector<int>& offsets,
@@ -103,9 +110,7 @@ void ReplayBuffer::sampleJointMixed(int batch, const std::vector<int>& offsets,
                                     float* reward, float* next_obs_all, float* not_done,
                                     float* cost) const {
   if (size_ == 0) throw std::logic_error("ReplayBuffer::sampleJointMixed on an empty buffer");
-  const int seen = static_cast<int>(offsets.size());
   std::uniform_int_distribution<std::int64_t> pick(0, size_ - 1);
-  const auto at = [this](std::int64_t i) { return ((i % capacity_) + capacity_) % capacity_; };
   for (int b = 0; b < batch; ++b) {
     std::int64_t i = 0, base = 0;
     int legs = 0;
@@ -118,23 +123,12 @@ void ReplayBuffer::sampleJointMixed(int batch, const std::vector<int>& offsets,
             "(loaded from an older dump)");
       base = i - leg_[i];
       bool whole = true;
-      for (int k = 0; k < legs && whole; ++k) whole = step_[at(base + k)] == step_[i];
+      for (int k = 0; k < legs && whole; ++k) whole = step_[ringRow(base + k)] == step_[i];
       if (whole) break;
       if (tries > 1000) throw std::logic_error("ReplayBuffer::sampleJointMixed: no whole step");
     }
-    const int leg = leg_[i];
-    std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_],
-                obs_dim_ * sizeof(float));
-    for (int k = 0; k < seen; ++k) {
-      const std::int64_t j = at(base + ((leg + offsets[k]) % legs + legs) % legs);
-      std::memcpy(joint_act + (static_cast<std::size_t>(b) * seen + k) * act_dim_,
-                  &act_[j * act_dim_], act_dim_ * sizeof(float));
-      std::memcpy(next_obs_all + (static_cast<std::size_t>(b) * seen + k) * obs_dim_,
-                  &next_obs_[j * obs_dim_], obs_dim_ * sizeof(float));
-    }
-    reward[b] = reward_[i];
-    not_done[b] = not_done_[i];
-    if (cost) cost[b] = cost_[i];
+    copyJoint(b, base, leg_[i], legs, offsets, obs, joint_act, reward, next_obs_all, not_done,
+              cost);
   }
 }
 

@@ -74,6 +74,13 @@ class ReplayBuffer {
   void load(std::istream& in);
 
  private:
+  // A step's rows are consecutive modulo the ring (a mix of bodies may straddle its end).
+  std::int64_t ringRow(std::int64_t r) const { return ((r % capacity_) + capacity_) % capacity_; }
+  // One joint sample b: row `leg` of the step starting at row `base`.
+  void copyJoint(int b, std::int64_t base, int leg, int legs, const std::vector<int>& offsets,
+                 float* obs, float* joint_act, float* reward, float* next_obs_all,
+                 float* not_done, float* cost) const;
+
   std::int64_t capacity_;
   int obs_dim_, act_dim_;
   std::vector<float> obs_, act_, reward_, next_obs_, not_done_, cost_;
