@@ -133,63 +133,60 @@ TEST(Td3, PolicyDelayAndSoftUpdate) {
   EXPECT_EQ(td3.parameters(Td3::Net::kActor), actor1);
 }
 
-TEST(Td3, CriticLearnsABanditReward) {
-  // One-step episodes (terminal): Q must regress on the reward r = a0 (actor irrelevant).
+namespace {
+// One-step episodes (terminal) with reward r = a0 and cost [a0 > 0] (costly: stored or 0),
+// 1500 updates; returns both critics' values at two (obs, action) points, a0 = 0.8 and -0.6,
+// and the actor's actions there.
+struct Bandit {
+  std::vector<float> q;
+  float act[2];
+};
+Bandit learnBandit(double cost_weight, bool costly) {
   Td3Config c;
   c.obs_dim = 2;
   c.act_dim = 1;
   c.hidden = {32, 32};
   c.batch = 64;
   Td3 td3(c);
+  td3.setCostWeight(cost_weight);
   ReplayBuffer b(2000, 2, 1);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<float> u(-1, 1);
   for (int i = 0; i < 2000; ++i) {
     float o[2] = {u(rng), u(rng)}, a[1] = {u(rng)};
-    b.addRows(1, o, a, a[0], o, true);
+    b.addRows(1, o, a, a[0], o, true, costly && a[0] > 0 ? 1.0f : 0.0f);
   }
   for (int i = 0; i < 1500; ++i) td3.update(b, rng);
   const float o[4] = {0.1f, 0.2f, -0.3f, 0.4f}, a[2] = {0.8f, -0.6f};
-  const auto q = td3.criticValues(o, a, 2);
-  EXPECT_NEAR(q[0], 0.8f, 0.1f);
-  EXPECT_NEAR(q[1], 0.8f, 0.1f);
-  EXPECT_NEAR(q[2], -0.6f, 0.1f);
+  Bandit out;
+  out.q = td3.criticValues(o, a, 2);
+  td3.act(o, 2, out.act);
+  return out;
+}
+}  // namespace
+
+TEST(Td3, CriticLearnsABanditReward) {
+  // Q must regress on the reward r = a0 (actor irrelevant).
+  const Bandit r = learnBandit(0.0, false);
+  EXPECT_NEAR(r.q[0], 0.8f, 0.1f);
+  EXPECT_NEAR(r.q[1], 0.8f, 0.1f);
+  EXPECT_NEAR(r.q[2], -0.6f, 0.1f);
   // The actor climbs Q: it should now push its action up.
-  float act[2];
-  td3.act(o, 2, act);
-  EXPECT_GT(act[0], 0.5f);
-  EXPECT_GT(act[1], 0.5f);
+  EXPECT_GT(r.act[0], 0.5f);
+  EXPECT_GT(r.act[1], 0.5f);
 }
 
-// The stored cost enters the sampled target as -weight * cost: one-step episodes whose reward is
-// a0 and whose cost is 1 when a0 > 0 regress on a0 - weight * [a0 > 0].
+// The stored cost enters the sampled target as -weight * cost: with cost [a0 > 0] the critic
+// regresses on a0 - weight * [a0 > 0] and the actor prefers a slightly negative action.
 TEST(Td3, TheCostWeightComesOffTheTargetOfCostlySteps) {
-  Td3Config c;
-  c.obs_dim = 2;
-  c.act_dim = 1;
-  c.hidden = {32, 32};
-  c.batch = 64;
-  Td3 td3(c);
+  Td3 td3(Td3Config{});
   EXPECT_THROW(td3.setCostWeight(-1.0), std::invalid_argument);
   EXPECT_THROW(td3.setCostWeight(std::nan("")), std::invalid_argument);
-  td3.setCostWeight(2.0);
-  ReplayBuffer b(2000, 2, 1);
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<float> u(-1, 1);
-  for (int i = 0; i < 2000; ++i) {
-    float o[2] = {u(rng), u(rng)}, a[1] = {u(rng)};
-    b.addRows(1, o, a, a[0], o, true, a[0] > 0 ? 1.0f : 0.0f);
-  }
-  for (int i = 0; i < 1500; ++i) td3.update(b, rng);
-  const float o[4] = {0.1f, 0.2f, -0.3f, 0.4f}, a[2] = {0.8f, -0.6f};
-  const auto q = td3.criticValues(o, a, 2);
-  EXPECT_NEAR(q[0], 0.8f - 2.0f, 0.15f);
-  EXPECT_NEAR(q[2], -0.6f, 0.15f);
-  // The actor now prefers a slightly negative action to a costly positive one.
-  float act[2];
-  td3.act(o, 2, act);
-  EXPECT_LT(act[0], 0.1f);
-  EXPECT_LT(act[1], 0.1f);
+  const Bandit r = learnBandit(2.0, true);
+  EXPECT_NEAR(r.q[0], 0.8f - 2.0f, 0.15f);
+  EXPECT_NEAR(r.q[2], -0.6f, 0.15f);
+  EXPECT_LT(r.act[0], 0.1f);
+  EXPECT_LT(r.act[1], 0.1f);
 }
 
 TEST(Td3, SaveLoadIsBitIdentical) {
