@@ -21,14 +21,13 @@ ReplayBuffer::ReplayBuffer(std::int64_t capacity, int obs_dim, int act_dim)
   act_.assign(capacity * act_dim, 0.0f);
   reward_.assign(capacity, 0.0f);
   not_done_.assign(capacity, 0.0f);
-  cost_.assign(capacity, 0.0f);
   step_.assign(capacity, -1);
   step_legs_.assign(capacity, 0);
   leg_.assign(capacity, 0);
 }
 
 void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float reward,
-                           const float* next_obs, bool terminal, float cost) {
+                           const float* next_obs, bool terminal) {
   if (rows <= 0 || rows > capacity_ || rows > 32767)
     throw std::invalid_argument("ReplayBuffer::addRows: rows must be in [1, capacity]");
   for (int r = 0; r < rows; ++r) {
@@ -41,7 +40,6 @@ void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float r
                 act_dim_ * sizeof(float));
     reward_[i] = reward;
     not_done_[i] = terminal ? 0.0f : 1.0f;
-    cost_[i] = cost;
     step_[i] = steps_added_;
     step_legs_[i] = static_cast<std::int16_t>(rows);
     leg_[i] = static_cast<std::int16_t>(r);
@@ -52,7 +50,7 @@ void ReplayBuffer::addRows(int rows, const float* obs, const float* act, float r
 }
 
 void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* act, float* reward,
-                          float* next_obs, float* not_done, float* cost) const {
+                          float* next_obs, float* not_done) const {
   if (size_ == 0) throw std::logic_error("ReplayBuffer::sample on an empty buffer");
   std::uniform_int_distribution<std::int64_t> pick(0, size_ - 1);
   for (int b = 0; b < batch; ++b) {
@@ -65,13 +63,12 @@ void ReplayBuffer::sample(int batch, std::mt19937_64& rng, float* obs, float* ac
                 act_dim_ * sizeof(float));
     reward[b] = reward_[i];
     not_done[b] = not_done_[i];
-    if (cost) cost[b] = cost_[i];
   }
 }
 
 void ReplayBuffer::sampleJoint(int batch, int legs, const std::vector<int>& offsets,
                                std::mt19937_64& rng, float* obs, float* joint_act, float* reward,
-                               float* next_obs_all, float* not_done, float* cost) const {
+                               float* next_obs_all, float* not_done) const {
   if (size_ < legs || size_ % legs != 0 || capacity_ % legs != 0) {
     throw std::logic_error("ReplayBuffer::sampleJoint needs whole steps of " +
                            std::to_string(legs) + " rows");
@@ -81,14 +78,13 @@ void ReplayBuffer::sampleJoint(int batch, int legs, const std::vector<int>& offs
   for (int b = 0; b < batch; ++b) {
     const std::int64_t base = pick_step(rng) * legs;
     const int leg = pick_leg(rng);
-    copyJoint(b, base, leg, legs, offsets, obs, joint_act, reward, next_obs_all, not_done, cost);
+    copyJoint(b, base, leg, legs, offsets, obs, joint_act, reward, next_obs_all, not_done);
   }
 }
 
 void ReplayBuffer::copyJoint(int b, std::int64_t base, int leg, int legs,
                              const std::vector<int>& offsets, float* obs, float* joint_act,
-                             float* reward, float* next_obs_all, float* not_done,
-                             float* cost) const {
+                             float* reward, float* next_obs_all, float* not_done) const {
   const int seen = static_cast<int>(offsets.size());
   const std::int64_t i = ringRow(base + leg);
   std::memcpy(obs + static_cast<std::size_t>(b) * obs_dim_, &obs_[i * obs_dim_],
@@ -102,13 +98,12 @@ void ReplayBuffer::copyJoint(int b, std::int64_t base, int leg, int legs,
   }
   reward[b] = reward_[i];
   not_done[b] = not_done_[i];
-  if (cost) cost[b] = cost_[i];
 }
 
 void ReplayBuffer::sampleJointMixed(int batch, const std::vector<int>& offsets,
                                     std::mt19937_64& rng, float* obs, float* joint_act,
-                                    float* reward, float* next_obs_all, float* not_done,
-                                    float* cost) const {
+                                    float* reward, float* next_obs_all,
+                                    float* not_done) const {
   if (size_ == 0) throw std::logic_error("ReplayBuffer::sampleJointMixed on an empty buffer");
   std::uniform_int_distribution<std::int64_t> pick(0, size_ - 1);
   for (int b = 0; b < batch; ++b) {
@@ -127,15 +122,16 @@ void ReplayBuffer::sampleJointMixed(int batch, const std::vector<int>& offsets,
       if (whole) break;
       if (tries > 1000) throw std::logic_error("ReplayBuffer::sampleJointMixed: no whole step");
     }
-    copyJoint(b, base, leg_[i], legs, offsets, obs, joint_act, reward, next_obs_all, not_done,
-              cost);
+    copyJoint(b, base, leg_[i], legs, offsets, obs, joint_act, reward, next_obs_all, not_done);
   }
 }
 
 namespace {
-constexpr std::uint32_t kMagic = 0x41475253;         // "AGRS": with the cost and the steps
-constexpr std::uint32_t kMagicNoSteps = 0x41475243;  // "AGRC": no step record
-constexpr std::uint32_t kMagicNoCost = 0x41475252;   // "AGRR": neither (cost 0, steps unknown)
+constexpr std::uint32_t kMagic = 0x41475254;  // "AGRT": with the step record
+// Older dumps: "AGRR" (no step record), "AGRC" and "AGRS" (a cost column of the removed ceiling
+// cost, skipped; AGRS with the step record).
+constexpr std::uint32_t kMagicPlain = 0x41475252, kMagicCost = 0x41475243,
+                        kMagicCostSteps = 0x41475253;
 
 }  // namespace
 
@@ -148,7 +144,6 @@ void ReplayBuffer::save(std::ostream& out) const {
   binary::putArray(out, act_.data(), static_cast<std::size_t>(size_ * act_dim_));
   binary::putArray(out, reward_.data(), static_cast<std::size_t>(size_));
   binary::putArray(out, not_done_.data(), static_cast<std::size_t>(size_));
-  binary::putArray(out, cost_.data(), static_cast<std::size_t>(size_));
   binary::put(out, steps_added_);
   binary::putArray(out, step_.data(), static_cast<std::size_t>(size_));
   binary::putArray(out, step_legs_.data(), static_cast<std::size_t>(size_));
@@ -158,7 +153,9 @@ void ReplayBuffer::save(std::ostream& out) const {
 void ReplayBuffer::load(std::istream& in) {
   std::int64_t head[5];
   binary::getArray(in, head, 5);
-  if (!in || (head[0] != kMagic && head[0] != kMagicNoSteps && head[0] != kMagicNoCost))
+  const std::int64_t magic = head[0];
+  if (!in || (magic != kMagic && magic != kMagicPlain && magic != kMagicCost &&
+              magic != kMagicCostSteps))
     throw std::runtime_error("replay buffer data is corrupt (bad header)");
   if (head[1] != capacity_ || head[2] != obs_dim_ || head[3] != act_dim_ || head[4] < 0 ||
       head[4] > capacity_) {
@@ -178,11 +175,11 @@ void ReplayBuffer::load(std::istream& in) {
   binary::getArray(in, act_.data(), static_cast<std::size_t>(size_ * act_dim_));
   binary::getArray(in, reward_.data(), static_cast<std::size_t>(size_));
   binary::getArray(in, not_done_.data(), static_cast<std::size_t>(size_));
-  if (head[0] != kMagicNoCost)
-    binary::getArray(in, cost_.data(), static_cast<std::size_t>(size_));
-  else
-    std::fill(cost_.begin(), cost_.end(), 0.0f);
-  if (head[0] == kMagic) {
+  if (magic == kMagicCost || magic == kMagicCostSteps) {
+    std::vector<float> cost(static_cast<std::size_t>(size_));
+    binary::getArray(in, cost.data(), cost.size());
+  }
+  if (magic == kMagic || magic == kMagicCostSteps) {
     binary::get(in, steps_added_);
     binary::getArray(in, step_.data(), static_cast<std::size_t>(size_));
     binary::getArray(in, step_legs_.data(), static_cast<std::size_t>(size_));

@@ -155,14 +155,13 @@ struct Td3::Impl {
   std::vector<Tensor> q1_w, q1_b;  // critic 1 views for the actor step
   std::int64_t critic_updates = 0, actor_updates = 0;
   // Preallocated batch tensors (sampling writes straight into them) and passes.
-  Tensor obs, act, reward, next_obs, not_done, cost, noise, sa, next_sa, sa_pi, y, dq, dq1;
+  Tensor obs, act, reward, next_obs, not_done, noise, sa, next_sa, sa_pi, y, dq, dq1;
   MlpPass target_actor_pass, target_critic_pass, critic_pass, actor_pass, q1_pass;
 
   int joint;  // legs whose actions the critic sees (1: its own only)
   int step_rows = 1;         // rows per env step in the buffer (joint > 1)
   std::vector<int> offsets;  // joint > 1: the legs seen, as offsets from the own leg
   double termination_penalty = 0.0;
-  double cost_weight = 0.0;  // times each transition's stored cost, off its target
 
   explicit Impl(const Td3Config& c)
       : cfg(validated(c)),
@@ -200,7 +199,6 @@ struct Td3::Impl {
     act = torch::zeros({b, c.act_dim * joint});
     reward = torch::zeros({b, 1});
     not_done = torch::zeros({b, 1});
-    cost = torch::zeros({b, 1});
     noise = torch::zeros({b * joint, c.act_dim});
     sa = torch::zeros({b, qin});
     next_sa = torch::zeros({b, qin});
@@ -260,7 +258,6 @@ struct Td3::Impl {
     const Tensor& qt = mlpForward(critic.tw, critic.tb, next_sa, OutAct::kLinear, target_critic_pass);
     torch::min_out(y, qt[0], qt[1]);
     y.mul_(not_done).mul_(cfg.gamma).add_(reward);
-    if (cost_weight != 0.0) y.sub_(cost, cost_weight);
     if (termination_penalty != 0.0) {
       float* yp = y.data_ptr<float>();
       const float* nd = not_done.data_ptr<float>();
@@ -331,17 +328,15 @@ Td3Losses Td3::update(const ReplayBuffer& buffer, std::mt19937_64& rng) {
   if (m.joint == 1) {
     buffer.sample(m.cfg.batch, rng, m.obs.data_ptr<float>(), m.act.data_ptr<float>(),
                   m.reward.data_ptr<float>(), m.next_obs.data_ptr<float>(),
-                  m.not_done.data_ptr<float>(), m.cost.data_ptr<float>());
+                  m.not_done.data_ptr<float>());
   } else if (m.cfg.mixed_steps) {
     buffer.sampleJointMixed(m.cfg.batch, m.offsets, rng, m.obs.data_ptr<float>(),
                             m.act.data_ptr<float>(), m.reward.data_ptr<float>(),
-                            m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>(),
-                            m.cost.data_ptr<float>());
+                            m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
   } else {
     buffer.sampleJoint(m.cfg.batch, m.step_rows, m.offsets, rng, m.obs.data_ptr<float>(),
                        m.act.data_ptr<float>(), m.reward.data_ptr<float>(),
-                       m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>(),
-                       m.cost.data_ptr<float>());
+                       m.next_obs.data_ptr<float>(), m.not_done.data_ptr<float>());
   }
   std::normal_distribution<float> normal(0.0f, 1.0f);
   float* n = m.noise.data_ptr<float>();
@@ -360,7 +355,6 @@ Td3Losses Td3::updateOnBatch(const float* obs, const float* act, const float* re
   std::memcpy(m.reward.data_ptr<float>(), reward, sizeof(float) * b);
   std::memcpy(m.not_done.data_ptr<float>(), not_done, sizeof(float) * b);
   if (noise) std::memcpy(m.noise.data_ptr<float>(), noise, sizeof(float) * b * m.cfg.act_dim);
-  m.cost.zero_();  // a given batch carries no costs
   return m.step(noise != nullptr);
 }
 
@@ -374,7 +368,6 @@ std::vector<float> Td3::targetQ(const float* reward, const float* next_obs, cons
   std::memcpy(m.next_obs.data_ptr<float>(), next_obs, sizeof(float) * rows * m.cfg.obs_dim);
   std::memcpy(m.not_done.data_ptr<float>(), not_done, sizeof(float) * rows);
   if (noise) std::memcpy(m.noise.data_ptr<float>(), noise, sizeof(float) * rows * m.cfg.act_dim);
-  m.cost.zero_();
   m.computeTarget(noise != nullptr);
   return std::vector<float>(m.y.data_ptr<float>(), m.y.data_ptr<float>() + rows);
 }
@@ -413,12 +406,6 @@ void Td3::setTerminationPenalty(double penalty) {
   impl_->termination_penalty = penalty;
 }
 double Td3::terminationPenalty() const { return impl_->termination_penalty; }
-void Td3::setCostWeight(double weight) {
-  if (!(weight >= 0.0) || !std::isfinite(weight))
-    throw std::invalid_argument("Td3: the cost weight must be a finite number >= 0");
-  impl_->cost_weight = weight;
-}
-double Td3::costWeight() const { return impl_->cost_weight; }
 
 namespace {
 void writeTensor(std::ostream& out, const Tensor& t) {

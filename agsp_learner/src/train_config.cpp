@@ -75,12 +75,6 @@ const std::vector<Key>& keys() {
        "0: the penalty stays fixed; r in (0, 1): the penalty is a Lagrange multiplier for 'terminated training episodes <= r', moved after every training episode by termination_penalty_lr * (terminated - r), floored at 0"},
       {"termination_penalty_lr", &C::termination_penalty_lr, 0, 1e6, {}, false,
        "step of the adaptive penalty per training episode (with termination_rate_target > 0)"},
-      {"ceiling_cost_target", &C::ceiling_cost_target, 0, 1, {}, false,
-       "r in (0, 1): ceiling_cost adapts, a Lagrange multiplier for 'share of training steps above the range <= r' (+ ceiling_cost_lr * (above - r) per env step past the warm-up, floored at 0); 0: fixed"},
-      {"ceiling_cost", &C::ceiling_cost, 0, 1e6, {}, false,
-       "> 0 (or a target): training episodes run on above the healthy range (evaluations still end there) and each training step that ends above it costs this off its TD3 target (stored apart from the reward); with a target its start"},
-      {"ceiling_cost_lr", &C::ceiling_cost_lr, 0, 1e6, {}, false,
-       "the ceiling cost's step per env step (with a target)"},
       {"replay_capacity", &C::replay_capacity, 1, 1e8, {}, false,
        "transitions kept (N per env step with modules)"},
       {"critic", &C::critic, 0, 0, {"joint", "local"}, false,
@@ -146,7 +140,10 @@ const std::map<std::string, std::string>& removedKeys() {
                                                        {"critic_layer_norm", "false"},
                                                        {"exploration_noise_beta", "0"},
                                                        {"selection_episodes", "0"},
-                                                       {"n_step", "1"}};
+                                                       {"n_step", "1"},
+                                                       {"ceiling_cost", "0"},
+                                                       {"ceiling_cost_target", "0"},
+                                                       {"ceiling_cost_lr", "0.001"}};
   return r;
 }
 
@@ -341,16 +338,13 @@ void validate(const TrainConfig& c) {
           "config key 'module_neighbours' (" + std::to_string(c.module_neighbours) +
           ") must have 2K+1 <= the fewest train_legs (" + std::to_string(fewest) + ")");
   }
-  if (c.ceiling_cost_target >= 1)
-    throw std::invalid_argument("config key 'ceiling_cost_target' must be in [0, 1), got " +
-                                std::to_string(c.ceiling_cost_target));
   if (c.predictor_async && c.predictor != "agsp")
     throw std::invalid_argument(
         "config key 'predictor_async' must be false unless predictor is agsp");
   // A replay buffer of transitions larger than the machine's memory dies inside the allocator:
-  // refuse it here, naming the key (obs and next obs, action, reward, flag, cost; float32).
+  // refuse it here, naming the key (obs and next obs, action, reward, flag; float32).
   const double obs = 11.0 + 4.0 * c.legs + 3.0, act = 2.0 * c.legs;
-  const double bytes = static_cast<double>(c.replay_capacity) * 4.0 * (2 * obs + act + 3);
+  const double bytes = static_cast<double>(c.replay_capacity) * 4.0 * (2 * obs + act + 2);
   if (bytes > 64e9)
     throw std::invalid_argument("config key 'replay_capacity' (" +
                                 std::to_string(c.replay_capacity) + ") needs ~" +

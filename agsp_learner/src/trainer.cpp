@@ -44,10 +44,10 @@ constexpr std::uint32_t kCheckpointMagic = 0x4147434B;  // "AGCK"
 // 2: optional predictor section; 3: the observation the next action sees and the input cursor;
 // 4: a checksum of the whole file after its trailer (1 to 3 still load, unchecked); 5: the
 // current prediction; 6: the n-step queues (n_step, since removed); 7: the termination penalty
-// (it adapts with termination_rate_target); 8: no n-step queues; 9: the ceiling cost (it adapts
-// with ceiling_cost_target) and the current episode's steps above the range; 10: the current
-// episode's body (train_legs).
-constexpr std::uint32_t kCheckpointVersion = 10;
+// (it adapts with termination_rate_target); 8: no n-step queues; 9: the ceiling cost (since
+// removed) and the current episode's steps above the range; 10: the current episode's body
+// (train_legs); 11: no ceiling cost.
+constexpr std::uint32_t kCheckpointVersion = 11;
 const char* kMetricsHeader =
     "episode,env_steps,return,length,forward,healthy,ctrl,contact,terminated,wall_s,"
     "updates_per_s\n";
@@ -115,7 +115,6 @@ std::string jsonList(const std::vector<double>& v) {
 // Running sums of the current episode.
 struct EpisodeStats {
   double ret = 0, forward = 0, healthy = 0, ctrl = 0, contact = 0;
-  std::int64_t above = 0;  // steps that ended above the healthy range (ceiling as a cost)
   // The env step this trainer first saw of the episode: an external episode joined after a gap or
   // a resume starts late, and its row counts only the steps whose rewards it summed.
   int first_step = 0;
@@ -135,7 +134,7 @@ struct ExternalEnv {
 };
 
 struct Trainer::State {
-  sim::AntEnvConfig env_config;  // the task's (evaluations); training envs may lift the ceiling
+  sim::AntEnvConfig env_config;
   // Method agsp: the predictor (trained here) that fills the rollout's dV slots.
   std::unique_ptr<predictor::DvPredictor> predictor;
   // One rollout per training body (trainingBodies); the current episode's is ro(), the one
@@ -187,13 +186,6 @@ struct Trainer::State {
         act(static_cast<std::size_t>(home().rows()) * home().agent().actDim()) {
     body = home_body;
     td3.setTerminationPenalty(c.termination_penalty);
-    td3.setCostWeight(ceilingIsCost(c) ? c.ceiling_cost : 0.0);
-  }
-
-  // With the ceiling as a cost, training episodes run on above it (the cost is the trainer's).
-  static sim::AntEnvConfig trainingEnvConfig(const TrainConfig& c, sim::AntEnvConfig e) {
-    if (ceilingIsCost(c)) e.healthy_z_max = std::numeric_limits<double>::infinity();
-    return e;
   }
 
   Rollout& ro() { return *rollouts[body]; }
@@ -207,8 +199,7 @@ struct Trainer::State {
     std::vector<std::unique_ptr<Rollout>> r;
     for (int legs : trainingBodies(c)) {
       ec.model.legs = legs;
-      r.push_back(std::make_unique<Rollout>(trainingEnvConfig(c, ec), kind, p, c.agsp_seq_len,
-                                            neighboursOf(c)));
+      r.push_back(std::make_unique<Rollout>(ec, kind, p, c.agsp_seq_len, neighboursOf(c)));
     }
     return r;
   }
@@ -451,18 +442,9 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
   State& s = *s_;
   const TrainConfig& c = config_;
   // Truncation bootstraps, termination does not (the termination penalty is Td3's, applied to
-  // the terminal transitions of each batch). A step that ends above the task's ceiling costs 1
-  // (weighed by Td3's cost weight, the ceiling cost): only when the ceiling is a cost.
-  const bool above = ceilingIsCost(c) && next.position[2] > s.env_config.healthy_z_max;
-  s.replay.addRows(static_cast<int>(s.obs.size()) / s.replay.obsDim(), s.obs.data(), s.act.data(),
-                   static_cast<float>(r.reward), s.next_obs.data(), r.terminated,
-                   above ? 1.0f : 0.0f);
-  ep.above += above ? 1 : 0;
-  // The adaptive ceiling cost: dual ascent on "share of training steps above <= target".
-  if (c.ceiling_cost_target > 0 && s.env_steps >= c.warmup_steps) {
-    const double step = c.ceiling_cost_lr * ((above ? 1.0 : 0.0) - c.ceiling_cost_target);
-    s.td3.setCostWeight(std::max(0.0, s.td3.costWeight() + step));
-  }
+  // the terminal transitions of each batch).
+  s.replay.addRows(s.ro().rows(), s.obs.data(), s.act.data(), static_cast<float>(r.reward),
+                   s.next_obs.data(), r.terminated);
   s.obs.swap(s.next_obs);
   ++s.env_steps;
   if (s.env_steps > c.warmup_steps) {
@@ -527,8 +509,6 @@ void Trainer::finishStep(const sim::AntState& next, const sim::StepResult& r, Ep
       *log_ << line;
       if (c.termination_rate_target > 0) *log_ << "  penalty " << s.td3.terminationPenalty();
       if (s.rollouts.size() > 1) *log_ << "  legs " << s.ro().env().legs().size();
-      if (ceilingIsCost(c))
-        *log_ << "  above " << ep.above << "  ceiling cost " << s.td3.costWeight();
       *log_ << std::endl;
     }
     ++s.episode;
@@ -770,8 +750,6 @@ void Trainer::checkpoint() {
   const double* dv = s.ro().prediction() ? s.ro().prediction() : kNoPrediction;
   for (int k = 0; k < 3; ++k) binary::put(o, dv[k]);
   binary::put(o, s.td3.terminationPenalty());  // version 7
-  binary::put(o, s.td3.costWeight());          // version 9
-  binary::put(o, s.ep.above);
   binary::put(o, kCheckpointMagic);  // trailer: a truncated file is detected
   o.flush();
   if (!o) writeFailed(o, tmp, path);
@@ -892,11 +870,14 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     // Td3 refuses a negative or non-finite value; the function-try-block names the file.
     if (in) s.td3.setTerminationPenalty(penalty);
   }
-  if (version >= 9) {
+  if (version == 9 || version == 10) {  // the removed ceiling cost: off in every run that loads
     double weight = 0;
+    std::int64_t above = 0;
     binary::get(in, weight);
-    binary::get(in, s.ep.above);
-    if (in) s.td3.setCostWeight(weight);
+    binary::get(in, above);
+    if (in && weight != 0)
+      throw std::runtime_error(path + ": written with a ceiling cost of " +
+                               std::to_string(weight) + " (a removed feature)");
   }
   binary::get(in, magic);
   if (!in || magic != kCheckpointMagic)

@@ -30,22 +30,17 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "lagrange": the adaptive termination penalty (its value at the checkpoint goes on).
   for (const char* method :
        {"baseline", "centralized", "agsp", "kalman", "local", "async", "agsp@600", "async@600",
-        "kalman@600", "lagrange", "ceiling", "mixed"}) {
+        "kalman@600", "lagrange", "mixed"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
     c.method = (m == "kalman" || m == "async")                                       ? "agsp"
-               : (m == "local" || m == "lagrange" || m == "ceiling" || m == "mixed") ? "baseline"
+               : (m == "local" || m == "lagrange" || m == "mixed") ? "baseline"
                                                                                      : m;
     if (m == "mixed") {  // a mix of bodies: the episode's body goes on at the resume
       c.module_view = "local";
       c.train_legs = {4, 6};
-    }
-    if (m == "ceiling") {  // the adaptive ceiling cost (its value at the checkpoint goes on)
-      c.ceiling_cost = 0.5;
-      c.ceiling_cost_target = 0.01;
-      c.ceiling_cost_lr = 0.05;
     }
     if (m == "lagrange") {
       c.termination_penalty = 5;
@@ -79,10 +74,6 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
     EXPECT_EQ(full.td3().terminationPenalty(), resumed.td3().terminationPenalty()) << method;
     if (m == "lagrange") {
       EXPECT_NE(resumed.td3().terminationPenalty(), 5.0);
-    }
-    EXPECT_EQ(full.td3().costWeight(), resumed.td3().costWeight()) << method;
-    if (m == "ceiling") {
-      EXPECT_NE(resumed.td3().costWeight(), 0.5);
     }
     const auto ma = lines(a + "/metrics.csv"), mb = lines(b + "/metrics.csv");
     ASSERT_EQ(ma.size(), mb.size()) << method;
@@ -226,12 +217,12 @@ TEST(Trainer, AVersion7CheckpointWithEmptyNStepQueuesResumes) {
     penalty = t.td3().terminationPenalty();
     obs_dim = t.td3().config().obs_dim;
   }
-  const std::string v10 = fileBytes(path);
+  const std::string v11 = fileBytes(path);
   const auto v7 = [&](std::int32_t pending) {
-    // v10 ends with penalty (8 bytes), ceiling cost (8), steps above (8), trailer magic (4),
-    // checksum (8): the queues go before the penalty; version 7 has none after it, and no
-    // episode body (4 bytes after the running flag, byte 8 + 4 + config + 8 + 8 + 1).
-    std::string f = v10.substr(0, v10.size() - 36);
+    // v11 ends with penalty (8 bytes), trailer magic (4), checksum (8): the queues go before the
+    // penalty; version 7 has no episode body (4 bytes after the running flag, at byte
+    // 8 + 4 + config + 8 + 8 + 1).
+    std::string f = v11.substr(0, v11.size() - 20);
     const std::uint32_t queue_magic = 0x4147534e, externals = 0, version = 7;
     const int rows = 4;  // ant4's modules
     const std::int32_t head[5] = {1, rows, obs_dim, 2, pending};
@@ -239,8 +230,7 @@ TEST(Trainer, AVersion7CheckpointWithEmptyNStepQueuesResumes) {
     f.append(reinterpret_cast<const char*>(head), sizeof(head));
     f.append(static_cast<std::size_t>(rows * obs_dim) * sizeof(float), '\0');
     f.append(reinterpret_cast<const char*>(&externals), 4);
-    f.append(v10, v10.size() - 36, 8);  // penalty
-    f.append(v10, v10.size() - 12, 4);  // trailer magic
+    f.append(v11, v11.size() - 20, 12);  // penalty, trailer magic
     f.replace(4, 4, reinterpret_cast<const char*>(&version), 4);
     std::uint64_t config_size = 0;  // putString: an 8-byte length, then the text
     std::memcpy(&config_size, f.data() + 8, 8);

@@ -78,42 +78,6 @@ TEST(Trainer, Ant4SmokeTrainingBeatsRandomPolicy) {
   EXPECT_EQ(lines(d + "/eval.csv").size(), 2u);
 }
 
-// With the ceiling as a cost, training episodes run on above the healthy range and each step
-// that ends above it stores cost 1; without it, the same random steps end episodes there.
-TEST(Trainer, WithTheCeilingAsACostTrainingEpisodesRunOnAboveTheRange) {
-  for (const bool cost : {false, true}) {
-    TrainConfig c = small();
-    c.legs = 8;  // random actions lift the 8-leg ant's torso above 1.0 within 1000 steps
-    c.steps = 1000;
-    c.warmup_steps = 1000;  // random actions only, no update
-    c.max_episode_steps = 1000;
-    c.eval_interval = 1000;
-    c.replay_capacity = 8000;  // every row of the run
-    c.ceiling_cost = cost ? 1.0 : 0.0;
-    const std::string dir = freshDir(cost ? "ceiling_as_cost" : "ceiling_as_end");
-    Trainer t(c, dir, false, nullptr);
-    t.run();
-    const auto m = lines(dir + "/metrics.csv");
-    const auto& b = t.replay();
-    std::int64_t costly = 0;
-    for (std::int64_t i = 0; i < b.size(); ++i) {
-      if (b.cost(i) > 0) {
-        ++costly;
-        EXPECT_EQ(b.notDone(i), 1.0f) << i;  // a step above the range ends nothing
-      }
-    }
-    if (cost) {
-      ASSERT_EQ(m.size(), 2u);  // header + one episode of 1000 steps
-      EXPECT_NE(m[1].find(",1000,"), std::string::npos) << m[1];
-      EXPECT_GT(costly, 0);
-      EXPECT_EQ(costly % c.legs, 0);  // every leg's row of the step
-    } else {
-      EXPECT_GT(m.size(), 2u);  // episodes ended above the range
-      EXPECT_EQ(costly, 0);
-    }
-  }
-}
-
 // Training on a mix of bodies: episodes draw their leg count, one pooled buffer keeps every
 // step with its own legs, one actor acts on both, and evaluations and the export use `legs`.
 TEST(Trainer, AMixOfBodiesPoolsStepsOfEveryLegCount) {

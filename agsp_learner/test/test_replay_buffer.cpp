@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "agsp_learner/replay_buffer.h"
@@ -156,55 +157,43 @@ TEST(ReplayBuffer, JointSamplesKeepEveryLegOfTheStepInTheLegsOrder) {
                std::logic_error);
 }
 
-// The per-step cost is its own column: sampled beside the reward (which it leaves alone), saved
-// and loaded; a dump from before the column (magic "AGRR", no costs) loads with cost 0.
-TEST(ReplayBuffer, KeepsEachStepsCostApartFromItsReward) {
+// Dumps of earlier layouts load: "AGRR" (no step record: steps unknown, the mixed sampler
+// refuses them) and "AGRC" / "AGRS" (a cost column of the removed ceiling cost after not_done,
+// skipped; AGRS with the step record).
+TEST(ReplayBuffer, DumpsOfEarlierLayoutsLoad) {
   ReplayBuffer b(10, 1, 1);
-  for (int i = 0; i < 10; ++i) {
-    const float o = static_cast<float>(i), a = 0.0f;
-    b.addRows(1, &o, &a, o, &o, false, i % 2 == 0 ? 1.0f : 0.0f);
-  }
-  std::mt19937_64 rng(2);
-  std::vector<float> o(50), a(50), r(50), no(50), d(50), cost(50, -1.0f);
-  b.sample(50, rng, o.data(), a.data(), r.data(), no.data(), d.data(), cost.data());
-  for (int i = 0; i < 50; ++i) {
-    EXPECT_EQ(r[i], o[i]);
-    EXPECT_EQ(cost[i], static_cast<int>(o[i]) % 2 == 0 ? 1.0f : 0.0f) << o[i];
-  }
-  // The cost draws nothing from the generator: with and without it, the same rows.
-  std::mt19937_64 r1(4), r2(4);
-  std::vector<float> o2(50);
-  b.sample(50, r1, o.data(), a.data(), r.data(), no.data(), d.data(), cost.data());
-  b.sample(50, r2, o2.data(), a.data(), r.data(), no.data(), d.data());
-  EXPECT_EQ(o, o2);
-
+  for (int i = 0; i < 10; ++i) addValue(b, static_cast<float>(i), i == 4);
   std::stringstream s;
   b.save(s);
-  ReplayBuffer c(10, 1, 1);
-  c.load(s);
-  for (int i = 0; i < 10; ++i) EXPECT_EQ(c.cost(i), b.cost(i)) << i;
-
-  // The old layouts: AGRC without the step record at the end, AGRR without the cost column too.
+  const std::string now = s.str();
   const std::size_t record = sizeof(std::int64_t) * 11 + sizeof(std::int16_t) * 20;
-  std::string no_steps = s.str();
-  no_steps.resize(no_steps.size() - record);
-  const std::int64_t magic_c = 0x41475243;
-  no_steps.replace(0, sizeof(magic_c), reinterpret_cast<const char*>(&magic_c), sizeof(magic_c));
-  std::stringstream c_in(no_steps);
-  c.load(c_in);
-  for (int i = 0; i < 10; ++i) {
-    EXPECT_EQ(c.cost(i), b.cost(i)) << i;
-    EXPECT_EQ(c.stepLegs(i), 0) << i;  // unknown
-  }
-  std::string old = s.str();
-  old.resize(old.size() - record - 10 * sizeof(float));
-  const std::int64_t magic = 0x41475252;
-  old.replace(0, sizeof(magic), reinterpret_cast<const char*>(&magic), sizeof(magic));
-  std::stringstream o_in(old);
-  c.load(o_in);
-  for (int i = 0; i < 10; ++i) {
-    EXPECT_EQ(c.cost(i), 0.0f) << i;
-    EXPECT_EQ(c.reward(i), b.reward(i)) << i;
+  const std::string rows = now.substr(0, now.size() - record), steps = now.substr(rows.size());
+  const std::string cost(10 * sizeof(float), '\0');
+  const auto withMagic = [](std::string d, std::int64_t magic) {
+    d.replace(0, sizeof(magic), reinterpret_cast<const char*>(&magic), sizeof(magic));
+    return d;
+  };
+  for (const auto& [dump, has_steps] :
+       {std::pair<std::string, bool>{withMagic(rows, 0x41475252), false},
+        {withMagic(rows + cost, 0x41475243), false},
+        {withMagic(rows + cost + steps, 0x41475253), true}}) {
+    std::stringstream in(dump);
+    ReplayBuffer c(10, 1, 1);
+    c.load(in);
+    ASSERT_EQ(c.size(), 10);
+    for (int i = 0; i < 10; ++i) {
+      EXPECT_EQ(c.reward(i), b.reward(i)) << i;
+      EXPECT_EQ(c.notDone(i), b.notDone(i)) << i;
+      EXPECT_EQ(c.obsRow(i)[0], b.obsRow(i)[0]) << i;
+      EXPECT_EQ(c.stepLegs(i), has_steps ? 1 : 0) << i;
+    }
+    std::mt19937_64 rng(1);
+    std::vector<float> o(4), a(4), r(4), n(4), d(4);
+    if (has_steps)
+      EXPECT_NO_THROW(c.sampleJointMixed(4, {0}, rng, o.data(), a.data(), r.data(), n.data(), d.data()));
+    else
+      EXPECT_THROW(c.sampleJointMixed(4, {0}, rng, o.data(), a.data(), r.data(), n.data(), d.data()),
+                   std::logic_error);
   }
 }
 

@@ -134,27 +134,25 @@ TEST(Td3, PolicyDelayAndSoftUpdate) {
 }
 
 namespace {
-// One-step episodes (terminal) with reward r = a0 and cost [a0 > 0] (costly: stored or 0),
-// 1500 updates; returns both critics' values at two (obs, action) points, a0 = 0.8 and -0.6,
-// and the actor's actions there.
+// One-step episodes (terminal) with reward r = a0, 1500 updates; returns both critics' values
+// at two (obs, action) points, a0 = 0.8 and -0.6, and the actor's actions there.
 struct Bandit {
   std::vector<float> q;
   float act[2];
 };
-Bandit learnBandit(double cost_weight, bool costly) {
+Bandit learnBandit() {
   Td3Config c;
   c.obs_dim = 2;
   c.act_dim = 1;
   c.hidden = {32, 32};
   c.batch = 64;
   Td3 td3(c);
-  td3.setCostWeight(cost_weight);
   ReplayBuffer b(2000, 2, 1);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<float> u(-1, 1);
   for (int i = 0; i < 2000; ++i) {
     float o[2] = {u(rng), u(rng)}, a[1] = {u(rng)};
-    b.addRows(1, o, a, a[0], o, true, costly && a[0] > 0 ? 1.0f : 0.0f);
+    b.addRows(1, o, a, a[0], o, true);
   }
   for (int i = 0; i < 1500; ++i) td3.update(b, rng);
   const float o[4] = {0.1f, 0.2f, -0.3f, 0.4f}, a[2] = {0.8f, -0.6f};
@@ -167,26 +165,13 @@ Bandit learnBandit(double cost_weight, bool costly) {
 
 TEST(Td3, CriticLearnsABanditReward) {
   // Q must regress on the reward r = a0 (actor irrelevant).
-  const Bandit r = learnBandit(0.0, false);
+  const Bandit r = learnBandit();
   EXPECT_NEAR(r.q[0], 0.8f, 0.1f);
   EXPECT_NEAR(r.q[1], 0.8f, 0.1f);
   EXPECT_NEAR(r.q[2], -0.6f, 0.1f);
   // The actor climbs Q: it should now push its action up.
   EXPECT_GT(r.act[0], 0.5f);
   EXPECT_GT(r.act[1], 0.5f);
-}
-
-// The stored cost enters the sampled target as -weight * cost: with cost [a0 > 0] the critic
-// regresses on a0 - weight * [a0 > 0] and the actor prefers a slightly negative action.
-TEST(Td3, TheCostWeightComesOffTheTargetOfCostlySteps) {
-  Td3 td3(Td3Config{});
-  EXPECT_THROW(td3.setCostWeight(-1.0), std::invalid_argument);
-  EXPECT_THROW(td3.setCostWeight(std::nan("")), std::invalid_argument);
-  const Bandit r = learnBandit(2.0, true);
-  EXPECT_NEAR(r.q[0], 0.8f - 2.0f, 0.15f);
-  EXPECT_NEAR(r.q[2], -0.6f, 0.15f);
-  EXPECT_LT(r.act[0], 0.1f);
-  EXPECT_LT(r.act[1], 0.1f);
 }
 
 TEST(Td3, SaveLoadIsBitIdentical) {

@@ -103,13 +103,15 @@ TEST(TrainConfig, RemovedFeaturesAreRefusedByName) {
   std::ofstream(f) << "mirror: false\nagsp_loss: mse\nagsp_foot_force: false\n"
                       "agsp_provisional_action: false\nagsp_provisional_passes: 1\n"
                       "agsp_autograd: false\nactor_preact_l2: 0\ntrain_healthy_z_max: 1.0\n"
-                      "critic_layer_norm: false\n";
+                      "critic_layer_norm: false\nceiling_cost: 0\nceiling_cost_target: 0\n"
+                      "ceiling_cost_lr: 0.001\n";
   TrainConfig c;
   EXPECT_NO_THROW(agsp::learner::applyYamlFile(f, &c));
   for (const char* text : {"mirror: true\n", "agsp_loss: normalized\n", "agsp_foot_force: true\n",
                            "agsp_provisional_action: true\n", "agsp_provisional_passes: 2\n",
                            "agsp_autograd: true\n", "actor_preact_l2: 0.01\n",
-                           "train_healthy_z_max: 0.9\n", "critic_layer_norm: true\n"}) {
+                           "train_healthy_z_max: 0.9\n", "critic_layer_norm: true\n",
+                           "ceiling_cost_target: 0.001\n"}) {
     std::ofstream(f) << text;
     try {
       agsp::learner::applyYamlFile(f, &c);

@@ -95,11 +95,6 @@ class Td3 {
   /// buffer keeps the env's rewards and the penalty may change during a run.
   void setTerminationPenalty(double penalty);
   double terminationPenalty() const;
-  /// \brief Weight of the buffer's per-step cost in the target (y -= weight * cost) from the next
-  /// update on (sampled batches only; a given batch has no cost): a Lagrange multiplier the
-  /// trainer adapts, applied when a batch is used, like the termination penalty.
-  void setCostWeight(double weight);
-  double costWeight() const;
 
   /// \brief Full learning state (networks, targets, Adam moments, counters), binary.
   void save(std::ostream& out) const;

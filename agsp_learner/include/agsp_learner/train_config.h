@@ -41,13 +41,6 @@ struct TrainConfig {
   double termination_penalty = 0;   ///< off a terminal transition's target (start if adaptive)
   double termination_rate_target = 0;  ///< > 0: the penalty adapts (a Lagrange multiplier)
   double termination_penalty_lr = 1;   ///< its step per training episode
-  /// ceiling_cost > 0 or ceiling_cost_target > 0: training envs do not end above the healthy
-  /// range, each step that ends above it costs ceiling_cost; evaluations keep the task's
-  /// termination. ceiling_cost_target > 0: the cost adapts (a Lagrange multiplier for "share of
-  /// such steps <= target").
-  double ceiling_cost_target = 0;
-  double ceiling_cost = 0;          ///< fixed, or the multiplier's starting value
-  double ceiling_cost_lr = 1e-3;    ///< its step per env step
   long replay_capacity = 1000000;   ///< transitions (N per env step with A-CTDE)
   /// Module critics (baseline, agsp): "joint" = the critic also sees the other legs' actions of
   /// the step (centralized critic, decentralized actors); "local" = Q(o_i, a_i) as in the
@@ -92,11 +85,6 @@ inline int neighboursOf(const TrainConfig& c) {
 /// \brief The bodies training episodes draw from: train_legs, or {legs}.
 inline std::vector<int> trainingBodies(const TrainConfig& c) {
   return c.train_legs.empty() ? std::vector<int>{c.legs} : c.train_legs;
-}
-
-/// \brief True when training envs run on above the healthy range (the ceiling is a cost).
-inline bool ceilingIsCost(const TrainConfig& c) {
-  return c.ceiling_cost > 0 || c.ceiling_cost_target > 0;
 }
 
 /// \brief Overrides fields from a YAML file; unknown keys and malformed values are errors

@@ -72,16 +72,12 @@ class LearnerNode {
                                        "seconds >= 0 (bag mode: wait this long for a learner/status subscriber)",
                                        [](const double& v) { return v >= 0; });
     validate(cfg);
-    // What the sims decide cannot be asked of them from here: refused by name, not run silently
-    // as another recipe.
+    // The sims decide the body: a mix cannot be asked of them from here (refused by name, not
+    // run silently as another recipe).
     if (trainingBodies(cfg).size() > 1)
       throw std::invalid_argument(
           "config key 'train_legs': the ROS training path trains on its sims' one body (~legs); "
           "train a mix of bodies with agsp_train --legs 4,6");
-    if (ceilingIsCost(cfg))
-      throw std::invalid_argument(
-          "config keys 'ceiling_cost' / 'ceiling_cost_target': the ROS sims end episodes above "
-          "the healthy range, so the ceiling cannot be a cost here; train with agsp_train");
     useSingleThread();
     trainer_ = std::make_unique<Trainer>(cfg, run_dir_, resume, &log_);
     legs_ = cfg.legs;

@@ -75,9 +75,9 @@ class BagLearner(unittest.TestCase):
         self.assertEqual(p.returncode, 1, out)  # a clean error exit, not a crash
         self.assertRegex(out, r"cannot read bag|is corrupt after \d+ transitions")
 
-    def test_2a_what_only_the_sims_decide_is_refused_by_the_keys_name(self):
-        for i, (extra, key) in enumerate([('module_view: local\ntrain_legs: [4, 6]\n', 'train_legs'),
-                                          ('ceiling_cost_target: 0.001\n', 'ceiling_cost')]):
+    def test_2a_a_mix_of_bodies_and_a_bad_config_are_refused_by_the_keys_name(self):
+        for i, (extra, key) in enumerate([('module_view: local\ntrain_legs: [4, 6]\n', "config key 'train_legs'"),
+                                          ('bogus_key: 1\n', "unknown key 'bogus_key'")]):
             config = os.path.join(TMP, 'refused%d.yaml' % i)
             with open(config, 'w') as f:
                 f.write(extra)
@@ -86,7 +86,6 @@ class BagLearner(unittest.TestCase):
             p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=120)
             out = p.stdout.decode()
             self.assertEqual(p.returncode, 1, out)
-            self.assertIn("config key", out)
             self.assertIn(key, out)
 
     def test_2b_a_damaged_record_is_skipped_not_the_rest_of_the_bag(self):
