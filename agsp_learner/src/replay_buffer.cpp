@@ -102,8 +102,7 @@ void ReplayBuffer::copyJoint(int b, std::int64_t base, int leg, int legs,
 
 void ReplayBuffer::sampleJointMixed(int batch, const std::vector<int>& offsets,
                                     std::mt19937_64& rng, float* obs, float* joint_act,
-                                    float* reward, float* next_obs_all,
-                                    float* not_done) const {
+                                    float* reward, float* next_obs_all, float* not_done) const {
   if (size_ == 0) throw std::logic_error("ReplayBuffer::sampleJointMixed on an empty buffer");
   std::uniform_int_distribution<std::int64_t> pick(0, size_ - 1);
   for (int b = 0; b < batch; ++b) {
@@ -154,8 +153,8 @@ void ReplayBuffer::load(std::istream& in) {
   std::int64_t head[5];
   binary::getArray(in, head, 5);
   const std::int64_t magic = head[0];
-  if (!in || (magic != kMagic && magic != kMagicPlain && magic != kMagicCost &&
-              magic != kMagicCostSteps))
+  if (!in ||
+      (magic != kMagic && magic != kMagicPlain && magic != kMagicCost && magic != kMagicCostSteps))
     throw std::runtime_error("replay buffer data is corrupt (bad header)");
   if (head[1] != capacity_ || head[2] != obs_dim_ || head[3] != act_dim_ || head[4] < 0 ||
       head[4] > capacity_) {

@@ -876,8 +876,8 @@ Trainer::CheckpointSizes Trainer::readState(const std::string& path, const Train
     binary::get(in, weight);
     binary::get(in, above);
     if (in && weight != 0)
-      throw std::runtime_error(path + ": written with a ceiling cost of " +
-                               std::to_string(weight) + " (a removed feature)");
+      throw std::runtime_error(path + ": written with a ceiling cost of " + std::to_string(weight) +
+                               " (a removed feature)");
   }
   binary::get(in, magic);
   if (!in || magic != kCheckpointMagic)

@@ -28,16 +28,15 @@ TEST(Trainer, ResumeReproducesTheUninterruptedRun) {
   // "@600": the checkpoint falls on a schedule point (training at 400, 600, ...), where the
   // observation the next action sees was predicted before that step's training or hand-over.
   // "lagrange": the adaptive termination penalty (its value at the checkpoint goes on).
-  for (const char* method :
-       {"baseline", "centralized", "agsp", "kalman", "local", "async", "agsp@600", "async@600",
-        "kalman@600", "lagrange", "mixed"}) {
+  for (const char* method : {"baseline", "centralized", "agsp", "kalman", "local", "async",
+                             "agsp@600", "async@600", "kalman@600", "lagrange", "mixed"}) {
     TrainConfig c = small();
     std::string m = method;
     const long stop = m.find("@600") != std::string::npos ? 600 : 500;
     m = m.substr(0, m.find('@'));
-    c.method = (m == "kalman" || m == "async")                                       ? "agsp"
+    c.method = (m == "kalman" || m == "async")                     ? "agsp"
                : (m == "local" || m == "lagrange" || m == "mixed") ? "baseline"
-                                                                                     : m;
+                                                                   : m;
     if (m == "mixed") {  // a mix of bodies: the episode's body goes on at the resume
       c.module_view = "local";
       c.train_legs = {4, 6};

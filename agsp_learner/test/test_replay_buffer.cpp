@@ -190,10 +190,12 @@ TEST(ReplayBuffer, DumpsOfEarlierLayoutsLoad) {
     std::mt19937_64 rng(1);
     std::vector<float> o(4), a(4), r(4), n(4), d(4);
     if (has_steps)
-      EXPECT_NO_THROW(c.sampleJointMixed(4, {0}, rng, o.data(), a.data(), r.data(), n.data(), d.data()));
+      EXPECT_NO_THROW(
+          c.sampleJointMixed(4, {0}, rng, o.data(), a.data(), r.data(), n.data(), d.data()));
     else
-      EXPECT_THROW(c.sampleJointMixed(4, {0}, rng, o.data(), a.data(), r.data(), n.data(), d.data()),
-                   std::logic_error);
+      EXPECT_THROW(
+          c.sampleJointMixed(4, {0}, rng, o.data(), a.data(), r.data(), n.data(), d.data()),
+          std::logic_error);
   }
 }
 

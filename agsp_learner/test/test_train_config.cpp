@@ -107,11 +107,11 @@ TEST(TrainConfig, RemovedFeaturesAreRefusedByName) {
                       "ceiling_cost_lr: 0.001\n";
   TrainConfig c;
   EXPECT_NO_THROW(agsp::learner::applyYamlFile(f, &c));
-  for (const char* text : {"mirror: true\n", "agsp_loss: normalized\n", "agsp_foot_force: true\n",
-                           "agsp_provisional_action: true\n", "agsp_provisional_passes: 2\n",
-                           "agsp_autograd: true\n", "actor_preact_l2: 0.01\n",
-                           "train_healthy_z_max: 0.9\n", "critic_layer_norm: true\n",
-                           "ceiling_cost_target: 0.001\n"}) {
+  for (const char* text :
+       {"mirror: true\n", "agsp_loss: normalized\n", "agsp_foot_force: true\n",
+        "agsp_provisional_action: true\n", "agsp_provisional_passes: 2\n", "agsp_autograd: true\n",
+        "actor_preact_l2: 0.01\n", "train_healthy_z_max: 0.9\n", "critic_layer_norm: true\n",
+        "ceiling_cost_target: 0.001\n"}) {
     std::ofstream(f) << text;
     try {
       agsp::learner::applyYamlFile(f, &c);
