@@ -299,11 +299,7 @@ TEST(Export, ALocalViewPolicyRunsOnAnyLegCount) {
   const auto geometry = [](int legs) {
     agsp::sim::AntEnvConfig e;
     e.model.legs = legs;
-    const agsp::sim::AntEnv env(e);
-    std::vector<agsp::leg_controller::LegGeometry> g;
-    for (const auto& l : env.legs())
-      g.push_back({l.angle_deg * 3.14159265358979323846 / 180.0, l.knee_sign});
-    return g;
+    return agsp::learner::makeModuleView(agsp::sim::AntEnv(e).legs()).geometry();
   };
   const auto on8 = agsp::leg_controller::LoadedPolicy::load(d, 7, geometry(8));
   EXPECT_EQ(on8->view->legs(), 8);

@@ -16,11 +16,7 @@ std::shared_ptr<const LoadedPolicy> LoadedPolicy::load(const std::string& path, 
   if (info.centralized()) {
     throw std::runtime_error(path + ": a centralized policy cannot run in a leg module (method " + info.method + ")");
   }
-  std::vector<LegGeometry> g(info.legs);
-  for (int i = 0; i < info.legs; ++i) {
-    g[i].angle_rad = info.leg_angles_deg[i] * 3.14159265358979323846 / 180.0;
-    g[i].knee_sign = info.knee_sign[i];
-  }
+  std::vector<LegGeometry> g = legGeometry(info.leg_angles_deg, info.knee_sign);
   if (!robot.empty()) {
     bool same = robot.size() == g.size();
     for (std::size_t i = 0; same && i < g.size(); ++i)

@@ -6,6 +6,19 @@
 
 namespace agsp::leg_controller {
 
+std::vector<LegGeometry> legGeometry(const std::vector<double>& angles_deg,
+                                     const std::vector<double>& knee_sign) {
+  if (angles_deg.size() != knee_sign.size())
+    throw std::invalid_argument("legGeometry: " + std::to_string(angles_deg.size()) +
+                                " mount angles but " + std::to_string(knee_sign.size()) +
+                                " knee signs");
+  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  std::vector<LegGeometry> g;
+  for (std::size_t i = 0; i < angles_deg.size(); ++i)
+    g.push_back({angles_deg[i] * kDegToRad, knee_sign[i]});
+  return g;
+}
+
 ModuleView::ModuleView(const std::vector<LegGeometry>& legs, int neighbours)
     : legs_(legs) {
   const int n = static_cast<int>(legs_.size());

@@ -11,6 +11,12 @@ struct LegGeometry {
   double knee_sign = 1.0;  ///< +1 or -1: MuJoCo knee angle = knee_sign * normalized knee angle
 };
 
+/// \brief Leg geometry from mount angles in degrees and knee signs, one each per leg in leg
+/// order (policy.json's leg_angles_deg / knee_sign, the nodelets' parameters); throws
+/// std::invalid_argument when the two lists differ in length.
+std::vector<LegGeometry> legGeometry(const std::vector<double>& angles_deg,
+                                     const std::vector<double>& knee_sign);
+
 /// \brief Robot state as the module view needs it; joint values in MuJoCo sign, leg order.
 struct RobotState {
   double z = 0.0;                           ///< torso height [m]

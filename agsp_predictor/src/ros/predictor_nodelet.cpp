@@ -85,11 +85,8 @@ class PredictorNodelet : public nodelet::Nodelet {
             dir + " has " + std::to_string(info.legs) + " legs, ~legs is " + std::to_string(legs_) +
             (pooled ? " (its pooled tokens fit any body: set ~leg_angles_deg and ~knee_sign)"
                     : " (its whole-body tokens are tied to its leg count)"));
-      std::vector<leg_controller::LegGeometry> legs(info.legs);
-      for (int i = 0; i < info.legs; ++i) {
-        legs[i].angle_rad = info.leg_angles_deg[i] * M_PI / 180.0;
-        legs[i].knee_sign = info.knee_sign[i];
-      }
+      std::vector<leg_controller::LegGeometry> legs =
+          leg_controller::legGeometry(info.leg_angles_deg, info.knee_sign);
       // Pooled tokens are built on the robot's body; whole-body ones on the policy's (equal).
       if (pooled && !geometry_.empty()) legs = geometry_;
       auto view = std::make_shared<const leg_controller::ModuleView>(legs);

@@ -62,10 +62,7 @@ inline std::vector<LegGeometry> readRobotGeometry(const ros::NodeHandle& pnh, in
                         std::to_string(signs.size()) +
                         " values: expected one per leg each (~legs " + std::to_string(legs) +
                         " when set), or neither");
-  std::vector<LegGeometry> g;
-  for (std::size_t i = 0; i < angles.size(); ++i)
-    g.push_back({angles[i] * 3.14159265358979323846 / 180.0, signs[i]});
-  return g;
+  return legGeometry(angles, signs);
 }
 
 }  // namespace agsp::leg_controller
